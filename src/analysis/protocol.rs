@@ -1,0 +1,244 @@
+//! The simulation protocol of thesis §3.1: start from rest, drive for a number of wingbeats with
+//! the adaptive solver, keep what the analysis needs. Pure: a model and options in, a
+//! [`Trajectory`] out.
+
+use crate::model::{STATE_LEN, State, WingModel};
+use crate::solver::{Dopri5, Dopri5Options, SolverError, SolverStats};
+use serde::{Deserialize, Serialize};
+use std::f64::consts::FRAC_PI_2;
+
+/// How means over the evaluation window are taken (docs/model.md §8).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Averaging {
+    /// Time average (uniform samples over whole drive periods).
+    #[default]
+    Time,
+    /// Arithmetic mean over the solver's output points, as MATLAB's `mean` over `ode45` output
+    /// with its default `Refine = 4` (each step's end plus three interior points).
+    SolverPoints,
+}
+
+impl Averaging {
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Time => "time",
+            Self::SolverPoints => "solver-points",
+        }
+    }
+}
+
+/// Options of one run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RunOptions {
+    /// Wingbeats (drive periods) simulated from rest (thesis: 40).
+    pub beats: u32,
+    /// Last wingbeats evaluated (thesis: 10).
+    pub eval_beats: u32,
+    pub rtol: f64,
+    pub atol: f64,
+    /// Step budget for the whole run: a case that needs more is reported as stalled.
+    pub max_steps: u64,
+    /// Uniform samples per drive period kept for the analysis.
+    pub samples_per_beat: u32,
+    pub averaging: Averaging,
+    /// |φ|, |θ|, |ψ| beyond this is flagged as outside the physical range (Table 4.1: π/2).
+    pub angle_limit: f64,
+    /// |φ| or |ψ| beyond this ends the run as diverged; θ always ends it at ±π/2, where the
+    /// Euler angles are singular (gimbal lock, `kinematics::rates_from_omega`).
+    pub divergence_limit: f64,
+    /// Keep uniform samples of the whole run (for a time series), not only the window.
+    pub keep_transient: bool,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self {
+            beats: 40,
+            eval_beats: 10,
+            rtol: 1e-6,
+            atol: 1e-9,
+            max_steps: 400_000,
+            samples_per_beat: 512,
+            averaging: Averaging::Time,
+            angle_limit: FRAC_PI_2,
+            divergence_limit: f64::INFINITY,
+            keep_transient: false,
+        }
+    }
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum Outcome {
+    /// Reached the last wingbeat.
+    Completed,
+    /// An angle diverged (beyond the divergence limit, or θ at the ±π/2 singularity) at `t` (s).
+    Diverged {
+        t: f64,
+        angle: &'static str,
+        value: f64,
+    },
+    /// The solver gave up (step budget or step-size collapse, typically on the sliding surface
+    /// ω_z = 0 of the erratic cases) at time `t` (s).
+    Stalled { t: f64, reason: String },
+}
+
+impl Outcome {
+    pub fn completed(&self) -> bool {
+        matches!(self, Outcome::Completed)
+    }
+    pub fn name(&self) -> &'static str {
+        match self {
+            Outcome::Completed => "completed",
+            Outcome::Diverged { .. } => "diverged",
+            Outcome::Stalled { .. } => "stalled",
+        }
+    }
+}
+
+/// What a run leaves for the analysis: non-dimensional time t̂ and states.
+#[derive(Debug, Clone)]
+pub struct Trajectory {
+    /// Uniform samples t̂ = k / samples_per_beat (from 0, or from the window start).
+    pub samples: Vec<(f64, State)>,
+    /// Solver output points inside the window (Refine = 4), for [`Averaging::SolverPoints`].
+    pub solver_points: Vec<(f64, State)>,
+    /// Times t̂ of the stroke-angle minima (φ̇ crossing from − to +), located on the dense output.
+    pub stroke_minima: Vec<f64>,
+    /// States at integer t̂ (drive period boundaries), index = beat.
+    pub period_states: Vec<State>,
+    pub window: (f64, f64),
+    pub outcome: Outcome,
+    pub stats: SolverStats,
+}
+
+const REFINE: usize = 4;
+
+/// Runs the protocol.
+pub fn run(model: &WingModel, opts: &RunOptions) -> Trajectory {
+    let t_end = f64::from(opts.beats);
+    let t_eval = f64::from(opts.beats.saturating_sub(opts.eval_beats));
+    let dt = 1.0 / f64::from(opts.samples_per_beat.max(1));
+    let sopts = Dopri5Options {
+        rtol: opts.rtol,
+        atol: opts.atol,
+        max_steps: opts.max_steps,
+        // Never step over more than 1/20 of a period: keeps minima and samples well resolved.
+        h_max: 0.05,
+        ..Default::default()
+    };
+    let y0 = model.rest_state();
+    let mut solver = Dopri5::new(model, 0.0, y0, sopts);
+    let sample_start = if opts.keep_transient { 0.0 } else { t_eval };
+    let mut traj = Trajectory {
+        samples: Vec::with_capacity(((t_end - sample_start) / dt) as usize + 2),
+        solver_points: Vec::new(),
+        stroke_minima: Vec::new(),
+        period_states: vec![y0],
+        window: (t_eval, t_end),
+        outcome: Outcome::Completed,
+        stats: SolverStats::default(),
+    };
+    let mut k_next = (sample_start / dt).round() as u64;
+    if sample_start == 0.0 {
+        traj.samples.push((0.0, y0));
+        k_next = 1;
+    }
+    if t_eval <= 0.0 {
+        traj.solver_points.push((0.0, y0));
+    }
+    let mut next_period = 1u32;
+    let mut rate_prev = WingModel::stroke_rate(&y0);
+    let mut buf: State = [0.0; STATE_LEN];
+    while solver.t() < t_end {
+        if let Err(e) = solver.step(model, t_end) {
+            traj.outcome = Outcome::Stalled {
+                t: model.seconds(solver.t()),
+                reason: match e {
+                    SolverError::TooManySteps { max_steps, .. } => {
+                        format!("step budget of {max_steps} steps used up")
+                    }
+                    other => other.to_string(),
+                },
+            };
+            break;
+        }
+        let (t0, t1) = (solver.t_prev(), solver.t());
+        let y1 = *solver.y();
+        if let Some((angle, value)) = diverged(&y1, opts.divergence_limit) {
+            traj.outcome = Outcome::Diverged {
+                t: model.seconds(t1),
+                angle,
+                value,
+            };
+            break;
+        }
+        // Stroke minima: φ̇ from − to + inside the step, located by bisection on the dense output.
+        let rate1 = WingModel::stroke_rate(&y1);
+        if rate_prev < 0.0 && rate1 >= 0.0 {
+            let (mut a, mut b) = (t0, t1);
+            for _ in 0..50 {
+                let m = 0.5 * (a + b);
+                solver.interpolate(m, &mut buf);
+                if WingModel::stroke_rate(&buf) < 0.0 {
+                    a = m;
+                } else {
+                    b = m;
+                }
+                if b - a < 1e-12 {
+                    break;
+                }
+            }
+            traj.stroke_minima.push(0.5 * (a + b));
+        }
+        rate_prev = rate1;
+        // Uniform samples.
+        loop {
+            let tk = k_next as f64 * dt;
+            if tk > t1 + 1e-12 * t1.max(1.0) {
+                break;
+            }
+            solver.interpolate(tk.min(t1), &mut buf);
+            traj.samples.push((tk, buf));
+            k_next += 1;
+        }
+        // Period boundaries.
+        while f64::from(next_period) <= t1 + 1e-12 {
+            solver.interpolate(f64::from(next_period).min(t1), &mut buf);
+            traj.period_states.push(buf);
+            next_period += 1;
+        }
+        // Solver output points (Refine = 4) inside the window.
+        if t1 >= t_eval {
+            for j in 1..=REFINE {
+                let tj = t0 + (t1 - t0) * j as f64 / REFINE as f64;
+                if tj >= t_eval {
+                    solver.interpolate(tj, &mut buf);
+                    traj.solver_points.push((tj, buf));
+                }
+            }
+        }
+    }
+    traj.stats = solver.stats();
+    traj
+}
+
+fn diverged(y: &State, limit: f64) -> Option<(&'static str, f64)> {
+    let names = ["stroke", "deviation", "rotation"];
+    for (i, name) in names.iter().enumerate() {
+        let lim = if i == 1 {
+            limit.min(FRAC_PI_2 - 1e-6)
+        } else {
+            limit
+        };
+        if !y[i].is_finite() || y[i].abs() > lim {
+            return Some((name, y[i]));
+        }
+    }
+    if y[3..].iter().any(|v| !v.is_finite()) {
+        return Some(("angular velocity", f64::NAN));
+    }
+    None
+}

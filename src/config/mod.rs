@@ -1,0 +1,5 @@
+//! Configuration at the edge: parameter files (ROS 2 layout) into validated typed values.
+
+mod params_file;
+
+pub use params_file::{ConfigError, NODE_NAME, ParamsFile, validate_run};

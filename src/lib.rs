@@ -1,0 +1,13 @@
+//! flapwing: Yi Qin's (2014) three-degree-of-freedom flapping-wing oscillation system.
+//!
+//! The crate is a pipeline with thin shells around it:
+//! - [`model`]: the physics of thesis chapter 2 (pure);
+//! - [`solver`]: the integrators (know only a state and its derivative);
+//! - [`analysis`]: the protocol of §3.1 and the figures of a run (pure);
+//! - [`config`]: parameter files (ROS 2 layout) and their validation;
+//! - `cli` (binary only): the command-line shell.
+
+pub mod analysis;
+pub mod config;
+pub mod model;
+pub mod solver;

@@ -1,0 +1,87 @@
+//! Kinematics, thesis §2.1: the Euler angles (φ stroke, θ deviation, ψ rotation), the rotation
+//! from the wing frame oxyz to the body frame OXYZ (2.1-2.4), and the wing-frame angular velocity
+//! (2.5-2.9) with its inverse.
+
+use nalgebra::{Matrix3, Vector3};
+
+/// Stroke φ, deviation θ, rotation ψ, rad.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct EulerAngles {
+    pub phi: f64,
+    pub theta: f64,
+    pub psi: f64,
+}
+
+/// R_Z(φ), eq. 2.2.
+pub fn rot_z(a: f64) -> Matrix3<f64> {
+    let (s, c) = a.sin_cos();
+    Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+}
+
+/// R_X(θ), eq. 2.3.
+pub fn rot_x(a: f64) -> Matrix3<f64> {
+    let (s, c) = a.sin_cos();
+    Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
+}
+
+/// R_Y(ψ), eq. 2.4.
+pub fn rot_y(a: f64) -> Matrix3<f64> {
+    let (s, c) = a.sin_cos();
+    Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
+}
+
+/// R_bw = R_Z(φ) R_X(θ) R_Y(ψ), eq. 2.1: maps wing-frame components to body-frame components.
+pub fn body_from_wing(a: &EulerAngles) -> Matrix3<f64> {
+    rot_z(a.phi) * rot_x(a.theta) * rot_y(a.psi)
+}
+
+/// The joint axes expressed in the wing frame: e_Z (= e_z'', stroke axis), e_x' (deviation
+/// axis) and e_y (rotation axis). They carry the input torque, the springs and gravity.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointAxes {
+    /// e_Z in oxyz: R_bwᵀ e_Z = (−sinψ cosθ, sinθ, cosψ cosθ).
+    pub stroke: Vector3<f64>,
+    /// e_x' in oxyz: R_Y(ψ)ᵀ e_X = (cosψ, 0, sinψ).
+    pub deviation: Vector3<f64>,
+    /// e_y = (0, 1, 0).
+    pub rotation: Vector3<f64>,
+}
+
+impl JointAxes {
+    /// Axes for deviation θ and rotation ψ (they do not depend on φ).
+    pub fn new(theta: f64, psi: f64) -> Self {
+        let (st, ct) = theta.sin_cos();
+        let (sp, cp) = psi.sin_cos();
+        Self {
+            stroke: Vector3::new(-sp * ct, st, cp * ct),
+            deviation: Vector3::new(cp, 0.0, sp),
+            rotation: Vector3::new(0.0, 1.0, 0.0),
+        }
+    }
+}
+
+/// Wing-frame angular velocity from the Euler-angle rates, eqs. 2.7-2.9.
+pub fn omega_from_rates(theta: f64, psi: f64, rates: &EulerAngles) -> Vector3<f64> {
+    let (st, ct) = theta.sin_cos();
+    let (sp, cp) = psi.sin_cos();
+    Vector3::new(
+        -rates.phi * ct * sp + rates.theta * cp,
+        rates.phi * st + rates.psi,
+        rates.phi * ct * cp + rates.theta * sp,
+    )
+}
+
+/// Euler-angle rates from the wing-frame angular velocity: the inverse of eqs. 2.7-2.9, which the
+/// state equations (state vector 3.2 holds ω, not the rates) need:
+/// φ̇ = (ω_z cosψ − ω_x sinψ) / cosθ, θ̇ = ω_x cosψ + ω_z sinψ, ψ̇ = ω_y − φ̇ sinθ.
+/// Singular at θ = ±π/2 (gimbal lock), which the physical range |θ| < π/2 excludes.
+pub fn rates_from_omega(theta: f64, psi: f64, omega: &Vector3<f64>) -> EulerAngles {
+    let (st, ct) = theta.sin_cos();
+    let (sp, cp) = psi.sin_cos();
+    let phi = (omega.z * cp - omega.x * sp) / ct;
+    EulerAngles {
+        phi,
+        theta: omega.x * cp + omega.z * sp,
+        psi: omega.y - phi * st,
+    }
+}

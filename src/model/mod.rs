@@ -1,0 +1,189 @@
+//! The wing model of thesis chapter 2. Pure: numbers in, numbers out; no I/O, no clock, no ROS.
+//!
+//! - [`morphology`]: planform, chord moments and inertia (§2.3);
+//! - [`kinematics`]: Euler angles, rotation matrices, angular velocity (§2.1);
+//! - [`aero`]: quasi-steady blade-element aerodynamics (§2.4);
+//! - [`dynamics`]: springs, input torque, gravity, Euler's equations, lift and power (§2.2, 2.5-2.8);
+//! - [`coefficients`]: k̂φ, k̂θ, k̂ψ, M̂max (§2.6).
+
+pub mod aero;
+pub mod coefficients;
+pub mod dynamics;
+pub mod kinematics;
+pub mod morphology;
+
+pub use aero::{AeroConstants, AeroLoads, AeroModel, LiftDirection};
+pub use coefficients::{CoefficientBounds, CoefficientError, Coefficients};
+pub use dynamics::{STATE_LEN, State, WingModel, WingOutputs};
+pub use morphology::{
+    BetaChord, ChordMoments, ChordReading, Inertia, InertiaReading, Morphology, TABLE_2_1_INERTIA,
+};
+
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// Insect and environment data (thesis §3: fruit fly, Weis-Fogh 1973), SI.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Insect {
+    /// m, kg (2 mg).
+    pub insect_mass: f64,
+    /// f, Hz (240).
+    pub flap_frequency: f64,
+    /// g, m/s².
+    pub gravity: f64,
+}
+
+impl Default for Insect {
+    fn default() -> Self {
+        Self {
+            insect_mass: 2.0e-6,
+            flap_frequency: 240.0,
+            gravity: 9.81,
+        }
+    }
+}
+
+/// The named readings of the damaged text, and switches for physics tests (docs/model.md).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ModelOptions {
+    /// Which chord the aerodynamics uses.
+    pub chord: ChordReading,
+    /// Where the inertia tensor comes from.
+    pub inertia: InertiaReading,
+    /// Lift direction convention (eq. 2.40).
+    pub lift_direction: LiftDirection,
+    /// Regularisation width of the lift switch at ω_z = 0 (0 = exact switch).
+    pub switch_width: f64,
+    /// Include gravity (2.67).
+    pub gravity: bool,
+    /// Include the aerodynamic loads (off: the undamped spring-mass system).
+    pub aerodynamics: bool,
+}
+
+impl Default for ModelOptions {
+    fn default() -> Self {
+        Self {
+            chord: ChordReading::default(),
+            inertia: InertiaReading::default(),
+            lift_direction: LiftDirection::default(),
+            switch_width: 1e-3,
+            gravity: true,
+            aerodynamics: true,
+        }
+    }
+}
+
+/// A model parameter that cannot be used.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ModelError {
+    #[error(transparent)]
+    Coefficient(#[from] CoefficientError),
+    #[error("{field} = {value} must be a finite number > 0")]
+    NotPositive { field: &'static str, value: f64 },
+    #[error("{field} = {value} must be a finite number >= 0")]
+    Negative { field: &'static str, value: f64 },
+    #[error("inertia: {0}")]
+    Inertia(String),
+}
+
+/// Everything that defines one wing system.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+pub struct WingParameters {
+    pub coefficients: Coefficients,
+    pub morphology: Morphology,
+    /// The inertia used when `options.inertia` is `Table` (default: Table 2.1 corrected).
+    pub table_inertia: Inertia,
+    pub insect: Insect,
+    pub aero: AeroConstants,
+    pub options: ModelOptions,
+}
+
+impl Default for Inertia {
+    fn default() -> Self {
+        TABLE_2_1_INERTIA
+    }
+}
+
+impl WingParameters {
+    /// Checks every number the model divides by or integrates with.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        self.coefficients.validate()?;
+        let m = &self.morphology;
+        let i = &self.table_inertia;
+        let positive = [
+            ("wing_length", m.wing_length),
+            ("mean_chord", m.mean_chord),
+            ("wing_thickness", m.wing_thickness),
+            ("wing_density", m.wing_density),
+            ("insect_mass", self.insect.insect_mass),
+            ("flap_frequency", self.insect.flap_frequency),
+            ("air_density", self.aero.air_density),
+            ("inertia_xx", i.ixx),
+            ("inertia_yy", i.iyy),
+            ("inertia_zz", i.izz),
+        ];
+        for (field, value) in positive {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(ModelError::NotPositive { field, value });
+            }
+        }
+        if !(m.r1_hat > 0.0 && m.r1_hat < 1.0) {
+            return Err(ModelError::NotPositive {
+                field: "r1_hat (must be in (0, 1))",
+                value: m.r1_hat,
+            });
+        }
+        let non_negative = [
+            ("gravity", self.insect.gravity),
+            ("com_span", m.com_span),
+            ("com_chord", m.com_chord),
+            ("inertia_yz", i.iyz),
+            (
+                "rotational_damping_coefficient",
+                self.aero.rotational_damping_coefficient,
+            ),
+            ("switch_width", self.options.switch_width),
+        ];
+        for (field, value) in non_negative {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(ModelError::Negative { field, value });
+            }
+        }
+        if !self.aero.rotation_axis_position.is_finite() {
+            return Err(ModelError::Negative {
+                field: "rotation_axis_position",
+                value: self.aero.rotation_axis_position,
+            });
+        }
+        Ok(())
+    }
+
+    /// The aerodynamic chord of the chosen reading.
+    pub fn chord(&self) -> BetaChord {
+        self.morphology
+            .chord(self.options.chord, &self.table_inertia)
+    }
+
+    /// The inertia tensor of the chosen reading.
+    pub fn inertia(&self) -> Inertia {
+        match self.options.inertia {
+            InertiaReading::Table => self.table_inertia,
+            InertiaReading::Plate => self.morphology.plate_inertia(&self.chord()),
+        }
+    }
+
+    /// Dimensional spring stiffness k = k̂ I_xx f² (2.81-2.83), N m/rad, for (k̂φ, k̂θ, k̂ψ).
+    pub fn stiffness_si(&self) -> [f64; 3] {
+        let s = self.inertia().ixx * self.insect.flap_frequency.powi(2);
+        let c = &self.coefficients;
+        [c.k_phi * s, c.k_theta * s, c.k_psi * s]
+    }
+
+    /// Torque amplitude M_max = 2π M̂ I_xx f² (2.84), N m.
+    pub fn torque_amplitude_si(&self) -> f64 {
+        std::f64::consts::TAU
+            * self.coefficients.m_max
+            * self.inertia().ixx
+            * self.insect.flap_frequency.powi(2)
+    }
+}
