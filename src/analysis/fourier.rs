@@ -1,5 +1,10 @@
 //! The three-harmonic Fourier fit of eqs. 3.30-3.32, q = q₀ + Σᵢ qᵢ sin(ω i t̂ + α_qi), and the
 //! estimate of the response frequency ω it is fitted at.
+//!
+//! Two paths: for a motion that repeats every drive period, sampled uniformly over whole periods,
+//! the least-squares fit at multiples of the drive frequency is a discrete Fourier transform
+//! ([`PeriodicGrid`], table look-ups only); for anything else a general least-squares fit at an
+//! estimated frequency ([`fit`], [`response_frequency`]).
 
 use nalgebra::{SMatrix, SVector};
 use serde::Serialize;
@@ -28,21 +33,51 @@ impl FourierSeries {
         }
         q
     }
+
+    /// From q₀ and the sine/cosine coefficients: qᵢ sin(x + α) = qᵢ cos α sin x + qᵢ sin α cos x,
+    /// so qᵢ = √(sᵢ² + cᵢ²), αᵢ = atan2(cᵢ, sᵢ).
+    fn from_coefficients(frequency: f64, a0: f64, sc: [(f64, f64); HARMONICS]) -> Self {
+        let mut out = Self {
+            frequency,
+            a0,
+            amplitude: [0.0; HARMONICS],
+            phase: [0.0; HARMONICS],
+            residual_rms: 0.0,
+        };
+        for (i, (s, c)) in sc.into_iter().enumerate() {
+            out.amplitude[i] = s.hypot(c);
+            out.phase[i] = c.atan2(s);
+        }
+        out
+    }
 }
 
-/// Least-squares fit of q₀ + Σ (sᵢ sin iωt + cᵢ cos iωt), then qᵢ = √(sᵢ² + cᵢ²),
-/// α_qi = atan2(cᵢ, sᵢ) (because qᵢ sin(x + α) = qᵢ cos α sin x + qᵢ sin α cos x).
+/// sin(k x), cos(k x) for k = 1..=N from one sin_cos, by the angle-addition recurrence.
+#[inline]
+fn harmonics<const N: usize>(x: f64) -> ([f64; N], [f64; N]) {
+    let (s1, c1) = x.sin_cos();
+    let (mut s, mut c) = ([0.0; N], [0.0; N]);
+    let (mut sk, mut ck) = (s1, c1);
+    for k in 0..N {
+        s[k] = sk;
+        c[k] = ck;
+        (sk, ck) = (sk * c1 + ck * s1, ck * c1 - sk * s1);
+    }
+    (s, c)
+}
+
+/// General least-squares fit of q₀ + Σ (sᵢ sin iωt + cᵢ cos iωt) at any sample times.
 pub fn fit(t: &[f64], q: &[f64], frequency: f64) -> FourierSeries {
     const M: usize = 2 * HARMONICS + 1;
     let mut ata = SMatrix::<f64, M, M>::zeros();
     let mut atb = SVector::<f64, M>::zeros();
     let basis = |ti: f64| {
+        let (s, c) = harmonics::<HARMONICS>(frequency * ti);
         let mut b = SVector::<f64, M>::zeros();
         b[0] = 1.0;
         for i in 0..HARMONICS {
-            let (s, c) = (frequency * (i + 1) as f64 * ti).sin_cos();
-            b[1 + 2 * i] = s;
-            b[2 + 2 * i] = c;
+            b[1 + 2 * i] = s[i];
+            b[2 + 2 * i] = c[i];
         }
         b
     };
@@ -55,21 +90,14 @@ pub fn fit(t: &[f64], q: &[f64], frequency: f64) -> FourierSeries {
         .cholesky()
         .map(|ch| ch.solve(&atb))
         .unwrap_or_else(SVector::<f64, M>::zeros);
-    let mut out = FourierSeries {
-        frequency,
-        a0: x[0],
-        amplitude: [0.0; HARMONICS],
-        phase: [0.0; HARMONICS],
-        residual_rms: 0.0,
-    };
-    for i in 0..HARMONICS {
-        let (s, c) = (x[1 + 2 * i], x[2 + 2 * i]);
-        out.amplitude[i] = s.hypot(c);
-        out.phase[i] = c.atan2(s);
+    let mut sc = [(0.0, 0.0); HARMONICS];
+    for (i, v) in sc.iter_mut().enumerate() {
+        *v = (x[1 + 2 * i], x[2 + 2 * i]);
     }
+    let mut out = FourierSeries::from_coefficients(frequency, x[0], sc);
     let mut ss = 0.0;
     for (&ti, &qi) in t.iter().zip(q) {
-        ss += (qi - out.eval(ti)).powi(2);
+        ss += (qi - basis(ti).dot(&x)).powi(2);
     }
     out.residual_rms = if t.is_empty() {
         0.0
@@ -79,46 +107,110 @@ pub fn fit(t: &[f64], q: &[f64], frequency: f64) -> FourierSeries {
     out
 }
 
+/// Uniform samples over whole drive periods: t̂ₙ = t̂₀ + n / P with t̂₀ an integer and the count
+/// a multiple of P. Then sin(2π m t̂ₙ) = sin(2π m n / P), a table look-up, and the least-squares
+/// coefficients at multiples of the drive frequency are the discrete Fourier sums (the basis is
+/// orthogonal on such a grid).
+#[derive(Debug, Clone)]
+pub struct PeriodicGrid {
+    sin: Vec<f64>,
+    cos: Vec<f64>,
+}
+
+impl PeriodicGrid {
+    pub fn new(samples_per_beat: usize) -> Self {
+        let p = samples_per_beat.max(1);
+        let (sin, cos) = (0..p)
+            .map(|n| (TAU * n as f64 / p as f64).sin_cos())
+            .unzip();
+        Self { sin, cos }
+    }
+
+    fn period(&self) -> usize {
+        self.sin.len()
+    }
+
+    /// (Σ q sin, Σ q cos) × 2/N at harmonic m of the drive frequency.
+    fn coefficients(&self, q: &[f64], m: usize) -> (f64, f64) {
+        let p = self.period();
+        let (mut s, mut c) = (0.0, 0.0);
+        let mut idx = 0usize;
+        for &qi in q {
+            s += qi * self.sin[idx];
+            c += qi * self.cos[idx];
+            idx = (idx + m) % p;
+        }
+        let k = 2.0 / q.len().max(1) as f64;
+        (s * k, c * k)
+    }
+
+    /// Amplitude of harmonic m of the drive frequency.
+    pub fn amplitude(&self, q: &[f64], m: usize) -> f64 {
+        let (s, c) = self.coefficients(q, m);
+        s.hypot(c)
+    }
+
+    /// The multiple k = 1..=4 of the drive frequency carrying the largest amplitude: the
+    /// response frequency of a motion that repeats every drive period.
+    pub fn response_multiple(&self, q: &[f64]) -> usize {
+        (1..=4)
+            .map(|k| (k, self.amplitude(q, k)))
+            .fold((1, -1.0), |best, x| if x.1 > best.1 { x } else { best })
+            .0
+    }
+
+    /// Fit at frequency k 2π (harmonics k, 2k, 3k of the drive).
+    pub fn fit(&self, q: &[f64], k: usize) -> FourierSeries {
+        let n = q.len().max(1) as f64;
+        let a0 = q.iter().sum::<f64>() / n;
+        let mut sc = [(0.0, 0.0); HARMONICS];
+        for (i, v) in sc.iter_mut().enumerate() {
+            *v = self.coefficients(q, k * (i + 1));
+        }
+        let mut out = FourierSeries::from_coefficients(TAU * k as f64, a0, sc);
+        let p = self.period();
+        let mut ss = 0.0;
+        for (n_i, &qi) in q.iter().enumerate() {
+            let mut model = a0;
+            for (i, (s, c)) in sc.iter().enumerate() {
+                let idx = (k * (i + 1) * n_i) % p;
+                model += s * self.sin[idx] + c * self.cos[idx];
+            }
+            ss += (qi - model).powi(2);
+        }
+        out.residual_rms = (ss / n).sqrt();
+        out
+    }
+}
+
 /// Amplitude of the component of `q` at angular frequency `w`: the least-squares fit of
 /// a sin wt + b cos wt to q − mean(q) (unbiased for a pure sinusoid, unlike the periodogram).
-pub fn spectral_amplitude(t: &[f64], q: &[f64], w: f64) -> f64 {
-    if q.len() < 3 {
-        return 0.0;
-    }
-    let mean = q.iter().sum::<f64>() / q.len() as f64;
+/// Uniform samples t₀ + n dt; sin/cos by rotation, one complex multiplication per sample.
+fn uniform_amplitude(t0: f64, dt: f64, q: &[f64], mean: f64, w: f64) -> f64 {
+    let (ds, dc) = (w * dt).sin_cos();
+    let (mut sn, mut cs) = (w * t0).sin_cos();
     let (mut ss, mut sc, mut cc, mut qs, mut qc) = (0.0, 0.0, 0.0, 0.0, 0.0);
-    for (&ti, &qi) in t.iter().zip(q) {
-        let (sn, cs) = (w * ti).sin_cos();
+    for &qi in q {
         let d = qi - mean;
         ss += sn * sn;
         sc += sn * cs;
         cc += cs * cs;
         qs += d * sn;
         qc += d * cs;
+        (sn, cs) = (sn * dc + cs * ds, cs * dc - sn * ds);
     }
     let det = ss * cc - sc * sc;
     if det.abs() < 1e-300 {
         return 0.0;
     }
-    let a = (cc * qs - sc * qc) / det;
-    let b = (ss * qc - sc * qs) / det;
-    a.hypot(b)
+    ((cc * qs - sc * qc) / det).hypot((ss * qc - sc * qs) / det)
 }
 
-/// Response frequency of a motion known to repeat every drive period: the multiple k 2π
-/// (k = 1..4) carrying the largest harmonic amplitude.
-pub fn periodic_response_frequency(t: &[f64], q: &[f64]) -> f64 {
-    (1..=4)
-        .map(|k| k as f64 * TAU)
-        .map(|w| (w, spectral_amplitude(t, q, w)))
-        .fold((TAU, -1.0), |best, x| if x.1 > best.1 { x } else { best })
-        .0
-}
-
-/// The response frequency: the peak of the amplitude spectrum between 0.25 and 4.25 times the
-/// drive frequency (2π), on a grid of 1/8 of the window's resolution, refined by golden
-/// section, for a motion that is not periodic. The search uses at most 64 samples per drive
-/// period (the band ends far below their Nyquist frequency).
+/// The response frequency of a motion that is not periodic at the drive period: the peak of
+/// the least-squares amplitude spectrum between 0.25 and 4.25 times the drive frequency, on a
+/// grid of 1/8 of the window's resolution, refined by golden section. `t` must be uniform; the
+/// search uses at most 64 samples per drive period (the band ends far below their Nyquist
+/// frequency).
 pub fn response_frequency(t: &[f64], q: &[f64]) -> f64 {
     if t.len() < 8 {
         return TAU;
@@ -126,40 +218,89 @@ pub fn response_frequency(t: &[f64], q: &[f64]) -> f64 {
     let span = t[t.len() - 1] - t[0];
     let per_beat = (t.len() - 1) as f64 / span.max(1e-9);
     let stride = ((per_beat / 64.0).floor() as usize).max(1);
-    let ts: Vec<f64> = t.iter().step_by(stride).copied().collect();
     let qs: Vec<f64> = q.iter().step_by(stride).copied().collect();
-    let (t, q) = (&ts[..], &qs[..]);
-    let dw = TAU / span.max(1.0) / 8.0;
+    let (t0, dt) = (t[0], (t[1] - t[0]) * stride as f64);
+    let mean = qs.iter().sum::<f64>() / qs.len() as f64;
+    let amp = |w: f64| uniform_amplitude(t0, dt, &qs, mean, w);
+    let step = TAU / span.max(1.0) / 8.0;
     let (lo, hi) = (0.25 * TAU, 4.25 * TAU);
     let mut best = (lo, 0.0);
     let mut w = lo;
     while w <= hi {
-        let a = spectral_amplitude(t, q, w);
+        let a = amp(w);
         if a > best.1 {
             best = (w, a);
         }
-        w += dw;
+        w += step;
     }
-    // Golden-section refinement on [best - dw, best + dw].
-    let (mut a, mut b) = (best.0 - dw, best.0 + dw);
+    let (mut a, mut b) = (best.0 - step, best.0 + step);
     let g = 0.5 * (5f64.sqrt() - 1.0);
-    let mut x1 = b - g * (b - a);
-    let mut x2 = a + g * (b - a);
-    let (mut f1, mut f2) = (spectral_amplitude(t, q, x1), spectral_amplitude(t, q, x2));
+    let (mut x1, mut x2) = (b - g * (b - a), a + g * (b - a));
+    let (mut f1, mut f2) = (amp(x1), amp(x2));
     for _ in 0..30 {
         if f1 > f2 {
-            b = x2;
-            x2 = x1;
-            f2 = f1;
+            (b, x2, f2) = (x2, x1, f1);
             x1 = b - g * (b - a);
-            f1 = spectral_amplitude(t, q, x1);
+            f1 = amp(x1);
         } else {
-            a = x1;
-            x1 = x2;
-            f1 = f2;
+            (a, x1, f1) = (x1, x2, f2);
             x2 = a + g * (b - a);
-            f2 = spectral_amplitude(t, q, x2);
+            f2 = amp(x2);
         }
     }
     0.5 * (a + b)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn signal(t: f64) -> f64 {
+        0.1 + 0.9 * (TAU * t + 0.3).sin()
+            + 0.2 * (2.0 * TAU * t - 1.0).sin()
+            + 0.05 * (3.0 * TAU * t + 2.0).sin()
+    }
+
+    #[test]
+    fn periodic_grid_recovers_a_known_series_exactly() {
+        let p = 128;
+        let t: Vec<f64> = (0..10 * p).map(|n| 30.0 + n as f64 / p as f64).collect();
+        let q: Vec<f64> = t.iter().map(|&x| signal(x)).collect();
+        let g = PeriodicGrid::new(p);
+        assert_eq!(g.response_multiple(&q), 1);
+        let f = g.fit(&q, 1);
+        assert!((f.a0 - 0.1).abs() < 1e-12);
+        for (i, (a, ph)) in [(0.9, 0.3), (0.2, -1.0), (0.05, 2.0)].iter().enumerate() {
+            assert!((f.amplitude[i] - a).abs() < 1e-12, "amplitude {i}");
+            assert!((f.phase[i] - ph).abs() < 1e-10, "phase {i}");
+        }
+        assert!(f.residual_rms < 1e-12);
+        // The general least-squares fit agrees.
+        let h = fit(&t, &q, TAU);
+        assert!((h.amplitude[1] - 0.2).abs() < 1e-10 && (h.phase[2] - 2.0).abs() < 1e-8);
+        assert!((h.eval(31.3) - signal(31.3)).abs() < 1e-10);
+    }
+
+    #[test]
+    fn response_frequency_finds_an_incommensurate_line() {
+        let t: Vec<f64> = (0..5120).map(|n| 30.0 + n as f64 / 512.0).collect();
+        let w = 1.37 * TAU;
+        let q: Vec<f64> = t.iter().map(|&x| 0.5 * (w * x + 0.2).sin()).collect();
+        let est = response_frequency(&t, &q);
+        assert!((est - w).abs() < 1e-3 * w, "{est} vs {w}");
+        let f = fit(&t, &q, est);
+        assert!((f.amplitude[0] - 0.5).abs() < 1e-3);
+    }
+
+    #[test]
+    fn a_deviation_at_twice_the_stroke_frequency_is_found() {
+        let p = 64;
+        let q: Vec<f64> = (0..10 * p)
+            .map(|n| {
+                0.05 * (2.0 * TAU * n as f64 / p as f64).sin()
+                    + 0.01 * (TAU * n as f64 / p as f64).cos()
+            })
+            .collect();
+        assert_eq!(PeriodicGrid::new(p).response_multiple(&q), 2);
+    }
 }

@@ -162,13 +162,14 @@ pub fn analyse(model: &WingModel, traj: &Trajectory, opts: &RunOptions) -> RunSu
     } else {
         None
     };
-    let fit = |q: &[f64]| {
-        let w = if period == Some(1) {
-            fourier::periodic_response_frequency(&t, q)
-        } else {
-            fourier::response_frequency(&t, q)
-        };
-        fourier::fit(&t, q, w)
+    // A motion repeating every drive period, sampled over whole periods, is fitted by the
+    // discrete transform; anything else by least squares at its estimated frequency.
+    let per_beat = opts.samples_per_beat.max(1) as usize;
+    let whole = w0.fract() == 0.0 && !t.is_empty() && t.len() % per_beat == 0;
+    let grid = (period == Some(1) && whole).then(|| fourier::PeriodicGrid::new(per_beat));
+    let fit = |q: &[f64]| match &grid {
+        Some(g) => g.fit(q, g.response_multiple(q)),
+        None => fourier::fit(&t, q, fourier::response_frequency(&t, q)),
     };
     let (f_phi, f_theta, f_psi) = (fit(&phi), fit(&theta), fit(&psi));
     let pat = pattern::classify(period, f_phi.frequency, f_theta.frequency);

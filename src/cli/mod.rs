@@ -1,6 +1,7 @@
 //! Subcommands. Each parses its flags, calls the library and prints; errors become one line on
 //! stderr and exit code 2.
 
+mod bench;
 mod output;
 mod simulate;
 
@@ -22,6 +23,8 @@ struct Cli {
 enum Command {
     /// Simulate one case from rest and report lift, power loading and kinematics.
     Simulate(simulate::Args),
+    /// Time one case in-process: integration, analysis, one derivative evaluation.
+    Bench(bench::Args),
 }
 
 pub fn main() -> ExitCode {
@@ -35,6 +38,7 @@ pub fn main() -> ExitCode {
     };
     let result = match cli.command {
         Command::Simulate(args) => simulate::run(args),
+        Command::Bench(args) => bench::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -10,6 +10,19 @@ use std::path::PathBuf;
 
 #[derive(ClapArgs, Debug)]
 pub struct Args {
+    #[command(flatten)]
+    case: CaseArgs,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    json: bool,
+    /// Write the time series (SI units) of the whole run to FILE as CSV.
+    #[arg(long, value_name = "FILE")]
+    csv: Option<PathBuf>,
+}
+
+/// The flags that define a case: parameter file, coefficient overrides, protocol.
+#[derive(ClapArgs, Debug)]
+pub struct CaseArgs {
     /// Parameter file (ROS 2 layout, SI units), e.g. params/r3.yaml. Default: built-in (case R3).
     #[arg(long, value_name = "FILE")]
     params: Option<PathBuf>,
@@ -40,12 +53,6 @@ pub struct Args {
     /// Means over time (default) or over the solver's output points (MATLAB-style).
     #[arg(long, value_parser = parse_averaging)]
     averaging: Option<Averaging>,
-    /// Print the summary as JSON.
-    #[arg(long)]
-    json: bool,
-    /// Write the time series (SI units) of the whole run to FILE as CSV.
-    #[arg(long, value_name = "FILE")]
-    csv: Option<PathBuf>,
 }
 
 fn parse_chord(s: &str) -> Result<ChordReading, String> {
@@ -67,7 +74,7 @@ fn parse_averaging(s: &str) -> Result<Averaging, String> {
 }
 
 /// Built-in defaults, then the file, then the flags; validated.
-pub fn resolve(args: &Args) -> Result<(WingParameters, RunOptions)> {
+pub fn resolve(args: &CaseArgs) -> Result<(WingParameters, RunOptions)> {
     let mut params = WingParameters::default();
     let mut run = RunOptions::default();
     if let Some(path) = &args.params {
@@ -110,7 +117,7 @@ pub fn resolve(args: &Args) -> Result<(WingParameters, RunOptions)> {
 }
 
 pub fn run(args: Args) -> Result<()> {
-    let (params, mut run) = resolve(&args)?;
+    let (params, mut run) = resolve(&args.case)?;
     run.keep_transient = args.csv.is_some();
     let model = WingModel::new(params)?;
     let (summary, traj) = analysis::simulate(&model, &run);

@@ -104,7 +104,12 @@ impl ParamsFile {
         let section = section.ok_or_else(|| ConfigError::NoSection {
             origin: origin.into(),
         })?;
-        serde_norway::from_value(section).map_err(|e| ConfigError::Key {
+        // Re-parse the section from text so that errors name the offending key.
+        let text = serde_norway::to_string(&section).map_err(|e| ConfigError::Yaml {
+            origin: origin.into(),
+            message: e.to_string(),
+        })?;
+        serde_norway::from_str(&text).map_err(|e| ConfigError::Key {
             origin: origin.into(),
             message: e.to_string(),
         })

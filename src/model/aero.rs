@@ -178,7 +178,9 @@ impl AeroModel {
     /// sign(ω_z), exact or regularised; it selects the lift side (2.41: v_x = −r ω_z).
     fn lift_side(&self, wz: f64, w: f64) -> f64 {
         let s = if self.switch_width > 0.0 {
-            (wz / (self.switch_width * w)).tanh()
+            let x = wz / (self.switch_width * w);
+            // tanh(±20) = ±1 to double precision: skip the call where it is saturated.
+            if x.abs() > 20.0 { x.signum() } else { x.tanh() }
         } else if wz > 0.0 {
             1.0
         } else if wz < 0.0 {

@@ -7,7 +7,7 @@
 
 use super::aero::{AeroLoads, AeroModel};
 use super::coefficients::Coefficients;
-use super::kinematics::{self, EulerAngles, JointAxes};
+use super::kinematics::{self, EulerAngles, JointAxes, Trig};
 use super::{ModelError, WingParameters};
 use crate::solver::OdeSystem;
 use nalgebra::{Matrix3, Vector3};
@@ -197,21 +197,21 @@ impl WingModel {
     }
 
     /// Total torque on the wing, internal units, and the pieces the outputs need.
-    fn torques(&self, t_hat: f64, y: &State) -> (Vector3<f64>, AeroLoads, JointAxes) {
-        let axes = JointAxes::new(y[1], y[2]);
+    fn torques(&self, t_hat: f64, y: &State, trig: &Trig) -> Vector3<f64> {
+        let axes = JointAxes::from_trig(trig);
         let f = self.frequency();
         let w = Vector3::new(y[3], y[4], y[5]);
         let loads = self.aero_loads_si(&(w * f));
-        let m = (loads.moment() + self.gravity_torque_si(&axes)) * self.torque_scale
+        (loads.moment() + self.gravity_torque_si(&axes)) * self.torque_scale
             + self.spring_torque(y, &axes)
-            + self.input_torque(t_hat, &axes);
-        (m, loads, axes)
+            + self.input_torque(t_hat, &axes)
     }
 
     /// Observables at (t̂, y), SI.
     pub fn outputs(&self, t_hat: f64, y: &State) -> WingOutputs {
         let f = self.frequency();
-        let axes = JointAxes::new(y[1], y[2]);
+        let trig = Trig::new(y[1], y[2]);
+        let axes = JointAxes::from_trig(&trig);
         let w_hat = Vector3::new(y[3], y[4], y[5]);
         let omega = w_hat * f;
         let aero = self.aero_loads_si(&omega);
@@ -220,7 +220,7 @@ impl WingModel {
             theta: y[1],
             psi: y[2],
         };
-        let r = kinematics::rates_from_omega(y[1], y[2], &w_hat);
+        let r = kinematics::rates_from_omega_trig(&trig, &w_hat);
         let rates = EulerAngles {
             phi: r.phi * f,
             theta: r.theta * f,
@@ -230,7 +230,7 @@ impl WingModel {
         let spring = self.spring_torque(y, &axes) * to_si;
         let input = self.input_torque(t_hat, &axes) * to_si;
         let gravity = self.gravity_torque_si(&axes);
-        let rbw = kinematics::body_from_wing(&angles);
+        let rbw = kinematics::body_from_wing_trig(y[0], &trig);
         let force = aero.force();
         let lift = force.dot(&axes.stroke);
         let inertia = self.params.inertia();
@@ -274,9 +274,10 @@ impl WingModel {
 impl OdeSystem<STATE_LEN> for WingModel {
     #[inline]
     fn rhs(&self, t_hat: f64, y: &State, dy: &mut State) {
-        let (m, _, _) = self.torques(t_hat, y);
+        let trig = Trig::new(y[1], y[2]);
+        let m = self.torques(t_hat, y, &trig);
         let w = Vector3::new(y[3], y[4], y[5]);
-        let rates = kinematics::rates_from_omega(y[1], y[2], &w);
+        let rates = kinematics::rates_from_omega_trig(&trig, &w);
         let acc = self.angular_acceleration(&w, &m);
         *dy = [rates.phi, rates.theta, rates.psi, acc.x, acc.y, acc.z];
     }

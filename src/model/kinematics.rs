@@ -35,6 +35,24 @@ pub fn body_from_wing(a: &EulerAngles) -> Matrix3<f64> {
     rot_z(a.phi) * rot_x(a.theta) * rot_y(a.psi)
 }
 
+/// R_bw from φ and precomputed sines and cosines of θ, ψ (the product 2.1 multiplied out).
+#[inline]
+pub fn body_from_wing_trig(phi: f64, t: &Trig) -> Matrix3<f64> {
+    let (sf, cf) = phi.sin_cos();
+    let (st, ct, sp, cp) = (t.st, t.ct, t.sp, t.cp);
+    Matrix3::new(
+        cf * cp - sf * st * sp,
+        -sf * ct,
+        cf * sp + sf * st * cp,
+        sf * cp + cf * st * sp,
+        cf * ct,
+        sf * sp - cf * st * cp,
+        -ct * sp,
+        st,
+        ct * cp,
+    )
+}
+
 /// The joint axes expressed in the wing frame: e_Z (= e_z'', stroke axis), e_x' (deviation
 /// axis) and e_y (rotation axis). They carry the input torque, the springs and gravity.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -50,13 +68,36 @@ pub struct JointAxes {
 impl JointAxes {
     /// Axes for deviation θ and rotation ψ (they do not depend on φ).
     pub fn new(theta: f64, psi: f64) -> Self {
-        let (st, ct) = theta.sin_cos();
-        let (sp, cp) = psi.sin_cos();
+        Self::from_trig(&Trig::new(theta, psi))
+    }
+
+    /// Axes from precomputed sines and cosines.
+    #[inline]
+    pub fn from_trig(t: &Trig) -> Self {
+        let (st, ct, sp, cp) = (t.st, t.ct, t.sp, t.cp);
         Self {
             stroke: Vector3::new(-sp * ct, st, cp * ct),
             deviation: Vector3::new(cp, 0.0, sp),
             rotation: Vector3::new(0.0, 1.0, 0.0),
         }
+    }
+}
+
+/// sin/cos of θ and ψ, computed once per evaluation and shared.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Trig {
+    pub st: f64,
+    pub ct: f64,
+    pub sp: f64,
+    pub cp: f64,
+}
+
+impl Trig {
+    #[inline]
+    pub fn new(theta: f64, psi: f64) -> Self {
+        let (st, ct) = theta.sin_cos();
+        let (sp, cp) = psi.sin_cos();
+        Self { st, ct, sp, cp }
     }
 }
 
@@ -76,8 +117,13 @@ pub fn omega_from_rates(theta: f64, psi: f64, rates: &EulerAngles) -> Vector3<f6
 /// φ̇ = (ω_z cosψ − ω_x sinψ) / cosθ, θ̇ = ω_x cosψ + ω_z sinψ, ψ̇ = ω_y − φ̇ sinθ.
 /// Singular at θ = ±π/2 (gimbal lock), which the physical range |θ| < π/2 excludes.
 pub fn rates_from_omega(theta: f64, psi: f64, omega: &Vector3<f64>) -> EulerAngles {
-    let (st, ct) = theta.sin_cos();
-    let (sp, cp) = psi.sin_cos();
+    rates_from_omega_trig(&Trig::new(theta, psi), omega)
+}
+
+/// [`rates_from_omega`] with precomputed sines and cosines.
+#[inline]
+pub fn rates_from_omega_trig(t: &Trig, omega: &Vector3<f64>) -> EulerAngles {
+    let (st, ct, sp, cp) = (t.st, t.ct, t.sp, t.cp);
     let phi = (omega.z * cp - omega.x * sp) / ct;
     EulerAngles {
         phi,

@@ -1,0 +1,254 @@
+//! Physics checks that would catch a wrong sign anywhere: the power balance over a steady
+//! wingbeat, convergence under tighter tolerances, closed-form limits without air (eq. 3.3),
+//! restoring springs, the direction of lift, stroke symmetry, and SI at the boundary.
+
+use flapwing::analysis::{self, Averaging, Pattern, RunOptions};
+use flapwing::model::{
+    Coefficients, LiftDirection, STATE_LEN, State, TABLE_2_1_INERTIA, WingModel, WingParameters,
+};
+use flapwing::solver::{Dopri5, Dopri5Options, OdeSystem};
+use std::f64::consts::{PI, TAU};
+
+fn case(k_phi: f64, k_theta: f64, k_psi: f64, m_max: f64) -> WingParameters {
+    WingParameters {
+        coefficients: Coefficients {
+            k_phi,
+            k_theta,
+            k_psi,
+            m_max,
+        },
+        ..Default::default()
+    }
+}
+
+fn r3() -> WingParameters {
+    case(33.92, 1410.0, 8.0, 21.0)
+}
+
+fn b3() -> WingParameters {
+    case(120.24, 1388.6, 11.31, 21.0)
+}
+
+fn run(p: WingParameters, opts: RunOptions) -> analysis::RunSummary {
+    analysis::simulate(&WingModel::new(p).unwrap(), &opts).0
+}
+
+/// Integrates the model from `y0` and returns the states at `times`.
+fn trajectory(model: &WingModel, y0: State, times: &[f64], rtol: f64) -> Vec<State> {
+    let opts = Dopri5Options {
+        rtol,
+        atol: rtol * 1e-3,
+        h_max: 0.01,
+        ..Default::default()
+    };
+    let mut s = Dopri5::new(model, 0.0, y0, opts);
+    let mut out = Vec::new();
+    for &t in times {
+        while s.t() < t {
+            s.step(model, t).unwrap();
+        }
+        out.push(*s.y());
+    }
+    out
+}
+
+/// Mean input + aerodynamic + spring + gravity power over the last 10 beats of a steady run sums
+/// to zero (to the kinetic-energy change over the window, itself ~0), to integration accuracy.
+#[test]
+fn power_balance_over_steady_wingbeats() {
+    for p in [r3(), b3()] {
+        let s = run(p, RunOptions::default());
+        let pb = s.power;
+        let sum = pb.input_w + pb.aero_w + pb.spring_w + pb.gravity_w;
+        assert!(
+            pb.input_w > 0.0 && pb.aero_w < 0.0,
+            "the actuator feeds, the air takes"
+        );
+        assert!(
+            sum.abs() < 1e-5 * pb.input_w,
+            "Σ = {sum:e} W against input {:e} W",
+            pb.input_w
+        );
+        assert!(pb.relative_residual < 1e-5, "{}", pb.relative_residual);
+        // Gravity's cycle-averaged power is negligible and the springs' nearly so.
+        assert!(pb.gravity_w.abs() < 1e-6 * pb.input_w);
+    }
+}
+
+#[test]
+fn results_stop_changing_when_rtol_goes_from_1e6_to_1e9() {
+    for p in [r3(), b3()] {
+        let coarse = run(p, RunOptions::default());
+        let fine = run(
+            p,
+            RunOptions {
+                rtol: 1e-9,
+                atol: 1e-12,
+                ..Default::default()
+            },
+        );
+        let rel = |a: f64, b: f64| ((a - b) / b).abs();
+        assert!(rel(coarse.lift_to_weight, fine.lift_to_weight) < 1e-5);
+        assert!(rel(coarse.power_loading_s_per_m, fine.power_loading_s_per_m) < 1e-5);
+        assert!((coarse.stroke_amplitude_deg - fine.stroke_amplitude_deg).abs() < 1e-4);
+        assert!((coarse.theta_max_deg - fine.theta_max_deg).abs() < 1e-4);
+        assert!(fine.solver.steps > coarse.solver.steps);
+    }
+}
+
+/// No air, no gravity, I_yz = 0: the deviation and rotation stay at rest and the stroke obeys
+/// I_zz φ̈ + k_φ φ = M_max cos 2πft, whose solution from rest is closed-form.
+fn linear_stroke_model(k_phi: f64) -> WingModel {
+    let mut p = case(k_phi, 500.0, 10.0, 21.0);
+    p.options.aerodynamics = false;
+    p.options.gravity = false;
+    p.table_inertia.iyz = 0.0;
+    WingModel::new(p).unwrap()
+}
+
+#[test]
+fn stroke_only_linear_limit_matches_closed_form() {
+    let k_phi = 50.0;
+    let model = linear_stroke_model(k_phi);
+    let j = TABLE_2_1_INERTIA.izz / TABLE_2_1_INERTIA.ixx;
+    let wn = (k_phi / j).sqrt();
+    let force = TAU * 21.0; // 2π M̂, internal units
+    let amp = force / (k_phi - j * TAU * TAU);
+    let times: Vec<f64> = (1..=200).map(|k| k as f64 * 0.05).collect();
+    let ys = trajectory(&model, [0.0; STATE_LEN], &times, 1e-10);
+    for (t, y) in times.iter().zip(&ys) {
+        let exact = amp * ((TAU * t).cos() - (wn * t).cos());
+        assert!((y[0] - exact).abs() < 1e-7 * amp.abs(), "t̂ = {t}");
+        assert!(
+            y[1].abs() < 1e-12 && y[2].abs() < 1e-12,
+            "θ, ψ stay at rest"
+        );
+    }
+}
+
+/// At k̂φ = 4π² I_zz / I_xx (eq. 3.4) the drive is resonant: φ = (F / 2jω) t̂ sin ωt̂, growing
+/// without bound since nothing damps it.
+#[test]
+fn resonance_without_air_grows_linearly() {
+    let j = TABLE_2_1_INERTIA.izz / TABLE_2_1_INERTIA.ixx;
+    let model = linear_stroke_model(TAU * TAU * j);
+    let force = TAU * 21.0;
+    let times: Vec<f64> = (1..=40).map(|k| k as f64 * 0.25 + 0.125).collect();
+    let ys = trajectory(&model, [0.0; STATE_LEN], &times, 1e-10);
+    for (t, y) in times.iter().zip(&ys) {
+        let exact = force / (2.0 * j * TAU) * t * (TAU * t).sin();
+        assert!(
+            (y[0] - exact).abs() < 1e-6 * exact.abs().max(1.0),
+            "t̂ = {t}"
+        );
+    }
+}
+
+/// With the springs only (no drive, no air), a displaced wing oscillates about rest with its
+/// angles bounded: the springs restore (the printed +kq would push it away).
+#[test]
+fn springs_restore_without_air() {
+    let mut p = case(33.92, 300.0, 8.0, 0.0);
+    p.options.aerodynamics = false;
+    p.options.gravity = false;
+    let model = WingModel::new(p).unwrap();
+    let y0 = [0.2, 0.0, 0.3, 0.0, 0.0, 0.0];
+    let times: Vec<f64> = (1..=100).map(|k| k as f64 * 0.1).collect();
+    let ys = trajectory(&model, y0, &times, 1e-10);
+    for y in &ys {
+        assert!(y[0].abs() < 0.25 && y[2].abs() < 0.5, "bounded: {y:?}");
+    }
+    // Both angles change sign: they oscillate about zero.
+    assert!(ys.iter().any(|y| y[0] < -0.1) && ys.iter().any(|y| y[2] < -0.1));
+    // With the printed anti-springs (k < 0 in effect) the same start runs away.
+    let mut anti = case(0.0, 0.0, 0.0, 0.0);
+    anti.options.aerodynamics = false;
+    anti.options.gravity = false;
+    let free = WingModel::new(anti).unwrap();
+    let drift = trajectory(&free, [0.2, 0.0, 0.3, 0.0, 0.0, 0.0], &[10.0], 1e-10);
+    assert!(
+        (drift[0][2] - 0.3).abs() < 1e-9,
+        "no spring: ψ stays where it was put"
+    );
+}
+
+#[test]
+fn lift_is_upward_and_the_wing_rides_above_the_stroke_plane() {
+    let s = run(r3(), RunOptions::default());
+    assert!(s.lift_to_weight > 1.0);
+    assert!(
+        s.fourier.theta.a0_deg > 0.0,
+        "mean deviation θ0 > 0, as the thesis's 2.4°"
+    );
+    let mut printed = r3();
+    printed.options.lift_direction = LiftDirection::AsPrinted;
+    let p = run(printed, RunOptions::default());
+    assert!(
+        p.lift_to_weight < 0.0,
+        "eq. 2.40 as printed gives negative lift"
+    );
+}
+
+/// The downstroke and upstroke mirror each other: φ and ψ are odd-symmetric over half a period.
+#[test]
+fn strokes_are_symmetric() {
+    for p in [r3(), b3()] {
+        let s = run(p, RunOptions::default());
+        assert!((s.phi_max_deg + s.phi_min_deg).abs() < 1e-3);
+        assert!((s.psi_max_deg + s.psi_min_deg).abs() < 1e-3);
+        assert!(s.fourier.phi.a0_deg.abs() < 1e-3 && s.fourier.psi.a0_deg.abs() < 1e-3);
+        assert!(
+            s.fourier.phi.amplitude_deg[1] < 1e-3,
+            "no even harmonic in φ"
+        );
+        assert_eq!(s.pattern, Pattern::FigureOfEight);
+        let cycle = s.stroke_cycle_length.unwrap();
+        assert!(
+            (cycle - 1.0).abs() < 1e-6,
+            "stroke cycle = drive period: {cycle}"
+        );
+    }
+}
+
+#[test]
+fn averaging_option_changes_only_the_means() {
+    let t = run(r3(), RunOptions::default());
+    let m = run(
+        r3(),
+        RunOptions {
+            averaging: Averaging::SolverPoints,
+            ..Default::default()
+        },
+    );
+    assert_eq!(t.stroke_amplitude_deg, m.stroke_amplitude_deg);
+    assert!((t.lift_to_weight - m.lift_to_weight).abs() > 1e-3);
+}
+
+/// SI on the interface: rates in rad/s are f times the internal ones; torque and stiffness
+/// follow eqs. 2.81-2.84.
+#[test]
+fn outputs_are_si() {
+    let p = r3();
+    let model = WingModel::new(p).unwrap();
+    let f = 240.0;
+    let y: State = [0.1, 0.05, -0.3, 2.0, -1.0, 5.0];
+    let o = model.outputs(0.0, &y);
+    assert!((o.omega.z - 5.0 * f).abs() < 1e-9);
+    let mut dy = [0.0; STATE_LEN];
+    model.rhs(0.0, &y, &mut dy);
+    assert!((o.rates.phi - dy[0] * f).abs() < 1e-9);
+    assert!((o.rates.psi - dy[2] * f).abs() < 1e-9);
+    let m_max = TAU * 21.0 * 6.77e-15 * f * f;
+    assert!((o.input_torque - m_max).abs() < 1e-12 * m_max, "cos(0) = 1");
+    assert!((p.torque_amplitude_si() - m_max).abs() < 1e-20);
+    let k = p.stiffness_si();
+    assert!((k[0] - 33.92 * 6.77e-15 * f * f).abs() < 1e-20);
+    assert!((o.time - 0.0).abs() < 1e-15);
+    let o2 = model.outputs(12.0, &y);
+    assert!((o2.time - 12.0 / f).abs() < 1e-15);
+    // Thesis power (2.92) and mechanical power of M e_z'' agree when θ = 0.
+    let y0: State = [0.1, 0.0, -0.3, 2.0, -1.0, 5.0];
+    let o0 = model.outputs(0.3, &y0);
+    assert!((o0.input_power - o0.input_power_mech).abs() < 1e-9 * o0.input_power.abs());
+    let _ = PI;
+}
