@@ -37,6 +37,10 @@ pub struct RunOptions {
     pub eval_beats: u32,
     pub rtol: f64,
     pub atol: f64,
+    /// Tolerances for the transient (before the evaluation window); None: `rtol`/`atol`
+    /// throughout (the thesis's protocol). A looser transient tolerance only changes the state
+    /// entering the window, whose memory a regular case loses within a few wingbeats.
+    pub transient_rtol: Option<f64>,
     /// Step budget for the whole run: a case that needs more is reported as stalled.
     pub max_steps: u64,
     /// Uniform samples per drive period kept for the analysis.
@@ -58,6 +62,7 @@ impl Default for RunOptions {
             eval_beats: 10,
             rtol: 1e-6,
             atol: 1e-9,
+            transient_rtol: None,
             max_steps: 400_000,
             samples_per_beat: 512,
             averaging: Averaging::Time,
@@ -121,9 +126,15 @@ pub fn run(model: &WingModel, opts: &RunOptions) -> Trajectory {
     let t_end = f64::from(opts.beats);
     let t_eval = f64::from(opts.beats.saturating_sub(opts.eval_beats));
     let dt = 1.0 / f64::from(opts.samples_per_beat.max(1));
+    // The transient's tolerance (scaled atol), switched to the window's at t_eval.
+    let (rtol0, atol0) = match opts.transient_rtol {
+        Some(r) if t_eval > 0.0 => (r, opts.atol * r / opts.rtol),
+        _ => (opts.rtol, opts.atol),
+    };
+    let mut switched = rtol0 == opts.rtol;
     let sopts = Dopri5Options {
-        rtol: opts.rtol,
-        atol: opts.atol,
+        rtol: rtol0,
+        atol: atol0,
         max_steps: opts.max_steps,
         // Never step over more than 1/20 of a period: keeps minima and samples well resolved.
         h_max: 0.05,
@@ -153,7 +164,12 @@ pub fn run(model: &WingModel, opts: &RunOptions) -> Trajectory {
     let mut rate_prev = WingModel::stroke_rate(&y0);
     let mut buf: State = [0.0; STATE_LEN];
     while solver.t() < t_end {
-        if let Err(e) = solver.step(model, t_end) {
+        if !switched && solver.t() >= t_eval {
+            solver.set_tolerances(opts.rtol, opts.atol);
+            switched = true;
+        }
+        let stop = if switched { t_end } else { t_eval };
+        if let Err(e) = solver.step(model, stop) {
             traj.outcome = Outcome::Stalled {
                 t: model.seconds(solver.t()),
                 reason: match e {
@@ -176,7 +192,8 @@ pub fn run(model: &WingModel, opts: &RunOptions) -> Trajectory {
             break;
         }
         // Stroke minima: φ̇ from − to + inside the step, located by bisection on the dense output.
-        let rate1 = WingModel::stroke_rate(&y1);
+        // f(t, y) at the step's end is the solver's next first stage: φ̇ is its first component.
+        let rate1 = solver.dy()[0];
         if rate_prev < 0.0 && rate1 >= 0.0 {
             let (mut a, mut b) = (t0, t1);
             for _ in 0..50 {

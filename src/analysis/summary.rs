@@ -249,6 +249,66 @@ pub fn analyse(model: &WingModel, traj: &Trajectory, opts: &RunOptions) -> RunSu
     }
 }
 
+/// A summary of nothing (NaN figures): the shape of a summary, e.g. for table headers.
+pub fn empty_summary() -> RunSummary {
+    let nan = f64::NAN;
+    let f = FourierDeg {
+        frequency: nan,
+        a0_deg: nan,
+        amplitude_deg: [nan; 3],
+        phase_deg: [nan; 3],
+    };
+    RunSummary {
+        coefficients: Coefficients {
+            k_phi: nan,
+            k_theta: nan,
+            k_psi: nan,
+            m_max: nan,
+        },
+        outcome: Outcome::Completed,
+        lift_to_weight: nan,
+        power_loading_s_per_m: nan,
+        mean_lift_n: nan,
+        mean_input_power_w: nan,
+        phi_max_deg: nan,
+        phi_min_deg: nan,
+        theta_max_deg: nan,
+        theta_min_deg: nan,
+        psi_max_deg: nan,
+        psi_min_deg: nan,
+        stroke_amplitude_deg: nan,
+        rotation_amplitude_deg: nan,
+        deviation_amplitude_deg: nan,
+        within_physical_range: false,
+        fourier: FourierSet {
+            phi: f,
+            theta: f,
+            psi: f,
+        },
+        beta_theta_deg: nan,
+        beta_psi_deg: nan,
+        pattern: Pattern::Erratic,
+        period_beats: None,
+        recurrence: nan,
+        stroke_cycle_length: None,
+        power: PowerBalance {
+            input_w: nan,
+            aero_w: nan,
+            spring_w: nan,
+            gravity_w: nan,
+            kinetic_energy_rate_w: nan,
+            relative_residual: nan,
+        },
+        averaging: Averaging::Time,
+        window_beats: 0,
+        solver: SolverWork {
+            steps: 0,
+            rejected: 0,
+            evaluations: 0,
+        },
+    }
+}
+
 /// One row of the time series, SI.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SeriesRow {

@@ -2,8 +2,12 @@
 //! stderr and exit code 2.
 
 mod bench;
+mod merge;
+mod optimize;
 mod output;
 mod simulate;
+mod sweep;
+mod sweep_plots;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -23,6 +27,12 @@ struct Cli {
 enum Command {
     /// Simulate one case from rest and report lift, power loading and kinematics.
     Simulate(simulate::Args),
+    /// Run a grid of cases in parallel (thesis §3.2): one CSV row per case.
+    Sweep(sweep::Args),
+    /// Join the CSV files of `sweep --shard K/N` runs.
+    Merge(merge::Args),
+    /// Find optimal springs: GA + Nelder-Mead (thesis ch. 4).
+    Optimize(optimize::Args),
     /// Time one case in-process: integration, analysis, one derivative evaluation.
     Bench(bench::Args),
 }
@@ -38,6 +48,9 @@ pub fn main() -> ExitCode {
     };
     let result = match cli.command {
         Command::Simulate(args) => simulate::run(args),
+        Command::Sweep(args) => sweep::run(args),
+        Command::Merge(args) => merge::run(args),
+        Command::Optimize(args) => optimize::run(args),
         Command::Bench(args) => bench::run(args),
     };
     match result {

@@ -47,6 +47,9 @@ pub struct CaseArgs {
     /// Relative tolerance of the adaptive solver.
     #[arg(long)]
     rtol: Option<f64>,
+    /// Relative tolerance before the evaluation window (default: --rtol throughout).
+    #[arg(long)]
+    transient_rtol: Option<f64>,
     /// Aerodynamic chord: inertia-implied (default) or printed-r1.
     #[arg(long, value_parser = parse_chord)]
     chord_model: Option<ChordReading>,
@@ -55,7 +58,7 @@ pub struct CaseArgs {
     averaging: Option<Averaging>,
 }
 
-fn parse_chord(s: &str) -> Result<ChordReading, String> {
+pub fn parse_chord(s: &str) -> Result<ChordReading, String> {
     match s {
         "inertia-implied" => Ok(ChordReading::InertiaImplied),
         "printed-r1" => Ok(ChordReading::PrintedR1),
@@ -65,7 +68,7 @@ fn parse_chord(s: &str) -> Result<ChordReading, String> {
     }
 }
 
-fn parse_averaging(s: &str) -> Result<Averaging, String> {
+pub fn parse_averaging(s: &str) -> Result<Averaging, String> {
     match s {
         "time" => Ok(Averaging::Time),
         "solver-points" => Ok(Averaging::SolverPoints),
@@ -102,6 +105,9 @@ pub fn resolve(args: &CaseArgs) -> Result<(WingParameters, RunOptions)> {
     }
     if let Some(v) = args.rtol {
         run.rtol = v;
+    }
+    if args.transient_rtol.is_some() {
+        run.transient_rtol = args.transient_rtol;
     }
     if let Some(v) = args.chord_model {
         params.options.chord = v;

@@ -77,6 +77,7 @@ pub struct ParamsFile {
     pub eval_beats: Option<u32>,
     pub rtol: Option<f64>,
     pub atol: Option<f64>,
+    pub transient_rtol: Option<f64>,
     pub max_steps: Option<u64>,
     pub samples_per_beat: Option<u32>,
     pub averaging: Option<Averaging>,
@@ -176,6 +177,9 @@ impl ParamsFile {
         set(&mut run.eval_beats, self.eval_beats);
         set(&mut run.rtol, self.rtol);
         set(&mut run.atol, self.atol);
+        if self.transient_rtol.is_some() {
+            run.transient_rtol = self.transient_rtol;
+        }
         set(&mut run.max_steps, self.max_steps);
         set(&mut run.samples_per_beat, self.samples_per_beat);
         set(&mut run.averaging, self.averaging);
@@ -201,7 +205,11 @@ pub fn validate_run(run: &RunOptions) -> Result<(), String> {
             run.eval_beats, run.beats
         ));
     }
-    for (name, v) in [("rtol", run.rtol), ("atol", run.atol)] {
+    for (name, v) in [
+        ("rtol", run.rtol),
+        ("atol", run.atol),
+        ("transient_rtol", run.transient_rtol.unwrap_or(run.rtol)),
+    ] {
         if !(v.is_finite() && v > 0.0) {
             return Err(format!("{name} = {v} must be a finite number > 0"));
         }

@@ -305,6 +305,12 @@ impl<const N: usize> Dopri5<N> {
         }
     }
 
+    /// Changes the tolerances from the next step on (the step-size controller adapts).
+    pub fn set_tolerances(&mut self, rtol: f64, atol: f64) {
+        self.opts.rtol = rtol;
+        self.opts.atol = atol;
+    }
+
     /// Current time.
     pub fn t(&self) -> f64 {
         self.t
