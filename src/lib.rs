@@ -5,9 +5,12 @@
 //! - [`solver`]: the integrators (know only a state and its derivative);
 //! - [`analysis`]: the protocol of §3.1 and the figures of a run (pure);
 //! - [`config`]: parameter files (ROS 2 layout) and their validation;
+//! - [`study`]: the parameter sweep and the optimisation (thesis §3.2, ch. 4);
 //! - `cli` (binary only): the command-line shell.
 
 pub mod analysis;
 pub mod config;
 pub mod model;
+pub mod plot;
 pub mod solver;
+pub mod study;

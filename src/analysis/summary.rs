@@ -332,3 +332,16 @@ pub fn series(model: &WingModel, traj: &Trajectory) -> Vec<SeriesRow> {
         })
         .collect()
 }
+
+/// The time series of the last complete stroke cycle (between the last two stroke minima,
+/// thesis Fig. 3.4-3.5: "the 40th stroke cycle"); empty if fewer than two minima were kept.
+pub fn last_stroke_cycle(model: &WingModel, traj: &Trajectory) -> Vec<SeriesRow> {
+    let n = traj.stroke_minima.len();
+    if n < 2 {
+        return Vec::new();
+    }
+    series(model, traj)
+        .into_iter()
+        .filter(|r| r.wingbeat == n - 1)
+        .collect()
+}

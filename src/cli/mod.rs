@@ -2,9 +2,11 @@
 //! stderr and exit code 2.
 
 mod bench;
+mod case_plots;
 mod merge;
 mod optimize;
 mod output;
+mod reproduce;
 mod simulate;
 mod sweep;
 mod sweep_plots;
@@ -33,6 +35,8 @@ enum Command {
     Merge(merge::Args),
     /// Find optimal springs: GA + Nelder-Mead (thesis ch. 4).
     Optimize(optimize::Args),
+    /// Regenerate the thesis's tables and figures into DIR with a report.md.
+    Reproduce(reproduce::Args),
     /// Time one case in-process: integration, analysis, one derivative evaluation.
     Bench(bench::Args),
 }
@@ -51,6 +55,7 @@ pub fn main() -> ExitCode {
         Command::Sweep(args) => sweep::run(args),
         Command::Merge(args) => merge::run(args),
         Command::Optimize(args) => optimize::run(args),
+        Command::Reproduce(args) => reproduce::run(args),
         Command::Bench(args) => bench::run(args),
     };
     match result {

@@ -28,7 +28,7 @@ pub struct Args {
     #[arg(long, value_enum)]
     category: CategoryArg,
     /// M̂max: one value, a list or FROM:TO:STEP (the thesis runs 17:27:2).
-    #[arg(long, default_value = "21")]
+    #[arg(long, default_value = "21", allow_hyphen_values = true)]
     m_max: String,
     /// Seed of the genetic algorithm.
     #[arg(long, default_value_t = 1)]

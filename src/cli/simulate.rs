@@ -18,6 +18,10 @@ pub struct Args {
     /// Write the time series (SI units) of the whole run to FILE as CSV.
     #[arg(long, value_name = "FILE")]
     csv: Option<PathBuf>,
+    /// Draw the wing trajectory (Fig. 3.4) and kinematics (Fig. 3.5) of the last stroke cycle
+    /// into DIR (PNG and SVG).
+    #[arg(long, value_name = "DIR")]
+    plot: Option<PathBuf>,
 }
 
 /// The flags that define a case: parameter file, coefficient overrides, protocol.
@@ -131,6 +135,26 @@ pub fn run(args: Args) -> Result<()> {
         let rows = analysis::summary::series(&model, &traj);
         output::write_series_csv(path, &rows)
             .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    if let Some(dir) = &args.plot {
+        let c = model.coefficients();
+        let label = super::case_plots::coefficient_label(&c);
+        let case = super::case_plots::Case {
+            label,
+            model: &model,
+            trajectory: &traj,
+        };
+        let files = super::case_plots::draw(dir, "", "", &[case])?;
+        if !args.json {
+            println!(
+                "  figures: {}",
+                files
+                    .iter()
+                    .map(|f| f.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+        }
     }
     if args.json {
         println!("{}", output::summary_json(&model, &summary, &run)?);

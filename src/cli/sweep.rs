@@ -22,16 +22,16 @@ pub struct Args {
     #[arg(long, value_name = "FILE")]
     params: Option<PathBuf>,
     /// k̂φ values: FROM:TO:STEP, a comma list, or one value [default: 33.92].
-    #[arg(long, value_name = "SPEC")]
+    #[arg(long, value_name = "SPEC", allow_hyphen_values = true)]
     k_phi: Option<String>,
     /// k̂θ values [default: 30:2010:20].
-    #[arg(long, value_name = "SPEC")]
+    #[arg(long, value_name = "SPEC", allow_hyphen_values = true)]
     k_theta: Option<String>,
     /// k̂ψ values [default: 2:20:2].
-    #[arg(long, value_name = "SPEC")]
+    #[arg(long, value_name = "SPEC", allow_hyphen_values = true)]
     k_psi: Option<String>,
     /// M̂max values [default: 21].
-    #[arg(long, value_name = "SPEC")]
+    #[arg(long, value_name = "SPEC", allow_hyphen_values = true)]
     m_max: Option<String>,
     /// Run only the K-th of N interleaved slices of the grid (1-based), e.g. 3/8.
     #[arg(long, value_name = "K/N")]

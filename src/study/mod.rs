@@ -6,5 +6,6 @@ pub mod grid;
 pub mod neldermead;
 pub mod optimize;
 pub mod regions;
+pub mod report;
 pub mod sweep;
 pub mod table;
