@@ -289,3 +289,49 @@ fn optimize_cli_reports_json_and_rejects_bad_input() {
         "seed",
     );
 }
+
+/// `reproduce --skip-optimize`: Table 3.1 and the sweep with its maps, from nothing.
+#[test]
+fn reproduce_writes_the_report_and_figures() {
+    let dir = tmp("reproduce");
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = ok(&flapwing(&["reproduce", dir.to_str().unwrap(), "--skip-optimize", "--fast"]));
+    assert!(out.contains("reproduced into"), "{out}");
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    for needle in ["## Table 3.1", "| R3 L | 1.560 |", "four regions of Fig. 3.3", "| 3 |", "deviation"] {
+        assert!(report.contains(needle), "{needle} missing from report.md");
+    }
+    assert_eq!(std::fs::read_to_string(dir.join("sweep.csv")).unwrap().lines().count(), 1001);
+    for stem in [
+        "fig3_2a_lift_to_weight",
+        "fig3_2b_power_loading",
+        "fig3_3_regions",
+        "figB_1_stroke_amplitude",
+        "figB_2_rotation_amplitude",
+        "figB_3_deviation_amplitude",
+        "fig3_4_3_5_trajectory",
+        "fig3_4_3_5_kinematics",
+    ] {
+        for ext in ["png", "svg"] {
+            let f = dir.join("figures").join(format!("{stem}.{ext}"));
+            let bytes = std::fs::read(&f).unwrap_or_else(|_| panic!("{} missing", f.display()));
+            assert!(bytes.len() > 1000, "{} is empty", f.display());
+        }
+    }
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).unwrap()).unwrap();
+    assert_eq!(v["sweep"]["cases"], 1000);
+}
+
+#[test]
+fn simulate_plot_writes_both_formats() {
+    let dir = tmp("simulate-plot");
+    ok(&flapwing(&["simulate", "--params", "params/b3.yaml", "--plot", dir.to_str().unwrap()]));
+    for f in ["trajectory.png", "trajectory.svg", "kinematics.png", "kinematics.svg"] {
+        assert!(dir.join(f).exists(), "{f}");
+    }
+    let png = std::fs::read(dir.join("kinematics.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    // Unwritable figure directory: a clear error, exit 2.
+    rejected(&flapwing(&["simulate", "--plot", "/proc/flapwing-no"]), "proc");
+}
