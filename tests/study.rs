@@ -295,13 +295,30 @@ fn optimize_cli_reports_json_and_rejects_bad_input() {
 fn reproduce_writes_the_report_and_figures() {
     let dir = tmp("reproduce");
     let _ = std::fs::remove_dir_all(&dir);
-    let out = ok(&flapwing(&["reproduce", dir.to_str().unwrap(), "--skip-optimize", "--fast"]));
+    let out = ok(&flapwing(&[
+        "reproduce",
+        dir.to_str().unwrap(),
+        "--skip-optimize",
+        "--fast",
+    ]));
     assert!(out.contains("reproduced into"), "{out}");
     let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
-    for needle in ["## Table 3.1", "| R3 L | 1.560 |", "four regions of Fig. 3.3", "| 3 |", "deviation"] {
+    for needle in [
+        "## Table 3.1",
+        "| R3 L | 1.560 |",
+        "four regions of Fig. 3.3",
+        "| 3 |",
+        "deviation",
+    ] {
         assert!(report.contains(needle), "{needle} missing from report.md");
     }
-    assert_eq!(std::fs::read_to_string(dir.join("sweep.csv")).unwrap().lines().count(), 1001);
+    assert_eq!(
+        std::fs::read_to_string(dir.join("sweep.csv"))
+            .unwrap()
+            .lines()
+            .count(),
+        1001
+    );
     for stem in [
         "fig3_2a_lift_to_weight",
         "fig3_2b_power_loading",
@@ -326,12 +343,26 @@ fn reproduce_writes_the_report_and_figures() {
 #[test]
 fn simulate_plot_writes_both_formats() {
     let dir = tmp("simulate-plot");
-    ok(&flapwing(&["simulate", "--params", "params/b3.yaml", "--plot", dir.to_str().unwrap()]));
-    for f in ["trajectory.png", "trajectory.svg", "kinematics.png", "kinematics.svg"] {
+    ok(&flapwing(&[
+        "simulate",
+        "--params",
+        "params/b3.yaml",
+        "--plot",
+        dir.to_str().unwrap(),
+    ]));
+    for f in [
+        "trajectory.png",
+        "trajectory.svg",
+        "kinematics.png",
+        "kinematics.svg",
+    ] {
         assert!(dir.join(f).exists(), "{f}");
     }
     let png = std::fs::read(dir.join("kinematics.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     // Unwritable figure directory: a clear error, exit 2.
-    rejected(&flapwing(&["simulate", "--plot", "/proc/flapwing-no"]), "proc");
+    rejected(
+        &flapwing(&["simulate", "--plot", "/proc/flapwing-no"]),
+        "proc",
+    );
 }

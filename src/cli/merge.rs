@@ -17,6 +17,9 @@ pub struct Args {
     /// Number of cases in the whole grid: fail if any is missing.
     #[arg(long)]
     expect: Option<usize>,
+    /// Draw the sweep's maps (as `sweep --plot`) from the merged table into DIR.
+    #[arg(long, value_name = "DIR")]
+    plot: Option<PathBuf>,
 }
 
 pub fn run(args: Args) -> Result<()> {
@@ -40,6 +43,11 @@ pub fn run(args: Args) -> Result<()> {
     }
     std::fs::write(&args.out, merged.to_text())
         .with_context(|| format!("cannot write {}", args.out.display()))?;
+    if let Some(dir) = &args.plot {
+        let cells = super::sweep_plots::cells_from_table(&merged)?;
+        let files = super::sweep_plots::draw(dir, &cells)?;
+        println!("  figures: {} files in {}", files.len(), dir.display());
+    }
     println!(
         "merged {} files, {} cases -> {}{}",
         tables.len(),

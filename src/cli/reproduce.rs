@@ -137,7 +137,8 @@ pub fn run(args: Args) -> Result<()> {
         csv.push('\n');
     }
     write(&dir.join("sweep.csv"), &csv)?;
-    figures.extend(sweep_plots::draw(&fig, &grid, &rows)?);
+    let cells: Vec<sweep_plots::Cell> = rows.iter().map(Into::into).collect();
+    figures.extend(sweep_plots::draw(&fig, &cells)?);
     let rep = RunReport::of(&rows, sweep_s, grid.len(), Shard::ALL);
     md += &sweep_section(&rows, &rep);
     write_region_checks(&dir.join("region_checks.csv"), &rows)?;

@@ -128,7 +128,7 @@ pub fn run(args: Args) -> Result<()> {
         );
     }
     if args.plot.is_some() && shard != Shard::ALL {
-        bail!("--plot needs the whole grid: plot after `flapwing merge` instead");
+        bail!("--plot needs the whole grid: use `flapwing merge --plot DIR` on the shards");
     }
     // Fail on an unwritable output before spending minutes computing.
     let mut out = std::fs::File::create(&args.out)
@@ -170,7 +170,8 @@ pub fn run(args: Args) -> Result<()> {
         print!("{}", summary.render(&args.out.display().to_string()));
     }
     if let Some(dir) = &args.plot {
-        let files = super::sweep_plots::draw(dir, &grid, &rows)?;
+        let cells: Vec<super::sweep_plots::Cell> = rows.iter().map(Into::into).collect();
+        let files = super::sweep_plots::draw(dir, &cells)?;
         if !args.json {
             println!("  figures: {} files in {}", files.len(), dir.display());
         }
