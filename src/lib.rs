@@ -12,5 +12,6 @@ pub mod analysis;
 pub mod config;
 pub mod model;
 pub mod plot;
+pub mod realtime;
 pub mod solver;
 pub mod study;

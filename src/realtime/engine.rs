@@ -1,0 +1,234 @@
+//! The wing at a fixed step: the core of the real-time node. One [`Engine::step`] advances the
+//! model by one RK4 step of 1/`steps_per_beat` of a drive period; coefficients change only
+//! between steps ([`Engine::apply`]); a diverged state is brought back to rest. No allocation,
+//! no locking, no I/O, no clock: the node paces it and moves its outputs off the thread.
+
+use super::wingbeat::{Point, WingbeatSummary, WingbeatTracker};
+use crate::model::{
+    CoefficientBounds, CoefficientError, Coefficients, State, WingModel, WingOutputs,
+};
+use crate::solver::{OdeSystem, Rk4};
+use serde::{Deserialize, Serialize};
+
+/// Configuration of the fixed-step engine.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct EngineConfig {
+    /// Integration steps per drive period (default 200: L and PL within 1e-4 of the adaptive
+    /// solver's for the regular cases; docs/model.md §15).
+    pub steps_per_beat: u32,
+    /// |φ|, |ψ| beyond this (rad) count as divergence; |θ| is always limited below π/2.
+    pub angle_limit: f64,
+    /// What a command may set.
+    pub bounds: CoefficientBounds,
+}
+
+impl Default for EngineConfig {
+    fn default() -> Self {
+        Self {
+            steps_per_beat: 200,
+            angle_limit: std::f64::consts::PI,
+            bounds: CoefficientBounds::default(),
+        }
+    }
+}
+
+/// One instant of the wing, SI, with its place in the wingbeat.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Integration steps since the start (never reset, so it orders everything).
+    pub step: u64,
+    pub t_hat: f64,
+    /// Completed wingbeats since the start or the last reset.
+    pub wingbeat: u64,
+    /// Stroke cycle τ ∈ [0, 1) (3.1), from the last stroke minimum and the last wingbeat's length.
+    pub stroke_cycle: f64,
+    pub outputs: WingOutputs,
+}
+
+/// What happened in a step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StepEvent {
+    Nothing,
+    /// A wingbeat was completed inside the step.
+    Wingbeat(WingbeatSummary),
+    /// The state diverged (non-finite, or an angle beyond its limit) and was reset to rest.
+    Diverged {
+        step: u64,
+        angle: &'static str,
+        value: f64,
+    },
+}
+
+/// The real-time wing.
+#[derive(Debug, Clone)]
+pub struct Engine {
+    model: WingModel,
+    config: EngineConfig,
+    rk: Rk4<6>,
+    y: State,
+    t_hat: f64,
+    step: u64,
+    tracker: WingbeatTracker,
+    last_minimum: Option<f64>,
+    last_period: f64,
+    wingbeats: u64,
+    divergences: u64,
+}
+
+impl Engine {
+    pub fn new(model: WingModel, config: EngineConfig) -> Self {
+        let n = config.steps_per_beat.max(4);
+        let p = model.params();
+        let half_weight = 0.5 * p.insect.insect_mass * p.insect.gravity;
+        Self {
+            y: model.rest_state(),
+            model,
+            config,
+            rk: Rk4::new(1.0 / f64::from(n)),
+            t_hat: 0.0,
+            step: 0,
+            tracker: WingbeatTracker::new(half_weight, n as usize),
+            last_minimum: None,
+            last_period: 1.0,
+            wingbeats: 0,
+            divergences: 0,
+        }
+    }
+
+    pub fn model(&self) -> &WingModel {
+        &self.model
+    }
+    pub fn config(&self) -> &EngineConfig {
+        &self.config
+    }
+    pub fn coefficients(&self) -> Coefficients {
+        self.model.coefficients()
+    }
+    pub fn step_index(&self) -> u64 {
+        self.step
+    }
+    pub fn t_hat(&self) -> f64 {
+        self.t_hat
+    }
+    pub fn state(&self) -> &State {
+        &self.y
+    }
+    pub fn divergences(&self) -> u64 {
+        self.divergences
+    }
+    /// Step size in seconds of simulated time.
+    pub fn step_seconds(&self) -> f64 {
+        self.rk.h() / self.model.frequency()
+    }
+    /// Evaluations of the right-hand side so far.
+    pub fn evaluations(&self) -> u64 {
+        self.rk.evaluations()
+    }
+
+    /// Validates `c` against the configured bounds and puts it in force from the next step on.
+    /// Returns the index of the first step that uses it. A rejected command changes nothing.
+    pub fn apply(&mut self, c: Coefficients) -> Result<u64, CoefficientError> {
+        c.validate_within(&self.config.bounds)?;
+        self.model.set_coefficients(c).map_err(|e| match e {
+            crate::model::ModelError::Coefficient(e) => e,
+            _ => CoefficientError::NotFinite {
+                field: "k_phi",
+                value: f64::NAN,
+            },
+        })?;
+        Ok(self.step)
+    }
+
+    /// Back to rest (all six states zero, §3.1); time and the step counter go on.
+    pub fn reset(&mut self) {
+        self.y = self.model.rest_state();
+        // Restart the drive phase too, so that a reset case repeats the thesis's protocol.
+        self.t_hat = self.t_hat.ceil();
+        self.tracker.clear();
+        self.last_minimum = None;
+        self.last_period = 1.0;
+        self.wingbeats = 0;
+    }
+
+    fn point(&self) -> Point {
+        let o = self.model.outputs(self.t_hat, &self.y);
+        Point {
+            t_hat: self.t_hat,
+            state: self.y,
+            stroke_rate: WingModel::stroke_rate(&self.y),
+            lift: o.lift,
+            input_power: o.input_power,
+        }
+    }
+
+    fn diverged(&self) -> Option<(&'static str, f64)> {
+        let lim = self.config.angle_limit;
+        let names = ["stroke", "deviation", "rotation"];
+        for (k, name) in names.iter().enumerate() {
+            let l = if k == 1 {
+                lim.min(std::f64::consts::FRAC_PI_2 - 1e-6)
+            } else {
+                lim
+            };
+            if !self.y[k].is_finite() || self.y[k].abs() > l {
+                return Some((name, self.y[k]));
+            }
+        }
+        if self.y[3..].iter().any(|v| !v.is_finite()) {
+            return Some(("angular velocity", f64::NAN));
+        }
+        None
+    }
+
+    /// One fixed step.
+    pub fn step(&mut self) -> StepEvent {
+        if self.step == 0 && self.t_hat == 0.0 {
+            let p = self.point();
+            self.tracker.push(p, self.coefficients());
+        }
+        self.rk.step(&self.model, self.t_hat, &mut self.y);
+        self.step += 1;
+        self.t_hat += self.rk.h();
+        if let Some((angle, value)) = self.diverged() {
+            self.divergences += 1;
+            self.reset();
+            return StepEvent::Diverged {
+                step: self.step,
+                angle,
+                value,
+            };
+        }
+        let p = self.point();
+        match self.tracker.push(p, self.coefficients()) {
+            Some(s) => {
+                self.last_minimum = Some(s.t_end);
+                self.last_period = s.t_end - s.t_start;
+                self.wingbeats += 1;
+                StepEvent::Wingbeat(s)
+            }
+            None => StepEvent::Nothing,
+        }
+    }
+
+    /// The current instant.
+    pub fn sample(&self) -> Sample {
+        let tau = match self.last_minimum {
+            Some(m) => ((self.t_hat - m) / self.last_period).clamp(0.0, 1.0 - f64::EPSILON),
+            None => self.t_hat.rem_euclid(1.0),
+        };
+        Sample {
+            step: self.step,
+            t_hat: self.t_hat,
+            wingbeat: self.wingbeats,
+            stroke_cycle: tau,
+            outputs: self.model.outputs(self.t_hat, &self.y),
+        }
+    }
+
+    /// Right-hand side at the current state (for diagnostics).
+    pub fn derivative(&self) -> State {
+        let mut dy = [0.0; 6];
+        self.model.rhs(self.t_hat, &self.y, &mut dy);
+        dy
+    }
+}

@@ -1,0 +1,248 @@
+//! Wingbeat summaries built on the fly from a fixed-step trajectory: a wingbeat runs from one
+//! stroke minimum (φ̇ from − to +, thesis eq. 3.1) to the next; the crossing time is interpolated
+//! inside the step and the running integrals of lift and input power are split there, so the
+//! means are second-order accurate in the step. Buffers are allocated once; nothing allocates
+//! per step.
+
+use crate::analysis::Pattern;
+use crate::analysis::fourier::{self, FourierSeries};
+use crate::model::{Coefficients, State};
+use serde::Serialize;
+use std::f64::consts::TAU;
+
+/// Figures of one completed wingbeat (SI; angles in rad).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct WingbeatSummary {
+    /// Index of the wingbeat, from 0 (the first complete one after a start or reset).
+    pub wingbeat: u64,
+    /// Non-dimensional time at its start and end.
+    pub t_start: f64,
+    pub t_end: f64,
+    pub lift_to_weight: f64,
+    /// Mean F_Z / mean input power (2.93), s/m.
+    pub power_loading: f64,
+    pub stroke_max: f64,
+    pub stroke_min: f64,
+    pub deviation_max: f64,
+    pub deviation_min: f64,
+    pub rotation_max: f64,
+    pub rotation_min: f64,
+    pub stroke: FourierSeries,
+    pub deviation: FourierSeries,
+    pub rotation: FourierSeries,
+    pub pattern: Pattern,
+    pub coefficients: Coefficients,
+}
+
+/// One sample of the integrands at a step boundary.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Point {
+    pub t_hat: f64,
+    pub state: State,
+    /// φ̇, any units (only its sign matters).
+    pub stroke_rate: f64,
+    /// F_Z, N.
+    pub lift: f64,
+    /// Input power (2.92), W.
+    pub input_power: f64,
+}
+
+/// Accumulates one wingbeat at a time.
+#[derive(Debug, Clone)]
+pub struct WingbeatTracker {
+    half_weight: f64,
+    capacity: usize,
+    prev: Option<Point>,
+    /// Start of the wingbeat under way (None before the first stroke minimum).
+    start: Option<f64>,
+    lift_integral: f64,
+    power_integral: f64,
+    ext: [f64; 6],
+    t: Vec<f64>,
+    q: [Vec<f64>; 3],
+    /// State at the start of the last two wingbeats (recurrence test).
+    start_state: Option<State>,
+    last_delta: f64,
+    count: u64,
+}
+
+/// Relative change of the state between successive wingbeat starts below which the motion
+/// counts as periodic.
+pub const PERIODIC_TOL: f64 = 1e-3;
+
+impl WingbeatTracker {
+    /// `half_weight` = m g / 2 (N); `steps_per_beat` sizes the buffers (four wingbeats' worth).
+    pub fn new(half_weight: f64, steps_per_beat: usize) -> Self {
+        let capacity = 4 * steps_per_beat.max(16);
+        Self {
+            half_weight,
+            capacity,
+            prev: None,
+            start: None,
+            lift_integral: 0.0,
+            power_integral: 0.0,
+            ext: [0.0; 6],
+            t: Vec::with_capacity(capacity),
+            q: [
+                Vec::with_capacity(capacity),
+                Vec::with_capacity(capacity),
+                Vec::with_capacity(capacity),
+            ],
+            start_state: None,
+            last_delta: f64::INFINITY,
+            count: 0,
+        }
+    }
+
+    /// Forgets everything (after a reset of the wing).
+    pub fn clear(&mut self) {
+        self.prev = None;
+        self.start = None;
+        self.start_state = None;
+        self.last_delta = f64::INFINITY;
+        self.count = 0;
+        self.begin(0.0);
+    }
+
+    fn begin(&mut self, t0: f64) {
+        self.lift_integral = 0.0;
+        self.power_integral = 0.0;
+        self.ext = [
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        self.t.clear();
+        for q in &mut self.q {
+            q.clear();
+        }
+        self.start = Some(t0);
+    }
+
+    fn record(&mut self, p: &Point) {
+        for k in 0..3 {
+            self.ext[2 * k] = self.ext[2 * k].min(p.state[k]);
+            self.ext[2 * k + 1] = self.ext[2 * k + 1].max(p.state[k]);
+        }
+        if self.t.len() < self.capacity {
+            self.t.push(p.t_hat);
+            for k in 0..3 {
+                self.q[k].push(p.state[k]);
+            }
+        }
+    }
+
+    /// Feeds the point at the end of a step; returns the summary of a wingbeat completed inside
+    /// the step. `coefficients` are those in force.
+    pub fn push(&mut self, p: Point, coefficients: Coefficients) -> Option<WingbeatSummary> {
+        let prev = match self.prev.replace(p) {
+            Some(prev) => prev,
+            None => return None,
+        };
+        let crossing = prev.stroke_rate < 0.0 && p.stroke_rate >= 0.0;
+        if !crossing {
+            if self.start.is_some() {
+                let dt = p.t_hat - prev.t_hat;
+                self.lift_integral += 0.5 * dt * (prev.lift + p.lift);
+                self.power_integral += 0.5 * dt * (prev.input_power + p.input_power);
+                self.record(&p);
+            }
+            return None;
+        }
+        // The stroke minimum inside the step, by linear interpolation of φ̇.
+        let s = prev.stroke_rate / (prev.stroke_rate - p.stroke_rate);
+        let tc = prev.t_hat + s * (p.t_hat - prev.t_hat);
+        let lerp = |a: f64, b: f64| a + s * (b - a);
+        let (lift_c, power_c) = (
+            lerp(prev.lift, p.lift),
+            lerp(prev.input_power, p.input_power),
+        );
+        let mut summary = None;
+        if let Some(t0) = self.start {
+            let dt = tc - prev.t_hat;
+            self.lift_integral += 0.5 * dt * (prev.lift + lift_c);
+            self.power_integral += 0.5 * dt * (prev.input_power + power_c);
+            summary = self.finish(t0, tc, &prev.state, coefficients);
+        }
+        // The new wingbeat starts at tc with the rest of the step.
+        let mut state_c = prev.state;
+        for (k, v) in state_c.iter_mut().enumerate() {
+            *v = lerp(prev.state[k], p.state[k]);
+        }
+        self.begin(tc);
+        let dt = p.t_hat - tc;
+        self.lift_integral += 0.5 * dt * (lift_c + p.lift);
+        self.power_integral += 0.5 * dt * (power_c + p.input_power);
+        self.record(&p);
+        if let Some(s0) = self.start_state {
+            self.last_delta = relative_change(&s0, &state_c);
+        }
+        self.start_state = Some(state_c);
+        summary
+    }
+
+    fn finish(
+        &mut self,
+        t0: f64,
+        t1: f64,
+        _state: &State,
+        coefficients: Coefficients,
+    ) -> Option<WingbeatSummary> {
+        let period = t1 - t0;
+        if !(period > 0.0) {
+            return None;
+        }
+        let mean_lift = self.lift_integral / period;
+        let mean_power = self.power_integral / period;
+        let w = TAU / period;
+        let fit = |q: &[f64]| fourier::fit(&self.t, q, w);
+        let stroke = fit(&self.q[0]);
+        let rotation = fit(&self.q[2]);
+        let mut deviation = fit(&self.q[1]);
+        // A figure-of-eight's deviation runs at twice the stroke frequency (§4.4).
+        if deviation.amplitude[1] > deviation.amplitude[0] {
+            deviation = fourier::fit(&self.t, &self.q[1], 2.0 * w);
+        }
+        let periodic = self.last_delta < PERIODIC_TOL;
+        let pattern = match (periodic, deviation.frequency > 1.5 * w) {
+            (false, _) => Pattern::Erratic,
+            (true, true) => Pattern::FigureOfEight,
+            (true, false) => Pattern::Oval,
+        };
+        let summary = WingbeatSummary {
+            wingbeat: self.count,
+            t_start: t0,
+            t_end: t1,
+            lift_to_weight: mean_lift / self.half_weight,
+            power_loading: mean_lift / mean_power,
+            stroke_min: self.ext[0],
+            stroke_max: self.ext[1],
+            deviation_min: self.ext[2],
+            deviation_max: self.ext[3],
+            rotation_min: self.ext[4],
+            rotation_max: self.ext[5],
+            stroke,
+            deviation,
+            rotation,
+            pattern,
+            coefficients,
+        };
+        self.count += 1;
+        Some(summary)
+    }
+}
+
+/// max |Δq| over the angles relative to 1° and over the rates relative to their size.
+fn relative_change(a: &State, b: &State) -> f64 {
+    let mut d: f64 = 0.0;
+    for k in 0..3 {
+        d = d.max((a[k] - b[k]).abs() / 1f64.to_radians().max(a[k].abs()));
+    }
+    for k in 3..6 {
+        d = d.max((a[k] - b[k]).abs() / (1e-3 + a[k].abs().max(b[k].abs()) + 1.0));
+    }
+    d
+}
