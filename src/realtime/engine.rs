@@ -139,6 +139,14 @@ impl Engine {
         Ok(self.step)
     }
 
+    /// Replaces the whole model (e.g. a new frequency or morphology) from the next step on,
+    /// keeping the state; the coefficients come with the new model and must pass the bounds.
+    pub fn replace_model(&mut self, model: WingModel) -> Result<u64, CoefficientError> {
+        model.coefficients().validate_within(&self.config.bounds)?;
+        self.model = model;
+        Ok(self.step)
+    }
+
     /// Back to rest (all six states zero, §3.1); time and the step counter go on.
     pub fn reset(&mut self) {
         self.y = self.model.rest_state();
