@@ -1,21 +1,14 @@
 //! `flapwing simulate` as a user runs it: outputs, parameter files, and bad input (one-line
 //! error naming the problem, exit code 2).
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
+mod common;
 
-fn flapwing(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_flapwing"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("run flapwing")
-}
+use common::{assert_rejected, flapwing};
+use std::path::PathBuf;
+use std::process::Output;
 
 fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("flapwing-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    common::tmp("cli", name)
 }
 
 fn json(out: &Output) -> serde_json::Value {
@@ -25,23 +18,6 @@ fn json(out: &Output) -> serde_json::Value {
         String::from_utf8_lossy(&out.stderr)
     );
     serde_json::from_slice(&out.stdout).expect("valid JSON")
-}
-
-/// Exit code 2 and exactly one line on stderr that contains every `needle`.
-fn assert_rejected(out: &Output, needles: &[&str]) {
-    assert_eq!(
-        out.status.code(),
-        Some(2),
-        "stdout: {}",
-        String::from_utf8_lossy(&out.stdout)
-    );
-    let err = String::from_utf8_lossy(&out.stderr);
-    let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
-    assert!(!lines.is_empty(), "no error message");
-    for n in needles {
-        assert!(err.contains(n), "`{n}` missing from: {err}");
-    }
-    assert!(out.stdout.is_empty(), "nothing on stdout on error");
 }
 
 #[test]

@@ -3,21 +3,14 @@
 
 use flapwing::model::WingParameters;
 use flapwing::study::optimize::{self, Category, OptimizeOptions};
-use std::path::PathBuf;
-use std::process::{Command, Output};
+mod common;
 
-fn flapwing(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_flapwing"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("run flapwing")
-}
+use common::flapwing;
+use std::path::PathBuf;
+use std::process::Output;
 
 fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("flapwing-study-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    common::tmp("study", name)
 }
 
 fn ok(out: &Output) -> String {

@@ -5,6 +5,7 @@ mod bench;
 mod case_plots;
 mod merge;
 mod optimize;
+mod protocol;
 mod output;
 mod reproduce;
 mod simulate;

@@ -2,16 +2,13 @@
 //! one or more seeds; the optimal coefficients, L, PL, the Fourier table of the optimum and the
 //! evaluation counts.
 
+use super::protocol::ProtocolArgs;
 use anyhow::{Context, Result, bail};
 use clap::{Args as ClapArgs, ValueEnum};
-use flapwing::analysis::RunOptions;
-use flapwing::config::{ParamsFile, validate_run};
-use flapwing::model::WingParameters;
 use flapwing::study::grid::parse_axis;
 use flapwing::study::optimize::{self, Category, OptimizeOptions, OptimizeResult, Progress};
 use serde_json::json;
 use std::io::IsTerminal;
-use std::path::PathBuf;
 use std::time::Instant;
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -36,9 +33,8 @@ pub struct Args {
     /// Several seeds (comma list), to see the spread of the optima; overrides --seed.
     #[arg(long, value_name = "LIST")]
     seeds: Option<String>,
-    /// Base parameter file (morphology, readings, protocol).
-    #[arg(long, value_name = "FILE")]
-    params: Option<PathBuf>,
+    #[command(flatten)]
+    protocol: ProtocolArgs,
     /// GA generations at most (thesis: 50).
     #[arg(long, default_value_t = 50)]
     generations: usize,
@@ -51,12 +47,6 @@ pub struct Args {
     /// Nelder-Mead stop: simplex diameter (thesis: 1e-8).
     #[arg(long, default_value_t = 1e-8)]
     nm_diameter: f64,
-    /// Relative tolerance of each simulation.
-    #[arg(long)]
-    rtol: Option<f64>,
-    /// Relative tolerance before each simulation's evaluation window.
-    #[arg(long)]
-    transient_rtol: Option<f64>,
     /// Print JSON.
     #[arg(long)]
     json: bool,
@@ -69,20 +59,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<()> {
-    let mut params = WingParameters::default();
-    let mut run = RunOptions::default();
-    if let Some(path) = &args.params {
-        ParamsFile::load(path)?.apply(&mut params, &mut run, &path.display().to_string())?;
-    }
-    if let Some(v) = args.rtol {
-        run.rtol = v;
-    }
-    if args.transient_rtol.is_some() {
-        run.transient_rtol = args.transient_rtol;
-    }
-    if let Err(m) = validate_run(&run) {
-        bail!("invalid run options: {m}");
-    }
+    let (params, run) = args.protocol.resolve_with(|_| {})?;
     let m_values = parse_axis("m_max", &args.m_max)?;
     let seeds: Vec<u64> = match &args.seeds {
         Some(list) => list

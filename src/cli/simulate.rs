@@ -1,11 +1,11 @@
 //! `flapwing simulate`: one case from rest, thesis protocol (§3.1).
 
 use super::output;
-use anyhow::{Context, Result, bail};
+use super::protocol::ProtocolArgs;
+use anyhow::{Context, Result};
 use clap::Args as ClapArgs;
-use flapwing::analysis::{self, Averaging, RunOptions};
-use flapwing::config::{ParamsFile, validate_run};
-use flapwing::model::{ChordReading, WingModel, WingParameters};
+use flapwing::analysis::{self, RunOptions};
+use flapwing::model::{WingModel, WingParameters};
 use std::path::PathBuf;
 
 #[derive(ClapArgs, Debug)]
@@ -24,12 +24,11 @@ pub struct Args {
     plot: Option<PathBuf>,
 }
 
-/// The flags that define a case: parameter file, coefficient overrides, protocol.
+/// The flags that define a case: the protocol and the coefficient overrides.
 #[derive(ClapArgs, Debug)]
 pub struct CaseArgs {
-    /// Parameter file (ROS 2 layout, SI units), e.g. params/r3.yaml. Default: built-in (case R3).
-    #[arg(long, value_name = "FILE")]
-    params: Option<PathBuf>,
+    #[command(flatten)]
+    protocol: ProtocolArgs,
     /// Stroke stiffness coefficient k̂φ (overrides the file).
     #[arg(long, allow_negative_numbers = true)]
     k_phi: Option<f64>,
@@ -42,88 +41,23 @@ pub struct CaseArgs {
     /// Input torque coefficient M̂max.
     #[arg(long, allow_negative_numbers = true)]
     m_max: Option<f64>,
-    /// Wingbeats simulated from rest (thesis: 40).
-    #[arg(long)]
-    beats: Option<u32>,
-    /// Last wingbeats evaluated (thesis: 10).
-    #[arg(long)]
-    eval_beats: Option<u32>,
-    /// Relative tolerance of the adaptive solver.
-    #[arg(long)]
-    rtol: Option<f64>,
-    /// Relative tolerance before the evaluation window (default: --rtol throughout).
-    #[arg(long)]
-    transient_rtol: Option<f64>,
-    /// Aerodynamic chord: inertia-implied (default) or printed-r1.
-    #[arg(long, value_parser = parse_chord)]
-    chord_model: Option<ChordReading>,
-    /// Means over time (default) or over the solver's output points (MATLAB-style).
-    #[arg(long, value_parser = parse_averaging)]
-    averaging: Option<Averaging>,
-}
-
-pub fn parse_chord(s: &str) -> Result<ChordReading, String> {
-    match s {
-        "inertia-implied" => Ok(ChordReading::InertiaImplied),
-        "printed-r1" => Ok(ChordReading::PrintedR1),
-        _ => Err(format!(
-            "unknown chord model `{s}` (inertia-implied, printed-r1)"
-        )),
-    }
-}
-
-pub fn parse_averaging(s: &str) -> Result<Averaging, String> {
-    match s {
-        "time" => Ok(Averaging::Time),
-        "solver-points" => Ok(Averaging::SolverPoints),
-        _ => Err(format!("unknown averaging `{s}` (time, solver-points)")),
-    }
 }
 
 /// Built-in defaults, then the file, then the flags; validated.
 pub fn resolve(args: &CaseArgs) -> Result<(WingParameters, RunOptions)> {
-    let mut params = WingParameters::default();
-    let mut run = RunOptions::default();
-    if let Some(path) = &args.params {
-        let file = ParamsFile::load(path)?;
-        file.apply(&mut params, &mut run, &path.display().to_string())?;
-    }
-    let c = &mut params.coefficients;
-    for (dst, src) in [
-        (&mut c.k_phi, args.k_phi),
-        (&mut c.k_theta, args.k_theta),
-        (&mut c.k_psi, args.k_psi),
-        (&mut c.m_max, args.m_max),
-    ] {
-        if let Some(v) = src {
-            *dst = v;
+    args.protocol.resolve_with(|p| {
+        let c = &mut p.coefficients;
+        for (dst, src) in [
+            (&mut c.k_phi, args.k_phi),
+            (&mut c.k_theta, args.k_theta),
+            (&mut c.k_psi, args.k_psi),
+            (&mut c.m_max, args.m_max),
+        ] {
+            if let Some(v) = src {
+                *dst = v;
+            }
         }
-    }
-    if let Some(v) = args.beats {
-        run.beats = v;
-    }
-    if let Some(v) = args.eval_beats {
-        run.eval_beats = v;
-    } else if run.eval_beats > run.beats {
-        run.eval_beats = run.beats;
-    }
-    if let Some(v) = args.rtol {
-        run.rtol = v;
-    }
-    if args.transient_rtol.is_some() {
-        run.transient_rtol = args.transient_rtol;
-    }
-    if let Some(v) = args.chord_model {
-        params.options.chord = v;
-    }
-    if let Some(v) = args.averaging {
-        run.averaging = v;
-    }
-    params.validate().context("invalid parameters")?;
-    if let Err(m) = validate_run(&run) {
-        bail!("invalid run options: {m}");
-    }
-    Ok((params, run))
+    })
 }
 
 pub fn run(args: Args) -> Result<()> {

@@ -1,12 +1,11 @@
 //! `flapwing sweep`: a grid of cases in parallel (thesis §3.2), one CSV row per case, a run
 //! summary, optional contour maps; `--shard K/N` for job arrays, joined by `flapwing merge`.
 
-use super::simulate::{parse_averaging, parse_chord};
+use super::protocol::ProtocolArgs;
 use anyhow::{Context, Result, bail};
 use clap::Args as ClapArgs;
-use flapwing::analysis::{Averaging, Pattern, RunOptions};
-use flapwing::config::{ParamsFile, validate_run};
-use flapwing::model::{ChordReading, WingParameters};
+use flapwing::analysis::{Pattern, RunOptions};
+use flapwing::model::WingParameters;
 use flapwing::study::grid::{Grid, Shard, parse_axis};
 use flapwing::study::regions;
 use flapwing::study::sweep::{self, SweepRow};
@@ -18,9 +17,8 @@ use std::time::Instant;
 
 #[derive(ClapArgs, Debug)]
 pub struct Args {
-    /// Base parameter file (morphology, insect, model readings, protocol). Default: built-in.
-    #[arg(long, value_name = "FILE")]
-    params: Option<PathBuf>,
+    #[command(flatten)]
+    protocol: ProtocolArgs,
     /// k̂φ values: FROM:TO:STEP, a comma list, or one value [default: 33.92].
     #[arg(long, value_name = "SPEC", allow_hyphen_values = true)]
     k_phi: Option<String>,
@@ -45,24 +43,6 @@ pub struct Args {
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
-    /// Wingbeats per case (thesis: 40).
-    #[arg(long)]
-    beats: Option<u32>,
-    /// Last wingbeats evaluated (thesis: 10).
-    #[arg(long)]
-    eval_beats: Option<u32>,
-    /// Relative tolerance.
-    #[arg(long)]
-    rtol: Option<f64>,
-    /// Relative tolerance before the evaluation window (default: --rtol throughout).
-    #[arg(long)]
-    transient_rtol: Option<f64>,
-    /// Aerodynamic chord: inertia-implied (default) or printed-r1.
-    #[arg(long, value_parser = parse_chord)]
-    chord_model: Option<ChordReading>,
-    /// Means over time (default) or solver points.
-    #[arg(long, value_parser = parse_averaging)]
-    averaging: Option<Averaging>,
     /// Print the run summary as JSON.
     #[arg(long)]
     json: bool,
@@ -70,11 +50,7 @@ pub struct Args {
 
 /// The grid, the base parameters and the protocol from the flags.
 pub fn resolve(args: &Args) -> Result<(Grid, WingParameters, RunOptions)> {
-    let mut params = WingParameters::default();
-    let mut run = RunOptions::default();
-    if let Some(path) = &args.params {
-        ParamsFile::load(path)?.apply(&mut params, &mut run, &path.display().to_string())?;
-    }
+    let (params, run) = args.protocol.resolve_with(|_| {})?;
     let thesis = Grid::thesis_3_2();
     let axis = |name, spec: &Option<String>, default: Vec<f64>| -> Result<Vec<f64>> {
         Ok(match spec {
@@ -88,30 +64,6 @@ pub fn resolve(args: &Args) -> Result<(Grid, WingParameters, RunOptions)> {
         k_psi: axis("k_psi", &args.k_psi, thesis.k_psi.clone())?,
         m_max: axis("m_max", &args.m_max, thesis.m_max.clone())?,
     };
-    if let Some(v) = args.beats {
-        run.beats = v;
-    }
-    if let Some(v) = args.eval_beats {
-        run.eval_beats = v;
-    } else if run.eval_beats > run.beats {
-        run.eval_beats = run.beats;
-    }
-    if let Some(v) = args.rtol {
-        run.rtol = v;
-    }
-    if args.transient_rtol.is_some() {
-        run.transient_rtol = args.transient_rtol;
-    }
-    if let Some(v) = args.chord_model {
-        params.options.chord = v;
-    }
-    if let Some(v) = args.averaging {
-        run.averaging = v;
-    }
-    params.validate().context("invalid parameters")?;
-    if let Err(m) = validate_run(&run) {
-        bail!("invalid run options: {m}");
-    }
     Ok((grid, params, run))
 }
 

@@ -1,0 +1,40 @@
+//! Helpers shared by the integration tests that run the `flapwing` binary.
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+/// Runs `flapwing ARGS` from the repository root.
+pub fn flapwing(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_flapwing"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run flapwing")
+}
+
+/// A path in a per-process temporary directory (`tag` keeps test files apart).
+pub fn tmp(tag: &str, name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("flapwing-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir.join(name)
+}
+
+/// Exit code 2, nothing on stdout, and a message on stderr that contains every `needle`.
+pub fn assert_rejected(out: &Output, needles: &[&str]) {
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "stdout: {}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.lines().any(|l| !l.trim().is_empty()),
+        "no error message"
+    );
+    for n in needles {
+        assert!(err.contains(n), "`{n}` missing from: {err}");
+    }
+    assert!(out.stdout.is_empty(), "nothing on stdout on error");
+}
