@@ -13,5 +13,6 @@ pub mod config;
 pub mod model;
 pub mod plot;
 pub mod realtime;
+pub mod ros;
 pub mod solver;
 pub mod study;

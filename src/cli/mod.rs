@@ -4,6 +4,7 @@
 mod bench;
 mod case_plots;
 mod merge;
+mod node;
 mod optimize;
 mod protocol;
 mod output;
@@ -38,6 +39,8 @@ enum Command {
     Optimize(optimize::Args),
     /// Regenerate the thesis's tables and figures into DIR with a report.md.
     Reproduce(reproduce::Args),
+    /// Run the wing as a ROS 2 node in real time (topics, services, parameters).
+    Node(node::Args),
     /// Time one case in-process: integration, analysis, one derivative evaluation.
     Bench(bench::Args),
 }
@@ -58,6 +61,7 @@ pub fn main() -> ExitCode {
         Command::Optimize(args) => optimize::run(args),
         Command::Reproduce(args) => reproduce::run(args),
         Command::Bench(args) => bench::run(args),
+        Command::Node(args) => node::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

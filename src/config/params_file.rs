@@ -12,7 +12,7 @@ pub const NODE_NAME: &str = "flapwing";
 
 #[derive(Debug, Error)]
 pub enum ConfigError {
-    #[error("cannot read parameter file {path}: {source}")]
+    #[error("cannot read parameter file {path}")]
     Io {
         path: PathBuf,
         #[source]
@@ -24,12 +24,8 @@ pub enum ConfigError {
     NoSection { origin: String },
     #[error("{origin}: {message}")]
     Key { origin: String, message: String },
-    #[error("{origin}: {source}")]
-    Invalid {
-        origin: String,
-        #[source]
-        source: ModelError,
-    },
+    #[error("{origin}: {error}")]
+    Invalid { origin: String, error: ModelError },
 }
 
 /// Every key a parameter file may set. Absent keys keep the built-in defaults.
@@ -183,9 +179,9 @@ impl ParamsFile {
         set(&mut run.max_steps, self.max_steps);
         set(&mut run.samples_per_beat, self.samples_per_beat);
         set(&mut run.averaging, self.averaging);
-        params.validate().map_err(|source| ConfigError::Invalid {
+        params.validate().map_err(|error| ConfigError::Invalid {
             origin: origin.into(),
-            source,
+            error,
         })?;
         validate_run(run).map_err(|message| ConfigError::Key {
             origin: origin.into(),

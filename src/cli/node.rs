@@ -1,0 +1,146 @@
+//! `flapwing node`: the wing as a ROS 2 node, integrated in real time (see `flapwing::ros`).
+
+use anyhow::{Context, Result, bail};
+use clap::Args as ClapArgs;
+use flapwing::analysis::RunOptions;
+use flapwing::config::ParamsFile;
+use flapwing::model::WingParameters;
+use flapwing::realtime::EngineConfig;
+use flapwing::realtime::pacing::Rate;
+use flapwing::ros::node::{self, Endpoints, NodeConfig, Summary};
+use flapwing::ros::shutdown;
+use std::path::PathBuf;
+use std::time::Duration;
+
+#[derive(ClapArgs, Debug)]
+pub struct Args {
+    /// Parameter file in the ROS 2 layout (e.g. params/defaults.yaml).
+    #[arg(long, value_name = "FILE")]
+    params: Option<PathBuf>,
+    /// Node name.
+    #[arg(long, default_value = "flapwing")]
+    name: String,
+    /// Node namespace.
+    #[arg(long, default_value = "/")]
+    namespace: String,
+    /// Real-time factor: simulated seconds per wall second (1.0, 0.01, ...) or `max`.
+    #[arg(long, default_value = "1.0", value_parser = Rate::parse, allow_hyphen_values = true)]
+    rate: Rate,
+    /// Integration steps per drive period.
+    #[arg(long, value_name = "N")]
+    steps_per_beat: Option<u32>,
+    /// Wall-clock publish rate of state/aero/power and /tf, Hz.
+    #[arg(
+        long,
+        value_name = "HZ",
+        default_value_t = 1000.0,
+        allow_negative_numbers = true
+    )]
+    publish_rate: f64,
+    /// Stop after this many wall seconds (default: run until SIGINT/SIGTERM).
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
+    duration: Option<f64>,
+}
+
+fn domain_id() -> Result<u16> {
+    match std::env::var("ROS_DOMAIN_ID") {
+        Err(_) => Ok(0),
+        Ok(s) if s.trim().is_empty() => Ok(0),
+        Ok(s) => match s.trim().parse::<u16>() {
+            Ok(d) if d <= 232 => Ok(d),
+            _ => bail!("ROS_DOMAIN_ID `{s}` must be an integer in 0..=232"),
+        },
+    }
+}
+
+fn print_start(e: &Endpoints, domain: u16, rate: Rate) {
+    let rate = match rate {
+        Rate::Max => "max".to_string(),
+        Rate::Factor(f) => format!("{f}"),
+    };
+    println!(
+        "flapwing node: domain {domain}, node {}, rate {rate}, decimation {}, topics {}, services {}",
+        e.node,
+        e.decimation,
+        e.topics.join(" "),
+        e.services.join(" ")
+    );
+}
+
+fn print_summary(s: &Summary) {
+    let p = &s.published;
+    println!(
+        "flapwing node: stopped after {:.2} s: {} steps ({:.3} simulated s, RTF {:.3}), {} wingbeats, \
+         {} divergences; published state {} aero {} power {} tf {} wingbeat {} command_status {} \
+         marker {} diagnostics {} (errors {}); dropped samples {} wingbeats {} statuses {} \
+         commands {}; {} service calls; loop {} ticks, {} overruns, {} backlog skips, jitter p50 {:.0} us p99 {:.0} us \
+         max {:.0} us",
+        s.wall_seconds,
+        s.steps,
+        s.sim_seconds,
+        s.sim_seconds / s.wall_seconds.max(1e-9),
+        s.wingbeats,
+        s.divergences,
+        p.state,
+        p.aero,
+        p.power,
+        p.tf,
+        p.wingbeat,
+        p.command_status,
+        p.marker,
+        p.diagnostics,
+        p.errors,
+        s.samples_dropped,
+        s.wingbeats_dropped,
+        s.statuses_dropped,
+        s.commands_dropped,
+        s.service_calls,
+        s.ticks,
+        s.overruns,
+        s.rebases,
+        s.jitter_p50_us,
+        s.jitter_p99_us,
+        s.jitter_max_us
+    );
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let mut params = WingParameters::default();
+    if let Some(path) = &args.params {
+        let file = ParamsFile::load(path)?;
+        let mut run = RunOptions::default();
+        file.apply(&mut params, &mut run, &path.display().to_string())?;
+    }
+    let mut engine = EngineConfig::default();
+    if let Some(n) = args.steps_per_beat {
+        if n < 4 {
+            bail!("--steps-per-beat {n} must be at least 4");
+        }
+        engine.steps_per_beat = n;
+    }
+    if !(args.publish_rate.is_finite() && args.publish_rate > 0.0) {
+        bail!("--publish-rate {} must be a number > 0", args.publish_rate);
+    }
+    let duration = match args.duration {
+        None => None,
+        Some(d) if d.is_finite() && d >= 0.0 => Some(Duration::from_secs_f64(d)),
+        Some(d) => bail!("--duration {d} must be a number of seconds >= 0"),
+    };
+    let domain = domain_id()?;
+    let config = NodeConfig {
+        name: args.name,
+        namespace: args.namespace,
+        domain_id: domain,
+        params,
+        engine,
+        rate: args.rate,
+        publish_rate: args.publish_rate,
+        duration,
+    };
+    let stop = shutdown::install();
+    let rate = config.rate;
+    let summary =
+        node::run(config, stop, |e| print_start(e, domain, rate)).context("ROS 2 node")?;
+    print_summary(&summary);
+    Ok(())
+}

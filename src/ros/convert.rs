@@ -1,0 +1,244 @@
+//! From the engine's values to messages (pure): samples to WingState / WingAero / WingPower and
+//! the body→wing transform, wingbeat summaries, command statuses, and the planform marker.
+
+use super::messages as m;
+use super::runtime::{Source, StatusEvent};
+use crate::model::WingParameters;
+use crate::model::kinematics::EulerAngles;
+use crate::realtime::{Sample, WingbeatSummary};
+use nalgebra::{UnitQuaternion, Vector3};
+
+/// Frame names of one node.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Frames {
+    /// Body frame OXYZ (`<name>/body`).
+    pub body: String,
+    /// Wing frame oxyz (`<name>/wing`).
+    pub wing: String,
+}
+
+impl Frames {
+    pub fn new(node_name: &str) -> Self {
+        Self {
+            body: format!("{node_name}/body"),
+            wing: format!("{node_name}/wing"),
+        }
+    }
+}
+
+pub fn header(stamp_ns: i64, frame_id: &str) -> m::Header {
+    m::Header {
+        stamp: m::Time::from_nanos(stamp_ns),
+        frame_id: frame_id.to_owned(),
+    }
+}
+
+pub fn wing_state(s: &Sample, stamp_ns: i64, f: &Frames) -> m::WingState {
+    let o = &s.outputs;
+    m::WingState {
+        header: header(stamp_ns, &f.wing),
+        stroke: o.angles.phi,
+        deviation: o.angles.theta,
+        rotation: o.angles.psi,
+        stroke_rate: o.rates.phi,
+        deviation_rate: o.rates.theta,
+        rotation_rate: o.rates.psi,
+        angular_velocity: o.omega.into(),
+        stroke_cycle: s.stroke_cycle,
+        wingbeat: s.wingbeat,
+        step: s.step,
+    }
+}
+
+pub fn wing_aero(s: &Sample, stamp_ns: i64, f: &Frames) -> m::WingAero {
+    let o = &s.outputs;
+    m::WingAero {
+        header: header(stamp_ns, &f.body),
+        force: o.force_body.into(),
+        force_translational: o.force_tran_body.into(),
+        force_rotational: o.force_rot_body.into(),
+        moment: o.aero.moment().into(),
+        angle_of_attack: o.aero.alpha,
+        force_coefficient: o.force_coefficient,
+    }
+}
+
+pub fn wing_power(s: &Sample, stamp_ns: i64, f: &Frames) -> m::WingPower {
+    let o = &s.outputs;
+    m::WingPower {
+        header: header(stamp_ns, &f.wing),
+        input_torque: o.input_torque,
+        input_power: o.input_power,
+        aerodynamic_power: o.aero_power,
+        spring_power: o.spring_power,
+        gravity_power: o.gravity_power,
+        power_loading: o.lift / o.input_power,
+    }
+}
+
+/// The rotation R_bw = R_Z(φ) R_X(θ) R_Y(ψ) (eq. 2.1) as a quaternion.
+pub fn body_from_wing(a: &EulerAngles) -> m::Quaternion {
+    let q = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), a.phi)
+        * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), a.theta)
+        * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), a.psi);
+    let c = q.quaternion().coords; // (i, j, k, w)
+    m::Quaternion {
+        x: c[0],
+        y: c[1],
+        z: c[2],
+        w: c[3],
+    }
+}
+
+pub fn transform(s: &Sample, stamp_ns: i64, f: &Frames) -> m::TFMessage {
+    m::TFMessage {
+        transforms: vec![m::TransformStamped {
+            header: header(stamp_ns, &f.body),
+            child_frame_id: f.wing.clone(),
+            transform: m::Transform {
+                translation: m::Vector3::default(),
+                rotation: body_from_wing(&s.outputs.angles),
+            },
+        }],
+    }
+}
+
+pub fn wingbeat(w: &WingbeatSummary, stamp_ns: i64, f: &Frames) -> m::WingbeatSummary {
+    m::WingbeatSummary {
+        header: header(stamp_ns, &f.wing),
+        wingbeat: w.wingbeat,
+        lift_to_weight: w.lift_to_weight,
+        power_loading: w.power_loading,
+        stroke_max: w.stroke_max,
+        stroke_min: w.stroke_min,
+        deviation_max: w.deviation_max,
+        deviation_min: w.deviation_min,
+        rotation_max: w.rotation_max,
+        rotation_min: w.rotation_min,
+        stroke: w.stroke.into(),
+        deviation: w.deviation.into(),
+        rotation: w.rotation.into(),
+        pattern: w.pattern.name().to_owned(),
+        coefficients: w.coefficients.into(),
+    }
+}
+
+pub fn command_status(e: &StatusEvent) -> m::CommandStatus {
+    let (field, reason) = match (&e.error, e.source) {
+        (None, Source::Command) => (String::new(), String::new()),
+        (None, Source::Parameter(p)) => (String::new(), format!("parameter {p} applied")),
+        (Some(err), Source::Command) => (err.field().to_owned(), err.to_string()),
+        (Some(err), Source::Parameter(p)) => (p.to_owned(), format!("parameter {p}: {err}")),
+    };
+    m::CommandStatus {
+        header: header(e.stamp_ns, ""),
+        accepted: e.error.is_none(),
+        field,
+        reason,
+        applied_at_step: e.step,
+        coefficients: e.coefficients.into(),
+    }
+}
+
+/// A rejection decided off the loop (a parameter that failed validation, a full queue).
+pub fn rejection(
+    stamp_ns: i64,
+    field: &str,
+    reason: &str,
+    step: u64,
+    coefficients: crate::model::Coefficients,
+) -> m::CommandStatus {
+    m::CommandStatus {
+        header: header(stamp_ns, ""),
+        accepted: false,
+        field: field.to_owned(),
+        reason: reason.to_owned(),
+        applied_at_step: step,
+        coefficients: coefficients.into(),
+    }
+}
+
+/// The wing planform in the wing frame as a LINE_STRIP: root → tip along the leading edge,
+/// back along the trailing edge of the Beta chord c(r) = c̄ ĉ(r/R) (eq. 2.20), closed at the root.
+/// y runs along the span, z along the chord (leading edge at z = ẑ₀ c, trailing at (ẑ₀ − 1) c).
+pub fn planform(p: &WingParameters, stamp_ns: i64, f: &Frames) -> m::Marker {
+    const N: usize = 48;
+    let chord = p.chord();
+    let r_len = p.morphology.wing_length;
+    let c_mean = p.morphology.mean_chord;
+    let z0 = p.aero.rotation_axis_position;
+    let c_at = |r_hat: f64| {
+        let c = c_mean * chord.c_hat(r_hat);
+        if c.is_finite() { c } else { 0.0 }
+    };
+    let r_at = |i: usize| i as f64 / N as f64;
+    let mut points = Vec::with_capacity(2 * N + 3);
+    for i in 0..=N {
+        let r = r_at(i);
+        points.push(m::Point {
+            x: 0.0,
+            y: r * r_len,
+            z: z0 * c_at(r),
+        });
+    }
+    for i in (0..=N).rev() {
+        let r = r_at(i);
+        points.push(m::Point {
+            x: 0.0,
+            y: r * r_len,
+            z: (z0 - 1.0) * c_at(r),
+        });
+    }
+    points.push(points[0]);
+    m::Marker {
+        header: header(stamp_ns, &f.wing),
+        ns: "flapwing/planform".into(),
+        id: 0,
+        marker_type: m::Marker::LINE_STRIP,
+        action: m::Marker::ADD,
+        pose: m::Pose::default(),
+        scale: m::Vector3 {
+            x: r_len / 100.0,
+            y: 0.0,
+            z: 0.0,
+        },
+        color: m::ColorRGBA {
+            r: 0.2,
+            g: 0.5,
+            b: 0.9,
+            a: 1.0,
+        },
+        frame_locked: true,
+        points,
+        ..Default::default()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::kinematics;
+
+    #[test]
+    fn quaternion_matches_rotation_matrix() {
+        let a = EulerAngles {
+            phi: 0.7,
+            theta: -0.2,
+            psi: 1.1,
+        };
+        let q = body_from_wing(&a);
+        let uq = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q.w, q.x, q.y, q.z));
+        let r = uq.to_rotation_matrix().into_inner();
+        let expect = kinematics::body_from_wing(&a);
+        assert!((r - expect).abs().max() < 1e-12);
+    }
+
+    #[test]
+    fn planform_is_closed_and_finite() {
+        let p = WingParameters::default();
+        let mk = planform(&p, 0, &Frames::new("flapwing"));
+        assert_eq!(mk.points.first(), mk.points.last());
+        assert!(mk.points.iter().all(|q| q.y.is_finite() && q.z.is_finite()));
+        assert_eq!(mk.header.frame_id, "flapwing/wing");
+    }
+}

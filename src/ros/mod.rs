@@ -1,0 +1,37 @@
+//! The ROS 2 node (`flapwing node`): the real-time [`crate::realtime::Engine`] on its own loop
+//! thread, published over DDS with ros2-client.
+//!
+//! - [`messages`]: the message types, mirroring `msg/msg/*.msg` and the standard ones;
+//! - [`qos`]: the QoS of every endpoint (a table);
+//! - [`params`]: the node's parameters and their validation;
+//! - [`runtime`]: the loop thread and its rings (no locks, no allocation, no I/O);
+//! - [`convert`]: engine values to messages;
+//! - [`node`]: the ROS side (publishers, subscription, services, parameters) and its threads;
+//! - [`shutdown`]: SIGINT/SIGTERM to a flag.
+
+pub mod convert;
+pub mod messages;
+pub mod node;
+pub mod params;
+pub mod qos;
+pub mod runtime;
+pub mod shutdown;
+
+use thiserror::Error;
+
+/// What can go wrong building or running the node.
+#[derive(Debug, Error)]
+pub enum RosError {
+    #[error("invalid wing parameters: {0}")]
+    Model(#[from] crate::model::ModelError),
+    #[error("invalid coefficients: {0}")]
+    Coefficient(#[from] crate::model::CoefficientError),
+    #[error("parameter {name}: {reason}")]
+    Parameter { name: String, reason: String },
+    #[error("invalid ROS name `{name}`: {reason}")]
+    Name { name: String, reason: String },
+    #[error("DDS: {0}")]
+    Dds(String),
+    #[error("cannot start thread {0}")]
+    Thread(String),
+}

@@ -1,0 +1,74 @@
+//! The QoS of every endpoint of the node, in one place. ros2-client's defaults (best-effort
+//! depth-1 subscriptions, reliable depth-1 publishers) differ from rclpy's, so each endpoint
+//! sets its profile explicitly.
+//!
+//! | endpoint                         | reliability | history       | durability      |
+//! |----------------------------------|-------------|---------------|-----------------|
+//! | `~/state`, `~/aero`, `~/power`   | best effort | keep last 10  | volatile        |
+//! | `~/wingbeat`, `~/command_status` | reliable    | keep last 100 | transient local |
+//! | `~/command` (subscription)       | reliable    | keep last 100 | volatile        |
+//! | `/tf`                            | reliable    | keep last 100 | volatile        |
+//! | `~/marker`                       | reliable    | keep last 1   | transient local |
+//! | `/diagnostics`                   | reliable    | keep last 10  | volatile        |
+//! | `~/reset`, `~/pause`, `~/resume` | reliable    | keep last 10  | volatile        |
+//!
+//! Matching rules to remember: a reliable reader never matches a best-effort writer, and a
+//! transient-local reader never matches a volatile writer (silently, on both sides).
+
+use ros2_client::QosProfile;
+use ros2_client::qos::{Durability, History, Reliability, WhenFull};
+
+/// Reliable writers never block the publisher thread for long when a reader lags.
+const WHEN_FULL: WhenFull = WhenFull::Wait(std::time::Duration::from_millis(5));
+
+fn profile(reliable: bool, depth: usize, transient_local: bool) -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability(if reliable {
+            Reliability::Reliable {
+                when_full: WHEN_FULL,
+            }
+        } else {
+            Reliability::BestEffort
+        })
+        .history(History::KeepLast { depth })
+        .durability(if transient_local {
+            Durability::TransientLocal
+        } else {
+            Durability::Volatile
+        })
+}
+
+/// Sensor-data style: state, aero, power.
+pub fn sensor_data() -> QosProfile {
+    profile(false, 10, false)
+}
+
+/// Events a late joiner wants the last of: wingbeat summaries, command statuses.
+pub fn latched_events() -> QosProfile {
+    profile(true, 100, true)
+}
+
+/// The command subscription.
+pub fn command() -> QosProfile {
+    profile(true, 100, false)
+}
+
+/// `/tf`.
+pub fn tf() -> QosProfile {
+    profile(true, 100, false)
+}
+
+/// The wing-planform marker: published once and on change.
+pub fn marker() -> QosProfile {
+    profile(true, 1, true)
+}
+
+/// `/diagnostics`.
+pub fn diagnostics() -> QosProfile {
+    profile(true, 10, false)
+}
+
+/// Service request and reply topics (rmw's services default).
+pub fn services() -> QosProfile {
+    profile(true, 10, false)
+}

@@ -1,0 +1,482 @@
+//! The real-time loop thread: it owns the [`Engine`], ticks about every millisecond
+//! (`std::thread::sleep` to the next tick), applies the controls it finds in its ring at the tick
+//! boundary, runs the steps due ([`pacing::steps_due`], batch capped), and pushes decimated
+//! samples, wingbeat summaries and command statuses into preallocated rings. It never blocks,
+//! never allocates, does no I/O and takes no lock: what does not fit in a ring is counted.
+
+use crate::model::{CoefficientError, Coefficients, WingModel};
+use crate::realtime::pacing::{self, LoopStats, Rate};
+use crate::realtime::{Engine, Sample, StepEvent, WingbeatSummary};
+use rtrb::{Consumer, Producer, RingBuffer};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+/// What the ROS side asks of the loop; applied at the next step boundary. The model travels by
+/// value (the ring's slots are preallocated): nothing is allocated or freed on the loop thread.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone, Copy)]
+pub enum Control {
+    /// New coefficients from `~/command` (validated by [`Engine::apply`]).
+    Coefficients(Coefficients),
+    /// A model rebuilt after a parameter change (swapped in by [`Engine::replace_model`]).
+    Model {
+        model: WingModel,
+        parameter: &'static str,
+    },
+    Reset {
+        ticket: u64,
+    },
+    Pause {
+        ticket: u64,
+    },
+    Resume {
+        ticket: u64,
+    },
+}
+
+/// A value with the wall-clock time (ns since the Unix epoch) at which the loop produced it.
+#[derive(Debug, Clone, Copy)]
+pub struct Stamped<T> {
+    pub stamp_ns: i64,
+    pub value: T,
+}
+
+/// Where a coefficient change came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Source {
+    Command,
+    Parameter(&'static str),
+}
+
+/// The outcome of one control that changes the wing.
+#[derive(Debug, Clone)]
+pub struct StatusEvent {
+    pub stamp_ns: i64,
+    pub source: Source,
+    /// None: accepted.
+    pub error: Option<CoefficientError>,
+    /// Step at which it took effect (accepted) or was rejected.
+    pub step: u64,
+    /// Coefficients in force afterwards.
+    pub coefficients: Coefficients,
+}
+
+fn f64_store(a: &AtomicU64, v: f64) {
+    a.store(v.to_bits(), Ordering::Relaxed);
+}
+fn f64_load(a: &AtomicU64) -> f64 {
+    f64::from_bits(a.load(Ordering::Relaxed))
+}
+
+/// Counters and figures the loop publishes for diagnostics and the exit summary (atomics only).
+#[derive(Debug, Default)]
+pub struct Telemetry {
+    pub ticks: AtomicU64,
+    pub overruns: AtomicU64,
+    pub steps: AtomicU64,
+    pub wingbeats: AtomicU64,
+    /// Wingbeats completed over all resets.
+    pub wingbeats_total: AtomicU64,
+    pub divergences: AtomicU64,
+    pub samples_dropped: AtomicU64,
+    pub wingbeats_dropped: AtomicU64,
+    pub statuses_dropped: AtomicU64,
+    /// Times the loop fell so far behind that it gave up the backlog.
+    pub rebases: AtomicU64,
+    pub jitter_p50_us: AtomicU64,
+    pub jitter_p99_us: AtomicU64,
+    pub jitter_max_us: AtomicU64,
+    /// Simulated seconds integrated so far.
+    pub sim_seconds: AtomicU64,
+    /// Last control ticket handled (reset/pause/resume).
+    pub acked_ticket: AtomicU64,
+    pub paused: AtomicBool,
+    pub running: AtomicBool,
+}
+
+impl Telemetry {
+    pub fn jitter_us(&self) -> (f64, f64, f64) {
+        (
+            f64_load(&self.jitter_p50_us),
+            f64_load(&self.jitter_p99_us),
+            f64_load(&self.jitter_max_us),
+        )
+    }
+    pub fn sim_seconds(&self) -> f64 {
+        f64_load(&self.sim_seconds)
+    }
+    pub fn get(a: &AtomicU64) -> u64 {
+        a.load(Ordering::Relaxed)
+    }
+}
+
+/// Pacing of the loop.
+#[derive(Debug, Clone, Copy)]
+pub struct LoopConfig {
+    pub rate: Rate,
+    /// Wall-clock publish rate of samples, Hz.
+    pub publish_rate: f64,
+    /// Nominal tick.
+    pub tick: Duration,
+}
+
+/// Ring capacities (allocated once, before the loop starts).
+pub const CONTROL_RING: usize = 256;
+pub const SAMPLE_RING: usize = 8192;
+pub const WINGBEAT_RING: usize = 1024;
+pub const STATUS_RING: usize = 1024;
+
+/// The publisher side of the loop's rings.
+pub struct LoopOutputs {
+    pub samples: Consumer<Stamped<Sample>>,
+    pub wingbeats: Consumer<Stamped<WingbeatSummary>>,
+    pub statuses: Consumer<StatusEvent>,
+}
+
+/// The loop, ready to run on its thread.
+pub struct Loop {
+    engine: Engine,
+    config: LoopConfig,
+    controls: Consumer<Control>,
+    samples: Producer<Stamped<Sample>>,
+    wingbeats: Producer<Stamped<WingbeatSummary>>,
+    statuses: Producer<StatusEvent>,
+    telemetry: Arc<Telemetry>,
+    stop: Arc<AtomicBool>,
+    stats: LoopStats,
+    t0: Instant,
+    t0_wall_ns: i64,
+    paused: bool,
+    decimation: u64,
+    decimation_count: u64,
+    last_publish: Instant,
+    sim_seconds: f64,
+}
+
+/// Steps per wall second of `engine` at `rate` (None: unpaced).
+fn step_rate(engine: &Engine, rate: Rate) -> Option<f64> {
+    match rate {
+        Rate::Factor(f) => Some(f / engine.step_seconds()),
+        Rate::Max => None,
+    }
+}
+
+/// Decimation = max(1, round(step rate / publish rate)).
+pub fn decimation(step_rate: f64, publish_rate: f64) -> u64 {
+    let d = (step_rate / publish_rate).round();
+    if d.is_finite() && d >= 1.0 {
+        d as u64
+    } else {
+        1
+    }
+}
+
+impl Loop {
+    /// Builds the loop and its rings; returns the control producer and the output consumers.
+    pub fn new(
+        engine: Engine,
+        config: LoopConfig,
+        telemetry: Arc<Telemetry>,
+        stop: Arc<AtomicBool>,
+    ) -> (Self, Producer<Control>, LoopOutputs) {
+        let (ctl_tx, ctl_rx) = RingBuffer::new(CONTROL_RING);
+        let (s_tx, s_rx) = RingBuffer::new(SAMPLE_RING);
+        let (w_tx, w_rx) = RingBuffer::new(WINGBEAT_RING);
+        let (st_tx, st_rx) = RingBuffer::new(STATUS_RING);
+        let t0_wall_ns = SystemTime::now()
+            .duration_since(UNIX_EPOCH)
+            .map(|d| d.as_nanos() as i64)
+            .unwrap_or(0);
+        let decim = step_rate(&engine, config.rate)
+            .map(|r| decimation(r, config.publish_rate))
+            .unwrap_or(1);
+        let now = Instant::now();
+        let l = Self {
+            engine,
+            config,
+            controls: ctl_rx,
+            samples: s_tx,
+            wingbeats: w_tx,
+            statuses: st_tx,
+            telemetry,
+            stop,
+            stats: LoopStats::new(),
+            t0: now,
+            t0_wall_ns,
+            paused: false,
+            decimation: decim,
+            decimation_count: 0,
+            last_publish: now,
+            sim_seconds: 0.0,
+        };
+        let outputs = LoopOutputs {
+            samples: s_rx,
+            wingbeats: w_rx,
+            statuses: st_rx,
+        };
+        (l, ctl_tx, outputs)
+    }
+
+    /// Samples are decimated by this factor (1 when unpaced: then by wall time).
+    pub fn decimation(&self) -> u64 {
+        self.decimation
+    }
+
+    fn wall_ns(&self) -> i64 {
+        self.t0_wall_ns + self.t0.elapsed().as_nanos() as i64
+    }
+
+    fn status(&mut self, source: Source, error: Option<CoefficientError>, step: u64) {
+        let ev = StatusEvent {
+            stamp_ns: self.wall_ns(),
+            source,
+            error,
+            step,
+            coefficients: self.engine.coefficients(),
+        };
+        if self.statuses.push(ev).is_err() {
+            self.telemetry
+                .statuses_dropped
+                .fetch_add(1, Ordering::Relaxed);
+        }
+    }
+
+    /// Applies one control; true if the pacing clock must be rebased.
+    fn handle(&mut self, c: Control) -> bool {
+        match c {
+            Control::Coefficients(c) => {
+                match self.engine.apply(c) {
+                    Ok(step) => self.status(Source::Command, None, step),
+                    Err(e) => {
+                        let step = self.engine.step_index();
+                        self.status(Source::Command, Some(e), step)
+                    }
+                }
+                false
+            }
+            Control::Model { model, parameter } => {
+                match self.engine.replace_model(model) {
+                    Ok(step) => {
+                        self.status(Source::Parameter(parameter), None, step);
+                        if let Some(r) = step_rate(&self.engine, self.config.rate) {
+                            self.decimation = decimation(r, self.config.publish_rate);
+                        }
+                    }
+                    Err(e) => {
+                        let step = self.engine.step_index();
+                        self.status(Source::Parameter(parameter), Some(e), step)
+                    }
+                }
+                true
+            }
+            Control::Reset { ticket } => {
+                self.engine.reset();
+                self.telemetry.wingbeats.store(0, Ordering::Relaxed);
+                self.telemetry.acked_ticket.store(ticket, Ordering::Release);
+                true
+            }
+            Control::Pause { ticket } => {
+                self.paused = true;
+                self.telemetry.paused.store(true, Ordering::Relaxed);
+                self.telemetry.acked_ticket.store(ticket, Ordering::Release);
+                false
+            }
+            Control::Resume { ticket } => {
+                self.paused = false;
+                self.telemetry.paused.store(false, Ordering::Relaxed);
+                self.telemetry.acked_ticket.store(ticket, Ordering::Release);
+                true
+            }
+        }
+    }
+
+    fn push_sample(&mut self) {
+        let s = Stamped {
+            stamp_ns: self.wall_ns(),
+            value: self.engine.sample(),
+        };
+        if self.samples.push(s).is_err() {
+            self.telemetry
+                .samples_dropped
+                .fetch_add(1, Ordering::Relaxed);
+        }
+    }
+
+    fn step_once(&mut self, decimate: bool) {
+        self.sim_seconds += self.engine.step_seconds();
+        match self.engine.step() {
+            StepEvent::Nothing => {}
+            StepEvent::Wingbeat(w) => {
+                self.telemetry.wingbeats.fetch_add(1, Ordering::Relaxed);
+                self.telemetry
+                    .wingbeats_total
+                    .fetch_add(1, Ordering::Relaxed);
+                let s = Stamped {
+                    stamp_ns: self.wall_ns(),
+                    value: w,
+                };
+                if self.wingbeats.push(s).is_err() {
+                    self.telemetry
+                        .wingbeats_dropped
+                        .fetch_add(1, Ordering::Relaxed);
+                }
+            }
+            StepEvent::Diverged { .. } => {
+                self.telemetry.divergences.fetch_add(1, Ordering::Relaxed);
+                self.telemetry.wingbeats.store(0, Ordering::Relaxed);
+            }
+        }
+        if decimate {
+            self.decimation_count += 1;
+            if self.decimation_count >= self.decimation {
+                self.decimation_count = 0;
+                self.push_sample();
+            }
+        }
+    }
+
+    /// Runs until `stop` is set; returns the engine and the loop statistics.
+    pub fn run(mut self) -> (Engine, LoopStats) {
+        let tick = self.config.tick;
+        let publish_period = Duration::from_secs_f64(1.0 / self.config.publish_rate.max(1e-3));
+        let mut base = Instant::now();
+        let mut base_steps = self.engine.step_index();
+        let mut last_tick = base;
+        let mut next = base + tick;
+        let mut late = false;
+        let mut last_percentiles = base;
+        self.telemetry.running.store(true, Ordering::Relaxed);
+        while !self.stop.load(Ordering::Relaxed) {
+            let start = Instant::now();
+            if self.telemetry.ticks.load(Ordering::Relaxed) > 0 {
+                self.stats.record(start - last_tick, tick, late);
+            }
+            last_tick = start;
+            self.telemetry.ticks.fetch_add(1, Ordering::Relaxed);
+
+            let mut rebase = false;
+            while let Ok(c) = self.controls.pop() {
+                rebase |= self.handle(c);
+            }
+            if rebase {
+                base = start;
+                base_steps = self.engine.step_index();
+            }
+
+            if !self.paused {
+                match self.config.rate {
+                    Rate::Factor(_) => {
+                        let h = self.engine.step_seconds();
+                        let per_tick = step_rate(&self.engine, self.config.rate)
+                            .map(|r| r * tick.as_secs_f64())
+                            .unwrap_or(1.0);
+                        let max_batch = ((4.0 * per_tick).ceil() as u64).max(64);
+                        let done = self.engine.step_index() - base_steps;
+                        let due =
+                            pacing::steps_due(start - base, self.config.rate, h, done, u64::MAX);
+                        // More than 100 ms behind: give the backlog up rather than race.
+                        let limit = ((0.1 / tick.as_secs_f64()) * per_tick).ceil() as u64;
+                        if due > limit.max(max_batch) {
+                            self.telemetry.rebases.fetch_add(1, Ordering::Relaxed);
+                            base = start;
+                            base_steps = self.engine.step_index();
+                        } else {
+                            for _ in 0..due.min(max_batch) {
+                                self.step_once(true);
+                            }
+                        }
+                    }
+                    Rate::Max => {
+                        let budget = tick.mul_f64(0.9);
+                        loop {
+                            for _ in 0..32 {
+                                self.step_once(false);
+                            }
+                            let now = Instant::now();
+                            if now - self.last_publish >= publish_period {
+                                self.last_publish = now;
+                                self.push_sample();
+                            }
+                            if now - start >= budget {
+                                break;
+                            }
+                        }
+                    }
+                }
+            }
+
+            let t = &self.telemetry;
+            t.steps.store(self.engine.step_index(), Ordering::Relaxed);
+            t.overruns.store(self.stats.overruns, Ordering::Relaxed);
+            f64_store(&t.sim_seconds, self.sim_seconds);
+            f64_store(&t.jitter_max_us, self.stats.max_jitter_us);
+            if start - last_percentiles >= Duration::from_millis(500) {
+                last_percentiles = start;
+                f64_store(&t.jitter_p50_us, self.stats.percentile(0.5));
+                f64_store(&t.jitter_p99_us, self.stats.percentile(0.99));
+            }
+
+            let now = Instant::now();
+            late = now - start > tick;
+            next += tick;
+            if next > now {
+                std::thread::sleep(next - now);
+            } else {
+                next = now;
+            }
+        }
+        let t = &self.telemetry;
+        f64_store(&t.jitter_p50_us, self.stats.percentile(0.5));
+        f64_store(&t.jitter_p99_us, self.stats.percentile(0.99));
+        t.running.store(false, Ordering::Relaxed);
+        (self.engine, self.stats)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::WingParameters;
+    use crate::realtime::EngineConfig;
+
+    #[test]
+    fn decimation_rule() {
+        assert_eq!(decimation(48_000.0, 1000.0), 48);
+        assert_eq!(decimation(480.0, 1000.0), 1);
+        assert_eq!(decimation(f64::NAN, 1000.0), 1);
+    }
+
+    #[test]
+    fn loop_applies_controls_and_reports() {
+        let model = WingModel::new(WingParameters::default()).expect("model");
+        let engine = Engine::new(model, EngineConfig::default());
+        let telemetry = Arc::new(Telemetry::default());
+        let stop = Arc::new(AtomicBool::new(false));
+        let config = LoopConfig {
+            rate: Rate::Factor(1.0),
+            publish_rate: 1000.0,
+            tick: Duration::from_millis(1),
+        };
+        let (l, mut ctl, mut out) = Loop::new(engine, config, telemetry.clone(), stop.clone());
+        assert_eq!(l.decimation(), 48);
+        let bad = Coefficients {
+            k_theta: -1.0,
+            ..Coefficients::default()
+        };
+        ctl.push(Control::Coefficients(bad)).expect("push");
+        ctl.push(Control::Coefficients(Coefficients::default()))
+            .expect("push");
+        let h = std::thread::spawn(move || l.run());
+        std::thread::sleep(Duration::from_millis(300));
+        stop.store(true, Ordering::Relaxed);
+        let (engine, _) = h.join().expect("join");
+        assert!(engine.step_index() > 1000, "{}", engine.step_index());
+        let s1 = out.statuses.pop().expect("status");
+        assert_eq!(s1.error.as_ref().map(|e| e.field()), Some("k_theta"));
+        let s2 = out.statuses.pop().expect("status");
+        assert!(s2.error.is_none());
+        assert!(out.samples.slots() > 10);
+        assert!(out.wingbeats.slots() > 5);
+    }
+}
