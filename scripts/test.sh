@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The whole test suite, from a fresh clone: Rust unit, integration and CLI tests (release
 # build), then the Python interop tests against a real rclpy (the venv is made by
-# scripts/setup-ros-venv.sh; nothing here starts DDS yet, so no network namespace is needed).
+# scripts/setup-ros-venv.sh): serialization round-trips and, over DDS, the `flapwing node`
+# binary. The DDS tests run inside a private loopback-only network namespace
+# (scripts/test-interop.sh -> scripts/netns-run.sh; needs root, as CI has).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
@@ -11,6 +13,6 @@ cargo test --release --all-targets
 echo "== cargo test --doc"
 cargo test --release --doc
 
-echo "== rclpy interop (flapwing_msgs built from msg/)"
+echo "== rclpy interop (flapwing_msgs + tf2_msgs built into .venv; node over DDS in a netns)"
 scripts/setup-ros-venv.sh
-ROS_PYTHON_CHECK_FIELDS=1 .venv/bin/python -m pytest tests/interop -q -p no:cacheprovider
+scripts/test-interop.sh

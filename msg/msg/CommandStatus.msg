@@ -2,7 +2,7 @@
 #
 # A rejected command changes nothing: coefficients then holds the values still in force.
 
-# stamp: simulation time at which the command was handled; frame_id: unused (empty).
+# stamp: ROS (wall-clock) time at which the command was handled; frame_id: unused (empty).
 std_msgs/Header header
 
 # True if the command was applied.

@@ -4,7 +4,8 @@
 # Frames: body frame OXYZ (X forward, Z vertical up); wing frame oxyz (y along the
 #   leading edge root -> tip, z along the chord trailing -> leading edge, x = y x z).
 
-# stamp: simulation time of the step; frame_id: the wing this load acts on.
+# stamp: ROS (wall-clock) time at which the step was computed; frame_id: the body frame
+# (<node>/body) in which the forces are expressed.
 std_msgs/Header header
 
 # Total aerodynamic force on the wing, body frame (N): force = force_translational + force_rotational.

@@ -2,7 +2,7 @@
 #
 # Units SI (REP 103): N m, W, s/m. Powers are positive when delivered to the wing.
 
-# stamp: simulation time of the step; frame_id: the wing.
+# stamp: ROS (wall-clock) time at which the step was computed; frame_id: the wing frame.
 std_msgs/Header header
 
 # Actuator torque at the wing root about the stroke axis (N m).

@@ -11,7 +11,8 @@
 #   theta = deviation, about x' (the x axis after the stroke rotation);
 #   psi   = rotation (pitch), about the wing's y axis (leading edge).
 
-# stamp: simulation time of the step; frame_id: the wing frame this state describes.
+# stamp: ROS (wall-clock) time at which the step was computed (the step index orders
+# simulated time); frame_id: the wing frame this state describes.
 std_msgs/Header header
 
 # Euler angles (rad).

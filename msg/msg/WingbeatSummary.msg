@@ -7,7 +7,7 @@ string PATTERN_OVAL="oval"
 string PATTERN_FIGURE_OF_EIGHT="figure-of-eight"
 string PATTERN_ERRATIC="erratic"
 
-# stamp: simulation time at the end of the wingbeat; frame_id: the wing.
+# stamp: ROS (wall-clock) time at which the wingbeat ended; frame_id: the wing frame.
 std_msgs/Header header
 
 # Index of the wingbeat summarised, counted from 0.

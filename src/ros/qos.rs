@@ -18,8 +18,10 @@
 use ros2_client::QosProfile;
 use ros2_client::qos::{Durability, History, Reliability, WhenFull};
 
-/// Reliable writers never block the publisher thread for long when a reader lags.
-const WHEN_FULL: WhenFull = WhenFull::Wait(std::time::Duration::from_millis(5));
+/// Reliable writers never block the publisher thread: a write that finds the send buffer full
+/// (a reader that lags or vanished without a goodbye) fails at once and is counted as dropped,
+/// so one stuck reader cannot stall the other topics.
+const WHEN_FULL: WhenFull = WhenFull::Fail;
 
 fn profile(reliable: bool, depth: usize, transient_local: bool) -> QosProfile {
     QosProfile::publisher_default()
