@@ -139,9 +139,17 @@ fn push_control(controls: &Controls, c: Control) -> bool {
     }
 }
 
+thread_local! {
+    /// Set while the main thread copies commanded coefficients into the parameter store: the
+    /// store's validator and set action must then not act again (the engine has them already).
+    static SYNCING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
 /// State shared by the parameter callbacks.
 struct ParamState {
     current: Mutex<WingParameters>,
+    /// Coefficients put in force by a WingCommand, to be copied into the parameter store.
+    pending_sync: Mutex<Option<crate::model::Coefficients>>,
     bounds: CoefficientBounds,
     ready: AtomicBool,
     controls: Controls,
@@ -173,7 +181,7 @@ impl ParamState {
     }
 
     fn validate(&self, name: &str, value: &ParameterValue) -> Result<(), String> {
-        if !self.ready.load(Ordering::Acquire) {
+        if !self.ready.load(Ordering::Acquire) || SYNCING.with(|s| s.get()) {
             return Ok(());
         }
         match params::validate_change(&self.current(), name, value, &self.bounds) {
@@ -190,7 +198,7 @@ impl ParamState {
     }
 
     fn apply(&self, name: &str, value: &ParameterValue) -> Result<(), String> {
-        if !self.ready.load(Ordering::Acquire) {
+        if !self.ready.load(Ordering::Acquire) || SYNCING.with(|s| s.get()) {
             return Ok(());
         }
         let parameter = params::static_name(name).unwrap_or("parameter");
@@ -308,6 +316,9 @@ impl PublisherSide {
                 // Later parameter changes build on the coefficients a command put in force.
                 if let Ok(mut cur) = self.params.current.lock() {
                     cur.coefficients = st.coefficients;
+                }
+                if let Ok(mut p) = self.params.pending_sync.lock() {
+                    *p = Some(st.coefficients);
                 }
             }
             count(
@@ -647,6 +658,7 @@ pub fn run(
     let (mk_tx, mk_rx) = mpsc::channel();
     let pstate = Arc::new(ParamState {
         current: Mutex::new(config.params),
+        pending_sync: Mutex::new(None),
         bounds,
         ready: AtomicBool::new(false),
         controls: controls.clone(),
@@ -802,6 +814,17 @@ pub fn run(
         }
         if config.duration.is_some_and(|d| started.elapsed() >= d) {
             break;
+        }
+        // Commanded coefficients into the parameter store, so `get_parameters` tells the truth.
+        let pending = pstate.pending_sync.lock().ok().and_then(|mut p| p.take());
+        if let Some(c) = pending {
+            SYNCING.with(|s| s.set(true));
+            for (k, v) in c.fields() {
+                if let Err(e) = node.set_parameter(k, ParameterValue::Double(v)) {
+                    eprintln!("flapwing node: parameter {k} not updated after a command: {e}");
+                }
+            }
+            SYNCING.with(|s| s.set(false));
         }
         std::thread::sleep(Duration::from_millis(5));
     }

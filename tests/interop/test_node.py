@@ -593,12 +593,6 @@ def test_command_to_b3_changes_the_motion(client):
     assert_settled(window, B3_L, B3_PL, "B3 by command")
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known gap: an accepted WingCommand is not copied back into the ROS parameter store "
-    "(get_parameters keeps the values last set as parameters; later parameter changes do build on "
-    "the commanded coefficients)",
-)
 def test_parameters_follow_commands(client):
     """After a WingCommand is applied, the node's parameters report the coefficients in force."""
     c = client("--rate", "max")
