@@ -124,7 +124,21 @@ pub fn wingbeat(w: &WingbeatSummary, stamp_ns: i64, f: &Frames) -> m::WingbeatSu
 }
 
 pub fn command_status(e: &StatusEvent) -> m::CommandStatus {
+    if let Source::Divergence(angle) = e.source {
+        return m::CommandStatus {
+            header: header(e.stamp_ns, ""),
+            accepted: false,
+            field: angle.to_owned(),
+            reason: format!(
+                "state diverged ({angle} non-finite or beyond its limit) at step {}: the wing was reset to rest",
+                e.step
+            ),
+            applied_at_step: e.step,
+            coefficients: e.coefficients.into(),
+        };
+    }
     let (field, reason) = match (&e.error, e.source) {
+        (_, Source::Divergence(a)) => (a.to_owned(), String::new()),
         (None, Source::Command) => (String::new(), String::new()),
         (None, Source::Parameter(p)) => (String::new(), format!("parameter {p} applied")),
         (Some(err), Source::Command) => (err.field().to_owned(), err.to_string()),

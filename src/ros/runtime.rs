@@ -47,6 +47,8 @@ pub struct Stamped<T> {
 pub enum Source {
     Command,
     Parameter(&'static str),
+    /// Not a control: the state diverged (this angle) and the wing was reset to rest.
+    Divergence(&'static str),
 }
 
 /// The outcome of one control that changes the wing.
@@ -322,9 +324,22 @@ impl Loop {
                         .fetch_add(1, Ordering::Relaxed);
                 }
             }
-            StepEvent::Diverged { .. } => {
+            StepEvent::Diverged { step, angle, .. } => {
                 self.telemetry.divergences.fetch_add(1, Ordering::Relaxed);
                 self.telemetry.wingbeats.store(0, Ordering::Relaxed);
+                // Reported on ~/command_status too (and counted on /diagnostics).
+                let ev = StatusEvent {
+                    stamp_ns: self.wall_ns(),
+                    source: Source::Divergence(angle),
+                    error: None,
+                    step,
+                    coefficients: self.engine.coefficients(),
+                };
+                if self.statuses.push(ev).is_err() {
+                    self.telemetry
+                        .statuses_dropped
+                        .fetch_add(1, Ordering::Relaxed);
+                }
             }
         }
         if decimate {
