@@ -234,6 +234,23 @@ mod tests {
     use crate::model::kinematics;
 
     #[test]
+    fn divergence_is_reported_as_a_status() {
+        use crate::ros::runtime::{Source, StatusEvent};
+        let ev = StatusEvent {
+            stamp_ns: 0,
+            source: Source::Divergence("rotation"),
+            error: None,
+            step: 42,
+            coefficients: crate::model::Coefficients::default(),
+        };
+        let st = command_status(&ev);
+        assert!(!st.accepted);
+        assert_eq!(st.field, "rotation");
+        assert!(st.reason.contains("reset to rest") && st.reason.contains("42"));
+        assert_eq!(st.applied_at_step, 42);
+    }
+
+    #[test]
     fn quaternion_matches_rotation_matrix() {
         let a = EulerAngles {
             phi: 0.7,

@@ -328,18 +328,7 @@ impl Loop {
                 self.telemetry.divergences.fetch_add(1, Ordering::Relaxed);
                 self.telemetry.wingbeats.store(0, Ordering::Relaxed);
                 // Reported on ~/command_status too (and counted on /diagnostics).
-                let ev = StatusEvent {
-                    stamp_ns: self.wall_ns(),
-                    source: Source::Divergence(angle),
-                    error: None,
-                    step,
-                    coefficients: self.engine.coefficients(),
-                };
-                if self.statuses.push(ev).is_err() {
-                    self.telemetry
-                        .statuses_dropped
-                        .fetch_add(1, Ordering::Relaxed);
-                }
+                self.status(Source::Divergence(angle), None, step);
             }
         }
         if decimate {
