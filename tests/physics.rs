@@ -252,3 +252,18 @@ fn outputs_are_si() {
     assert!((o0.input_power - o0.input_power_mech).abs() < 1e-9 * o0.input_power.abs());
     let _ = PI;
 }
+
+/// The real-time tracker's lean evaluation gives exactly the numbers of the full one.
+#[test]
+fn lean_lift_and_power_equal_the_full_outputs() {
+    let model = WingModel::new(b3()).unwrap();
+    for (t, y) in [
+        (0.3, [0.1, 0.05, -0.3, 2.0, -1.0, 5.0]),
+        (12.7, [-0.9, 0.02, 1.1, -4.0, 3.0, -0.5]),
+    ] {
+        let o = model.outputs(t, &y);
+        let (lift, power) = model.lift_and_input_power(t, &y);
+        assert_eq!(lift.to_bits(), o.lift.to_bits());
+        assert_eq!(power.to_bits(), o.input_power.to_bits());
+    }
+}

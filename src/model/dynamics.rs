@@ -72,6 +72,8 @@ pub struct WingModel {
     wing_weight: f64,
     /// m g / 2: the weight one wing must carry, N.
     half_weight: f64,
+    /// The inertia tensor of the chosen reading (computed once: the plate reading fits a chord).
+    inertia: super::Inertia,
 }
 
 impl WingModel {
@@ -116,6 +118,7 @@ impl WingModel {
             torque_scale: 1.0 / (ixx * f * f),
             wing_weight: params.morphology.wing_mass() * params.insect.gravity,
             half_weight: 0.5 * params.insect.insect_mass * params.insect.gravity,
+            inertia,
         })
     }
 
@@ -207,6 +210,30 @@ impl WingModel {
             + self.input_torque(t_hat, &axes)
     }
 
+    /// F_Z (2.85, N) and the actuator torque M_max cos 2πft (N m): the two figures the wingbeat
+    /// means need, shared by [`Self::outputs`] and [`Self::lift_and_input_power`].
+    fn lift_and_input_torque(&self, t_hat: f64, axes: &JointAxes, aero: &AeroLoads) -> (f64, f64) {
+        let f = self.frequency();
+        let m_max_si = self.params.coefficients.m_max * TAU * self.inertia.ixx * f * f;
+        (
+            aero.force().dot(&axes.stroke),
+            m_max_si * (TAU * t_hat).cos(),
+        )
+    }
+
+    /// (F_Z in N, input power 2.92 in W) at (t̂, y): the same numbers as [`Self::outputs`]'s
+    /// `lift` and `input_power`, without the rest (for the real-time wingbeat tracker).
+    pub fn lift_and_input_power(&self, t_hat: f64, y: &State) -> (f64, f64) {
+        let f = self.frequency();
+        let trig = Trig::new(y[1], y[2]);
+        let axes = JointAxes::from_trig(&trig);
+        let w_hat = Vector3::new(y[3], y[4], y[5]);
+        let aero = self.aero_loads_si(&(w_hat * f));
+        let (lift, torque) = self.lift_and_input_torque(t_hat, &axes, &aero);
+        let phi_rate = kinematics::rates_from_omega_trig(&trig, &w_hat).phi * f;
+        (lift, torque * phi_rate)
+    }
+
     /// Observables at (t̂, y), SI.
     pub fn outputs(&self, t_hat: f64, y: &State) -> WingOutputs {
         let f = self.frequency();
@@ -232,15 +259,13 @@ impl WingModel {
         let gravity = self.gravity_torque_si(&axes);
         let rbw = kinematics::body_from_wing_trig(y[0], &trig);
         let force = aero.force();
-        let lift = force.dot(&axes.stroke);
-        let inertia = self.params.inertia();
+        let (lift, input_torque) = self.lift_and_input_torque(t_hat, &axes, &aero);
+        let inertia = &self.inertia;
         let i_omega = Vector3::new(
             inertia.ixx * omega.x,
             inertia.iyy * omega.y + inertia.iyz * omega.z,
             inertia.iyz * omega.y + inertia.izz * omega.z,
         );
-        let m_max_si = self.params.coefficients.m_max * TAU * inertia.ixx * f * f;
-        let input_torque = m_max_si * (TAU * t_hat).cos();
         WingOutputs {
             time: t_hat / f,
             angles,

@@ -159,13 +159,13 @@ impl Engine {
     }
 
     fn point(&self) -> Point {
-        let o = self.model.outputs(self.t_hat, &self.y);
+        let (lift, input_power) = self.model.lift_and_input_power(self.t_hat, &self.y);
         Point {
             t_hat: self.t_hat,
             state: self.y,
             stroke_rate: WingModel::stroke_rate(&self.y),
-            lift: o.lift,
-            input_power: o.input_power,
+            lift,
+            input_power,
         }
     }
 

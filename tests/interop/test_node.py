@@ -724,6 +724,19 @@ def rate(sub, secs):
     return (len(sub) - n0) / secs
 
 
+def per_second(a, b, until, limit=30.0):
+    """[(new messages in a, new in b)] for each second, until `until(timeline)` or `limit` s."""
+    timeline = []
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < limit:
+        na, nb = len(a), len(b)
+        time.sleep(1.0)
+        timeline.append((len(a) - na, len(b) - nb))
+        if until(timeline):
+            break
+    return timeline
+
+
 def test_survives_a_command_flood(client):
     c = client("--rate", "max")
     n_status = len(c.status)
@@ -748,14 +761,7 @@ def test_survives_a_command_flood(client):
     assert c.proc.alive(), f"node died under the flood:\n{c.proc.log_tail()}"
     # an independent, fresh participant tells a node-side stall from this process's own backlog
     obs = spawn_client("observe", 8)
-    timeline = []
-    t_end = time.monotonic()
-    while time.monotonic() - t_end < 30.0:
-        ns, nst = len(c.state), len(c.status)
-        time.sleep(1.0)
-        timeline.append((len(c.state) - ns, len(c.status) - nst))
-        if len(timeline) >= 2 and all(x > 0 for x, _ in timeline[-2:]):
-            break
+    timeline = per_second(c.state, c.status, until=lambda t: len(t) >= 2 and all(x > 0 for x, _ in t[-2:]))
     stalled = next((i for i, (x, _) in enumerate(timeline) if x > 0), len(timeline))
     got = len(c.status) - n_status
     print(f"[flood] per second from 3 s after the flood (state, statuses): {timeline}; state stalled ~{stalled} s; "
@@ -865,14 +871,7 @@ def test_survives_a_vanishing_client(client, rate_arg):
     # per-second rates after the SIGKILLs, until the wingbeat stream is back (bounded: 30 s);
     # an independent, fresh participant tells a node-side stall from this process's backlog
     obs = spawn_client("observe", 8)
-    timeline = []
-    t_kill = time.monotonic()
-    while time.monotonic() - t_kill < 30.0:
-        ns, nw = len(c.state), len(c.wingbeat)
-        time.sleep(1.0)
-        timeline.append((len(c.state) - ns, len(c.wingbeat) - nw))
-        if len(timeline) >= 3 and all(w > 0 for _, w in timeline[-2:]):
-            break
+    timeline = per_second(c.state, c.wingbeat, until=lambda t: len(t) >= 3 and all(w > 0 for _, w in t[-2:]))
     print(f"[vanish] state {before:.0f}/s before; per second after the SIGKILLs (state, wingbeats): {timeline}")
     stalled = next((i for i, (_, w) in enumerate(timeline) if w > 0), len(timeline))
     print(f"[vanish] wingbeat stream stalled for ~{stalled} s after the clients vanished")
