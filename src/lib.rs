@@ -9,6 +9,7 @@
 //! - `cli` (binary only): the command-line shell.
 
 pub mod analysis;
+pub mod bag;
 pub mod config;
 pub mod model;
 pub mod plot;

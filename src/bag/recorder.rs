@@ -1,0 +1,357 @@
+//! The recorder: a [`BagWriter`] on its own thread, fed through an unbounded channel (nothing is
+//! dropped: a slow disk shows as a growing backlog, reported), closing the open chunk on a timer
+//! so that a crash loses at most about one flush interval. The file is created when the recorder
+//! starts, so an unwritable path is reported at once; a write error later (a full disk) is
+//! reported the moment it happens, and the messages after it are counted as lost, never blocking
+//! the sender.
+
+use super::BagError;
+use super::qos::OfferedQos;
+use super::writer::{BagOptions, BagWriter, TopicCount, TopicId};
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc::{self, RecvTimeoutError};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+/// One message to record.
+#[derive(Debug)]
+pub struct Entry {
+    pub topic: TopicId,
+    pub log_ns: u64,
+    pub publish_ns: u64,
+    /// CDR with its encapsulation header.
+    pub data: Vec<u8>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecorderConfig {
+    pub path: PathBuf,
+    pub options: BagOptions,
+    /// The open chunk is closed and written at least this often (while messages arrive).
+    pub flush_interval: Duration,
+}
+
+/// Counters shared between the senders and the writer thread.
+#[derive(Debug, Default)]
+struct Shared {
+    queued: AtomicU64,
+    written: AtomicU64,
+    lost: AtomicU64,
+    flushes: AtomicU64,
+    failed: AtomicBool,
+    error: Mutex<Option<String>>,
+}
+
+/// A cheap, cloneable sender into the recorder.
+#[derive(Debug, Clone)]
+pub struct RecordHandle {
+    tx: mpsc::Sender<Entry>,
+    shared: Arc<Shared>,
+}
+
+impl RecordHandle {
+    /// Queues one message; never blocks. False if the recorder has stopped (the message is
+    /// counted as lost).
+    pub fn record(&self, topic: TopicId, log_ns: u64, publish_ns: u64, data: Vec<u8>) -> bool {
+        self.shared.queued.fetch_add(1, Ordering::Relaxed);
+        let ok = self
+            .tx
+            .send(Entry {
+                topic,
+                log_ns,
+                publish_ns,
+                data,
+            })
+            .is_ok();
+        if !ok {
+            self.shared.lost.fetch_add(1, Ordering::Relaxed);
+        }
+        ok
+    }
+
+    /// Messages queued but not yet written (or lost).
+    pub fn backlog(&self) -> u64 {
+        let s = &self.shared;
+        s.queued
+            .load(Ordering::Relaxed)
+            .saturating_sub(s.written.load(Ordering::Relaxed) + s.lost.load(Ordering::Relaxed))
+    }
+
+    pub fn written(&self) -> u64 {
+        self.shared.written.load(Ordering::Relaxed)
+    }
+
+    pub fn lost(&self) -> u64 {
+        self.shared.lost.load(Ordering::Relaxed)
+    }
+
+    /// The write error, if one happened.
+    pub fn error(&self) -> Option<String> {
+        if !self.shared.failed.load(Ordering::Acquire) {
+            return None;
+        }
+        self.shared.error.lock().ok().and_then(|e| e.clone())
+    }
+}
+
+/// What the recorder did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecorderReport {
+    pub path: PathBuf,
+    pub counts: Vec<TopicCount>,
+    pub written: u64,
+    pub lost: u64,
+    pub flushes: u64,
+    /// File size at the end (bytes).
+    pub bytes: u64,
+    pub error: Option<String>,
+}
+
+pub struct Recorder {
+    handle: RecordHandle,
+    thread: JoinHandle<RecorderReport>,
+}
+
+/// A topic to declare: name, `pkg/Type`, QoS.
+pub type TopicSpec = (String, &'static str, OfferedQos);
+
+fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> BagError + '_ {
+    move |source| BagError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+impl Recorder {
+    /// Creates the file, writes the header and the metadata records, declares the topics and
+    /// starts the writer thread. The topic ids are in the order of `topics`.
+    pub fn start(
+        config: RecorderConfig,
+        topics: &[TopicSpec],
+        metadata: &[(String, BTreeMap<String, String>)],
+    ) -> Result<(Self, Vec<TopicId>), BagError> {
+        let file = File::create(&config.path).map_err(io_error(&config.path))?;
+        let mut writer = BagWriter::new(BufWriter::with_capacity(1 << 20, file), config.options)?;
+        for (name, entries) in metadata {
+            writer.write_metadata(name, entries.clone())?;
+        }
+        let mut ids = Vec::with_capacity(topics.len());
+        for (name, type_name, qos) in topics {
+            ids.push(writer.add_topic(name, type_name, *qos)?);
+        }
+        let (tx, rx) = mpsc::channel::<Entry>();
+        let shared = Arc::new(Shared::default());
+        let s = shared.clone();
+        let path = config.path.clone();
+        let interval = config.flush_interval.max(Duration::from_millis(1));
+        let thread = std::thread::Builder::new()
+            .name("flapwing-rec".into())
+            .spawn(move || run(writer, rx, s, interval, path))
+            .map_err(io_error(&config.path))?;
+        Ok((
+            Self {
+                handle: RecordHandle { tx, shared },
+                thread,
+            },
+            ids,
+        ))
+    }
+
+    pub fn handle(&self) -> RecordHandle {
+        self.handle.clone()
+    }
+
+    /// Waits for every queued message to be written and finishes the file. Senders cloned
+    /// from [`Recorder::handle`] must be dropped first, or this waits for them.
+    pub fn finish(self) -> RecorderReport {
+        let Recorder { handle, thread } = self;
+        let path_hint = PathBuf::new();
+        drop(handle);
+        thread.join().unwrap_or(RecorderReport {
+            path: path_hint,
+            counts: Vec::new(),
+            written: 0,
+            lost: 0,
+            flushes: 0,
+            bytes: 0,
+            error: Some("the recorder thread panicked".into()),
+        })
+    }
+}
+
+fn fail(shared: &Shared, path: &Path, e: &BagError) {
+    let msg = format!("recording to {} failed: {e}", path.display());
+    if !shared.failed.swap(true, Ordering::AcqRel) {
+        eprintln!("flapwing: error: {msg}; recording stopped, the wing goes on");
+        if let Ok(mut slot) = shared.error.lock() {
+            *slot = Some(msg);
+        }
+    }
+}
+
+fn run(
+    mut writer: BagWriter<BufWriter<File>>,
+    rx: mpsc::Receiver<Entry>,
+    shared: Arc<Shared>,
+    interval: Duration,
+    path: PathBuf,
+) -> RecorderReport {
+    let mut next_flush = Instant::now() + interval;
+    let mut ok = true;
+    let handle = |writer: &mut BagWriter<BufWriter<File>>, e: Entry, ok: &mut bool| {
+        if !*ok {
+            shared.lost.fetch_add(1, Ordering::Relaxed);
+            return;
+        }
+        match writer.write(e.topic, e.log_ns, e.publish_ns, &e.data) {
+            Ok(()) => {
+                shared.written.fetch_add(1, Ordering::Relaxed);
+            }
+            Err(err) => {
+                *ok = false;
+                shared.lost.fetch_add(1, Ordering::Relaxed);
+                fail(&shared, &path, &err);
+            }
+        }
+    };
+    loop {
+        let now = Instant::now();
+        let wait = next_flush.saturating_duration_since(now);
+        match rx.recv_timeout(wait) {
+            Ok(e) => {
+                handle(&mut writer, e, &mut ok);
+                // Drain what is already queued, up to the flush deadline.
+                while Instant::now() < next_flush {
+                    match rx.try_recv() {
+                        Ok(e) => handle(&mut writer, e, &mut ok),
+                        Err(_) => break,
+                    }
+                }
+            }
+            Err(RecvTimeoutError::Timeout) => {}
+            Err(RecvTimeoutError::Disconnected) => break,
+        }
+        if Instant::now() >= next_flush {
+            next_flush = Instant::now() + interval;
+            if ok {
+                match writer.flush() {
+                    Ok(()) => {
+                        shared.flushes.fetch_add(1, Ordering::Relaxed);
+                    }
+                    Err(err) => {
+                        ok = false;
+                        fail(&shared, &path, &err);
+                    }
+                }
+            }
+        }
+    }
+    let counts = writer.counts();
+    if ok {
+        if let Err(err) = writer.finish() {
+            fail(&shared, &path, &err);
+        }
+    }
+    let bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
+    let error = shared.error.lock().ok().and_then(|e| e.clone());
+    RecorderReport {
+        path,
+        counts,
+        written: shared.written.load(Ordering::Relaxed),
+        lost: shared.lost.load(Ordering::Relaxed),
+        flushes: shared.flushes.load(Ordering::Relaxed),
+        bytes,
+        error,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bag::topics::SENSOR_DATA;
+    use crate::bag::writer::cdr_bytes;
+    use crate::ros::messages as m;
+
+    fn temp(name: &str) -> PathBuf {
+        std::env::temp_dir().join(format!("flapwing-rec-{}-{name}", std::process::id()))
+    }
+
+    #[test]
+    fn records_everything_and_flushes_on_a_timer() {
+        let path = temp("ok.mcap");
+        let config = RecorderConfig {
+            path: path.clone(),
+            options: BagOptions::default(),
+            flush_interval: Duration::from_millis(10),
+        };
+        let topics = vec![("/x".to_string(), "flapwing_msgs/WingCommand", SENSOR_DATA)];
+        let meta = vec![(
+            "flapwing".to_string(),
+            BTreeMap::from([("a".into(), "b".into())]),
+        )];
+        let (rec, ids) = Recorder::start(config, &topics, &meta).expect("start");
+        let h = rec.handle();
+        let data = cdr_bytes(&m::WingCommand::default()).expect("cdr");
+        for i in 0..1000u64 {
+            assert!(h.record(ids[0], i, i, data.clone()));
+            if i == 500 {
+                std::thread::sleep(Duration::from_millis(30));
+            }
+        }
+        drop(h);
+        let report = rec.finish();
+        assert_eq!(report.error, None);
+        assert_eq!(report.written, 1000);
+        assert_eq!(report.counts[0].messages, 1000);
+        assert!(report.flushes >= 1, "{report:?}");
+        let file = std::fs::read(&path).expect("read");
+        let n = mcap::MessageStream::new(&file).expect("stream").count();
+        assert_eq!(n, 1000);
+        let _ = std::fs::remove_file(&path);
+    }
+
+    #[test]
+    fn an_unwritable_path_is_reported_at_start() {
+        let config = RecorderConfig {
+            path: PathBuf::from("/nonexistent-dir/x.mcap"),
+            options: BagOptions::default(),
+            flush_interval: Duration::from_millis(100),
+        };
+        let e = Recorder::start(config, &[], &[]).err().expect("fails");
+        assert!(e.to_string().contains("/nonexistent-dir/x.mcap"), "{e}");
+    }
+
+    #[test]
+    #[cfg(target_os = "linux")]
+    fn a_full_disk_is_reported_and_nothing_blocks() {
+        // /dev/full accepts the open and fails every write with ENOSPC.
+        let config = RecorderConfig {
+            path: PathBuf::from("/dev/full"),
+            options: BagOptions::default(),
+            flush_interval: Duration::from_millis(5),
+        };
+        let topics = vec![("/x".to_string(), "flapwing_msgs/WingCommand", SENSOR_DATA)];
+        let Ok((rec, ids)) = Recorder::start(config, &topics, &[]) else {
+            return; // the header alone may already fail on some systems: also a clear error
+        };
+        let h = rec.handle();
+        let data = cdr_bytes(&m::WingCommand::default()).expect("cdr");
+        for i in 0..100 {
+            h.record(ids[0], i, i, data.clone());
+        }
+        std::thread::sleep(Duration::from_millis(50));
+        for i in 0..100 {
+            h.record(ids[0], i, i, data.clone());
+        }
+        drop(h);
+        let report = rec.finish();
+        let err = report.error.expect("error reported");
+        assert!(err.contains("/dev/full"), "{err}");
+        assert_eq!(report.written + report.lost, 200);
+    }
+}

@@ -1,0 +1,135 @@
+//! The topics a recording of the node holds, with their types and offered QoS: the node's
+//! publications (as `crate::ros::qos` offers them) and what it receives (`~/command`,
+//! `/parameter_events`). One table, used by the node's recorder, by `simulate --mcap` and by
+//! `replay`.
+
+use super::qos::OfferedQos;
+
+/// What a topic carries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Stream {
+    State,
+    Aero,
+    Power,
+    Wingbeat,
+    CommandStatus,
+    Tf,
+    Marker,
+    Diagnostics,
+    /// Received: `~/command`.
+    Command,
+    /// Received: accepted parameter changes, as `rcl_interfaces/ParameterEvent`.
+    ParameterEvents,
+}
+
+pub const SENSOR_DATA: OfferedQos = OfferedQos {
+    reliable: false,
+    depth: 10,
+    transient_local: false,
+};
+pub const LATCHED_EVENTS: OfferedQos = OfferedQos {
+    reliable: true,
+    depth: 100,
+    transient_local: true,
+};
+pub const COMMAND: OfferedQos = OfferedQos {
+    reliable: true,
+    depth: 100,
+    transient_local: false,
+};
+pub const TF: OfferedQos = OfferedQos {
+    reliable: true,
+    depth: 100,
+    transient_local: false,
+};
+pub const MARKER: OfferedQos = OfferedQos {
+    reliable: true,
+    depth: 1,
+    transient_local: true,
+};
+pub const DIAGNOSTICS: OfferedQos = OfferedQos {
+    reliable: true,
+    depth: 10,
+    transient_local: false,
+};
+pub const SERVICES: OfferedQos = OfferedQos {
+    reliable: true,
+    depth: 10,
+    transient_local: false,
+};
+/// rclcpp's parameter-events QoS (reliable, keep last 1000, volatile).
+pub const PARAMETER_EVENTS: OfferedQos = OfferedQos {
+    reliable: true,
+    depth: 1000,
+    transient_local: false,
+};
+
+impl Stream {
+    pub const ALL: [Stream; 10] = [
+        Stream::State,
+        Stream::Aero,
+        Stream::Power,
+        Stream::Wingbeat,
+        Stream::CommandStatus,
+        Stream::Tf,
+        Stream::Marker,
+        Stream::Diagnostics,
+        Stream::Command,
+        Stream::ParameterEvents,
+    ];
+
+    /// `pkg/Type`.
+    pub fn type_name(self) -> &'static str {
+        match self {
+            Stream::State => "flapwing_msgs/WingState",
+            Stream::Aero => "flapwing_msgs/WingAero",
+            Stream::Power => "flapwing_msgs/WingPower",
+            Stream::Wingbeat => "flapwing_msgs/WingbeatSummary",
+            Stream::CommandStatus => "flapwing_msgs/CommandStatus",
+            Stream::Tf => "tf2_msgs/TFMessage",
+            Stream::Marker => "visualization_msgs/Marker",
+            Stream::Diagnostics => "diagnostic_msgs/DiagnosticArray",
+            Stream::Command => "flapwing_msgs/WingCommand",
+            Stream::ParameterEvents => "rcl_interfaces/ParameterEvent",
+        }
+    }
+
+    pub fn qos(self) -> OfferedQos {
+        match self {
+            Stream::State | Stream::Aero | Stream::Power => SENSOR_DATA,
+            Stream::Wingbeat | Stream::CommandStatus => LATCHED_EVENTS,
+            Stream::Tf => TF,
+            Stream::Marker => MARKER,
+            Stream::Diagnostics => DIAGNOSTICS,
+            Stream::Command => COMMAND,
+            Stream::ParameterEvents => PARAMETER_EVENTS,
+        }
+    }
+
+    /// The topic name for a node whose private namespace is `private` (`/flapwing`).
+    pub fn topic(self, private: &str) -> String {
+        let base = match self {
+            Stream::Tf => return "/tf".into(),
+            Stream::Diagnostics => return "/diagnostics".into(),
+            Stream::ParameterEvents => return "/parameter_events".into(),
+            Stream::State => "state",
+            Stream::Aero => "aero",
+            Stream::Power => "power",
+            Stream::Wingbeat => "wingbeat",
+            Stream::CommandStatus => "command_status",
+            Stream::Marker => "marker",
+            Stream::Command => "command",
+        };
+        format!("{private}/{base}")
+    }
+
+    /// True for what the node receives rather than publishes.
+    pub fn received(self) -> bool {
+        matches!(self, Stream::Command | Stream::ParameterEvents)
+    }
+
+    /// The stream a topic of a node with private namespace `private` carries.
+    pub fn from_topic(private: &str, topic: &str) -> Option<Stream> {
+        Stream::ALL.into_iter().find(|s| s.topic(private) == topic)
+    }
+}
