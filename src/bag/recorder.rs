@@ -28,6 +28,16 @@ pub struct Entry {
     pub data: Vec<u8>,
 }
 
+/// What travels to the writer thread.
+#[derive(Debug)]
+enum Item {
+    Message(Entry),
+    /// A metadata record (closes the open chunk): for summaries at the end of a run.
+    Metadata(String, BTreeMap<String, String>),
+    /// Finish the file now (what is sent after it is counted as lost).
+    Finish,
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct RecorderConfig {
     pub path: PathBuf,
@@ -50,7 +60,7 @@ struct Shared {
 /// A cheap, cloneable sender into the recorder.
 #[derive(Debug, Clone)]
 pub struct RecordHandle {
-    tx: mpsc::Sender<Entry>,
+    tx: mpsc::Sender<Item>,
     shared: Arc<Shared>,
 }
 
@@ -61,17 +71,30 @@ impl RecordHandle {
         self.shared.queued.fetch_add(1, Ordering::Relaxed);
         let ok = self
             .tx
-            .send(Entry {
+            .send(Item::Message(Entry {
                 topic,
                 log_ns,
                 publish_ns,
                 data,
-            })
+            }))
             .is_ok();
         if !ok {
             self.shared.lost.fetch_add(1, Ordering::Relaxed);
         }
         ok
+    }
+
+    /// Counts a message that could not even be queued (it failed to encode).
+    pub fn count_lost(&self) {
+        self.shared.queued.fetch_add(1, Ordering::Relaxed);
+        self.shared.lost.fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// Queues a metadata record (written in order with the messages).
+    pub fn metadata(&self, name: &str, entries: BTreeMap<String, String>) -> bool {
+        self.tx
+            .send(Item::Metadata(name.to_owned(), entries))
+            .is_ok()
     }
 
     /// Messages queued but not yet written (or lost).
@@ -144,7 +167,7 @@ impl Recorder {
         for (name, type_name, qos) in topics {
             ids.push(writer.add_topic(name, type_name, *qos)?);
         }
-        let (tx, rx) = mpsc::channel::<Entry>();
+        let (tx, rx) = mpsc::channel::<Item>();
         let shared = Arc::new(Shared::default());
         let s = shared.clone();
         let path = config.path.clone();
@@ -166,11 +189,12 @@ impl Recorder {
         self.handle.clone()
     }
 
-    /// Waits for every queued message to be written and finishes the file. Senders cloned
-    /// from [`Recorder::handle`] must be dropped first, or this waits for them.
+    /// Writes every message queued so far and finishes the file; messages queued afterwards
+    /// through other handles are counted as lost.
     pub fn finish(self) -> RecorderReport {
         let Recorder { handle, thread } = self;
         let path_hint = PathBuf::new();
+        let _ = handle.tx.send(Item::Finish);
         drop(handle);
         thread.join().unwrap_or(RecorderReport {
             path: path_hint,
@@ -196,17 +220,31 @@ fn fail(shared: &Shared, path: &Path, e: &BagError) {
 
 fn run(
     mut writer: BagWriter<BufWriter<File>>,
-    rx: mpsc::Receiver<Entry>,
+    rx: mpsc::Receiver<Item>,
     shared: Arc<Shared>,
     interval: Duration,
     path: PathBuf,
 ) -> RecorderReport {
     let mut next_flush = Instant::now() + interval;
     let mut ok = true;
-    let handle = |writer: &mut BagWriter<BufWriter<File>>, e: Entry, ok: &mut bool| {
+    // Returns false on Finish.
+    let handle = |writer: &mut BagWriter<BufWriter<File>>, item: Item, ok: &mut bool| -> bool {
+        let e = match item {
+            Item::Message(e) => e,
+            Item::Finish => return false,
+            Item::Metadata(name, entries) => {
+                if *ok {
+                    if let Err(err) = writer.write_metadata(&name, entries) {
+                        *ok = false;
+                        fail(&shared, &path, &err);
+                    }
+                }
+                return true;
+            }
+        };
         if !*ok {
             shared.lost.fetch_add(1, Ordering::Relaxed);
-            return;
+            return true;
         }
         match writer.write(e.topic, e.log_ns, e.publish_ns, &e.data) {
             Ok(()) => {
@@ -218,19 +256,31 @@ fn run(
                 fail(&shared, &path, &err);
             }
         }
+        true
     };
     loop {
         let now = Instant::now();
         let wait = next_flush.saturating_duration_since(now);
         match rx.recv_timeout(wait) {
             Ok(e) => {
-                handle(&mut writer, e, &mut ok);
+                if !handle(&mut writer, e, &mut ok) {
+                    break;
+                }
                 // Drain what is already queued, up to the flush deadline.
+                let mut finish = false;
                 while Instant::now() < next_flush {
                     match rx.try_recv() {
-                        Ok(e) => handle(&mut writer, e, &mut ok),
+                        Ok(e) => {
+                            if !handle(&mut writer, e, &mut ok) {
+                                finish = true;
+                                break;
+                            }
+                        }
                         Err(_) => break,
                     }
+                }
+                if finish {
+                    break;
                 }
             }
             Err(RecvTimeoutError::Timeout) => {}
@@ -251,6 +301,13 @@ fn run(
             }
         }
     }
+    // Whatever is still queued (from handles that outlived finish) is lost, and counted.
+    while let Ok(item) = rx.try_recv() {
+        if matches!(item, Item::Message(_)) {
+            shared.lost.fetch_add(1, Ordering::Relaxed);
+        }
+    }
+    drop(rx);
     let counts = writer.counts();
     if ok {
         if let Err(err) = writer.finish() {

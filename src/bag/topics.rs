@@ -78,6 +78,11 @@ impl Stream {
         Stream::ParameterEvents,
     ];
 
+    /// Position in [`Stream::ALL`].
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
     /// `pkg/Type`.
     pub fn type_name(self) -> &'static str {
         match self {

@@ -3,11 +3,14 @@
 use anyhow::{Context, Result, bail};
 use clap::Args as ClapArgs;
 use flapwing::analysis::RunOptions;
+use flapwing::bag::recorder::RecorderConfig;
+use flapwing::bag::topics::Stream;
+use flapwing::bag::writer::{BagOptions, Compression};
 use flapwing::config::ParamsFile;
 use flapwing::model::WingParameters;
 use flapwing::realtime::EngineConfig;
 use flapwing::realtime::pacing::Rate;
-use flapwing::ros::node::{self, Endpoints, NodeConfig, Summary};
+use flapwing::ros::node::{self, Endpoints, NodeConfig, Recording, Summary};
 use flapwing::ros::shutdown;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -40,6 +43,58 @@ pub struct Args {
     /// Stop after this many wall seconds (default: run until SIGINT/SIGTERM).
     #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
     duration: Option<f64>,
+    #[command(flatten)]
+    record: RecordArgs,
+}
+
+/// Recording flags (shared with `simulate --mcap`).
+#[derive(ClapArgs, Debug)]
+pub struct RecordArgs {
+    /// Record every published and received message to this MCAP file (ROS 2 profile).
+    #[arg(long, value_name = "FILE.mcap")]
+    pub record: Option<PathBuf>,
+    /// Close and write the open chunk at least this often: a crash loses at most about this
+    /// span of the recording.
+    #[arg(
+        long,
+        value_name = "MS",
+        default_value_t = 100.0,
+        allow_negative_numbers = true
+    )]
+    pub flush_ms: f64,
+    /// Chunk compression.
+    #[arg(long, value_name = "zstd|lz4|none", default_value = "zstd", value_parser = parse_compression)]
+    pub compression: Compression,
+}
+
+fn parse_compression(s: &str) -> std::result::Result<Compression, String> {
+    match s {
+        "zstd" => Ok(Compression::Zstd),
+        "lz4" => Ok(Compression::Lz4),
+        "none" => Ok(Compression::None),
+        other => Err(format!("`{other}`: expected zstd, lz4 or none")),
+    }
+}
+
+impl RecordArgs {
+    /// The recorder configuration, if recording was asked for (path `path`).
+    pub fn config(&self, path: Option<&PathBuf>) -> Result<Option<RecorderConfig>> {
+        let Some(path) = path else { return Ok(None) };
+        if !(self.flush_ms.is_finite() && self.flush_ms >= 1.0) {
+            bail!(
+                "--flush-ms {} must be a number of milliseconds >= 1",
+                self.flush_ms
+            );
+        }
+        Ok(Some(RecorderConfig {
+            path: path.clone(),
+            options: BagOptions {
+                compression: self.compression,
+                ..BagOptions::default()
+            },
+            flush_interval: Duration::from_secs_f64(self.flush_ms / 1000.0),
+        }))
+    }
 }
 
 fn domain_id() -> Result<u16> {
@@ -69,10 +124,14 @@ fn print_start(e: &Endpoints, domain: u16, rate: Rate) {
 
 fn print_summary(s: &Summary) {
     let p = &s.published;
+    let published: Vec<String> = Stream::ALL
+        .iter()
+        .filter(|st| !st.received())
+        .map(|st| format!("{} {}", st.topic("~").trim_start_matches("~/"), p.sent(*st)))
+        .collect();
     println!(
         "flapwing node: stopped after {:.2} s: {} steps ({:.3} simulated s, RTF {:.3}), {} wingbeats, \
-         {} divergences; published state {} aero {} power {} tf {} wingbeat {} command_status {} \
-         marker {} diagnostics {} (errors {}); dropped samples {} wingbeats {} statuses {} \
+         {} divergences; published {} (errors {}); dropped samples {} wingbeats {} statuses {} \
          commands {}; {} service calls; loop {} ticks, {} overruns, {} backlog skips, jitter p50 {:.0} us p99 {:.0} us \
          max {:.0} us",
         s.wall_seconds,
@@ -81,14 +140,7 @@ fn print_summary(s: &Summary) {
         s.sim_seconds / s.wall_seconds.max(1e-9),
         s.wingbeats,
         s.divergences,
-        p.state,
-        p.aero,
-        p.power,
-        p.tf,
-        p.wingbeat,
-        p.command_status,
-        p.marker,
-        p.diagnostics,
+        published.join(" "),
         p.errors,
         s.samples_dropped,
         s.wingbeats_dropped,
@@ -101,6 +153,50 @@ fn print_summary(s: &Summary) {
         s.jitter_p50_us,
         s.jitter_p99_us,
         s.jitter_max_us
+    );
+    if let Some(r) = &s.recording {
+        print_recording(r);
+    }
+}
+
+fn print_recording(r: &Recording) {
+    let Some(report) = &r.report else {
+        let why = r.start_error.as_deref().unwrap_or("unknown reason");
+        println!("flapwing node: not recorded: {why}");
+        return;
+    };
+    let topics: Vec<String> = r
+        .per_topic
+        .iter()
+        .map(|(t, file, sent)| {
+            if file == sent {
+                format!("{t} {file}")
+            } else {
+                format!("{t} {file} of {sent}")
+            }
+        })
+        .collect();
+    let verdict = if r.complete() {
+        "complete: every message published or received is in the file".to_string()
+    } else {
+        format!(
+            "INCOMPLETE: {} lost{}",
+            report.lost,
+            report
+                .error
+                .as_ref()
+                .map(|e| format!(" ({e})"))
+                .unwrap_or_default()
+        )
+    };
+    println!(
+        "flapwing node: recorded {} ({:.2} MB, {} messages, {} flushes): {}; {}",
+        report.path.display(),
+        report.bytes as f64 / 1e6,
+        report.written,
+        report.flushes,
+        topics.join(" "),
+        verdict
     );
 }
 
@@ -136,6 +232,11 @@ pub fn run(args: Args) -> Result<()> {
         rate: args.rate,
         publish_rate: args.publish_rate,
         duration,
+        record: args.record.config(args.record.record.as_ref())?,
+        record_extra: vec![(
+            "command_line",
+            std::env::args().collect::<Vec<_>>().join(" "),
+        )],
     };
     let stop = shutdown::install();
     let rate = config.rate;

@@ -124,29 +124,25 @@ pub fn wingbeat(w: &WingbeatSummary, stamp_ns: i64, f: &Frames) -> m::WingbeatSu
 }
 
 pub fn command_status(e: &StatusEvent) -> m::CommandStatus {
-    if let Source::Divergence(angle) = e.source {
-        return m::CommandStatus {
-            header: header(e.stamp_ns, ""),
-            accepted: false,
-            field: angle.to_owned(),
-            reason: format!(
+    let (accepted, field, reason) = match (&e.error, e.source) {
+        (_, Source::Divergence(angle)) => (
+            false,
+            angle.to_owned(),
+            format!(
                 "state diverged ({angle} non-finite or beyond its limit) at step {}: the wing was reset to rest",
                 e.step
             ),
-            applied_at_step: e.step,
-            coefficients: e.coefficients.into(),
-        };
-    }
-    let (field, reason) = match (&e.error, e.source) {
-        (_, Source::Divergence(a)) => (a.to_owned(), String::new()),
-        (None, Source::Command) => (String::new(), String::new()),
-        (None, Source::Parameter(p)) => (String::new(), format!("parameter {p} applied")),
-        (Some(err), Source::Command) => (err.field().to_owned(), err.to_string()),
-        (Some(err), Source::Parameter(p)) => (p.to_owned(), format!("parameter {p}: {err}")),
+        ),
+        (_, Source::Service(s)) => (true, String::new(), format!("~/{s} at step {}", e.step)),
+        (None, Source::Command) => (true, String::new(), String::new()),
+        (None, Source::Parameter(p)) => (true, p.to_owned(), format!("parameter {p} applied")),
+        (Some(err), Source::Command) => (false, err.field().to_owned(), err.to_string()),
+        (Some(err), Source::Parameter(p)) => (false, p.to_owned(), format!("parameter {p}: {err}")),
     };
     m::CommandStatus {
         header: header(e.stamp_ns, ""),
-        accepted: e.error.is_none(),
+        accepted,
+        source: e.source.name().to_owned(),
         field,
         reason,
         applied_at_step: e.step,
@@ -154,9 +150,66 @@ pub fn command_status(e: &StatusEvent) -> m::CommandStatus {
     }
 }
 
+/// A ros2-client parameter value as the `rcl_interfaces/ParameterValue` message.
+pub fn parameter_value(v: &ros2_client::ParameterValue) -> m::ParameterValue {
+    use ros2_client::ParameterValue as P;
+    let mut out = m::ParameterValue::default();
+    match v {
+        P::NotSet => {}
+        P::Boolean(b) => (out.value_type, out.bool_value) = (1, *b),
+        P::Integer(i) => (out.value_type, out.integer_value) = (2, *i),
+        P::Double(d) => (out.value_type, out.double_value) = (3, *d),
+        P::String(s) => (out.value_type, out.string_value) = (4, s.clone()),
+        P::ByteArray(a) => (out.value_type, out.byte_array_value) = (5, a.clone()),
+        P::BooleanArray(a) => (out.value_type, out.bool_array_value) = (6, a.clone()),
+        P::IntegerArray(a) => (out.value_type, out.integer_array_value) = (7, a.clone()),
+        P::DoubleArray(a) => (out.value_type, out.double_array_value) = (8, a.clone()),
+        P::StringArray(a) => (out.value_type, out.string_array_value) = (9, a.clone()),
+    }
+    out
+}
+
+/// The inverse of [`parameter_value`] (None for an unknown type code).
+pub fn from_parameter_value(v: &m::ParameterValue) -> Option<ros2_client::ParameterValue> {
+    use ros2_client::ParameterValue as P;
+    Some(match v.value_type {
+        0 => P::NotSet,
+        1 => P::Boolean(v.bool_value),
+        2 => P::Integer(v.integer_value),
+        3 => P::Double(v.double_value),
+        4 => P::String(v.string_value.clone()),
+        5 => P::ByteArray(v.byte_array_value.clone()),
+        6 => P::BooleanArray(v.bool_array_value.clone()),
+        7 => P::IntegerArray(v.integer_array_value.clone()),
+        8 => P::DoubleArray(v.double_array_value.clone()),
+        9 => P::StringArray(v.string_array_value.clone()),
+        _ => return None,
+    })
+}
+
+/// One changed parameter of node `node` as a ParameterEvent (what `/parameter_events` carries).
+pub fn parameter_event(
+    stamp_ns: i64,
+    node: &str,
+    name: &str,
+    value: &ros2_client::ParameterValue,
+) -> m::ParameterEvent {
+    m::ParameterEvent {
+        stamp: m::Time::from_nanos(stamp_ns),
+        node: node.to_owned(),
+        new_parameters: Vec::new(),
+        changed_parameters: vec![m::Parameter {
+            name: name.to_owned(),
+            value: parameter_value(value),
+        }],
+        deleted_parameters: Vec::new(),
+    }
+}
+
 /// A rejection decided off the loop (a parameter that failed validation, a full queue).
 pub fn rejection(
     stamp_ns: i64,
+    source: Source,
     field: &str,
     reason: &str,
     step: u64,
@@ -165,6 +218,7 @@ pub fn rejection(
     m::CommandStatus {
         header: header(stamp_ns, ""),
         accepted: false,
+        source: source.name().to_owned(),
         field: field.to_owned(),
         reason: reason.to_owned(),
         applied_at_step: step,
@@ -245,6 +299,7 @@ mod tests {
         };
         let st = command_status(&ev);
         assert!(!st.accepted);
+        assert_eq!(st.source, "divergence");
         assert_eq!(st.field, "rotation");
         assert!(st.reason.contains("reset to rest") && st.reason.contains("42"));
         assert_eq!(st.applied_at_step, 42);

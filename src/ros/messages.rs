@@ -647,6 +647,7 @@ impl WingCommand {
 pub struct CommandStatus {
     pub header: Header,
     pub accepted: bool,
+    pub source: String,
     pub field: String,
     pub reason: String,
     pub applied_at_step: u64,
@@ -659,10 +660,82 @@ ros_message!(
     [
         ("header", "std_msgs/Header"),
         ("accepted", "bool"),
+        ("source", "string"),
         ("field", "string"),
         ("reason", "string"),
         ("applied_at_step", "uint64"),
         ("coefficients", "Coefficients"),
+    ]
+);
+
+// ---- rcl_interfaces (parameter changes, as recorded) ---------------------------------------
+
+/// rcl_interfaces/ParameterValue (`type` is one of ParameterType's codes: 0 not set, 1 bool,
+/// 2 integer, 3 double, 4 string, 5-9 byte/bool/integer/double/string arrays).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct ParameterValue {
+    #[serde(rename = "type")]
+    pub value_type: u8,
+    pub bool_value: bool,
+    pub integer_value: i64,
+    pub double_value: f64,
+    pub string_value: String,
+    pub byte_array_value: Vec<u8>,
+    pub bool_array_value: Vec<bool>,
+    pub integer_array_value: Vec<i64>,
+    pub double_array_value: Vec<f64>,
+    pub string_array_value: Vec<String>,
+}
+ros_message!(
+    ParameterValue,
+    "rcl_interfaces",
+    "ParameterValue",
+    [
+        ("type", "uint8"),
+        ("bool_value", "bool"),
+        ("integer_value", "int64"),
+        ("double_value", "float64"),
+        ("string_value", "string"),
+        ("byte_array_value", "byte[]"),
+        ("bool_array_value", "bool[]"),
+        ("integer_array_value", "int64[]"),
+        ("double_array_value", "float64[]"),
+        ("string_array_value", "string[]"),
+    ]
+);
+
+/// rcl_interfaces/Parameter.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Parameter {
+    pub name: String,
+    pub value: ParameterValue,
+}
+ros_message!(
+    Parameter,
+    "rcl_interfaces",
+    "Parameter",
+    [("name", "string"), ("value", "ParameterValue")]
+);
+
+/// rcl_interfaces/ParameterEvent.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct ParameterEvent {
+    pub stamp: Time,
+    pub node: String,
+    pub new_parameters: Vec<Parameter>,
+    pub changed_parameters: Vec<Parameter>,
+    pub deleted_parameters: Vec<Parameter>,
+}
+ros_message!(
+    ParameterEvent,
+    "rcl_interfaces",
+    "ParameterEvent",
+    [
+        ("stamp", "builtin_interfaces/Time"),
+        ("node", "string"),
+        ("new_parameters", "Parameter[]"),
+        ("changed_parameters", "Parameter[]"),
+        ("deleted_parameters", "Parameter[]"),
     ]
 );
 

@@ -7,7 +7,8 @@
 //! - [`runtime`]: the loop thread and its rings (no locks, no allocation, no I/O);
 //! - [`convert`]: engine values to messages;
 //! - [`node`]: the ROS side (publishers, subscription, services, parameters) and its threads;
-//! - [`shutdown`]: SIGINT/SIGTERM to a flag.
+//! - [`shutdown`]: SIGINT/SIGTERM to a flag;
+//! - [`tap`]: the node's recording tap and the metadata records of a recording.
 
 pub mod convert;
 pub mod messages;
@@ -16,6 +17,7 @@ pub mod params;
 pub mod qos;
 pub mod runtime;
 pub mod shutdown;
+pub mod tap;
 
 use thiserror::Error;
 

@@ -13,6 +13,9 @@ use super::messages::{self as m, RosMessage};
 use super::params;
 use super::qos;
 use super::runtime::{Control, Loop, LoopConfig, LoopOutputs, Source, Telemetry};
+use super::tap::{self, RunInfo, Tap};
+use crate::bag::recorder::{RecorderConfig, RecorderReport};
+use crate::bag::topics::Stream;
 use crate::model::{CoefficientBounds, Coefficients, WingModel, WingParameters};
 use crate::realtime::pacing::{LoopStats, Rate};
 use crate::realtime::{Engine, EngineConfig};
@@ -42,21 +45,27 @@ pub struct NodeConfig {
     pub publish_rate: f64,
     /// Stop after this wall time (None: until `stop`).
     pub duration: Option<Duration>,
+    /// Record everything to this MCAP file.
+    pub record: Option<RecorderConfig>,
+    /// Extra entries for the recording's metadata record (e.g. the command line).
+    pub record_extra: Vec<(&'static str, String)>,
 }
 
-/// Messages published per topic.
+/// Messages published per stream, indexed by [`Stream::index`] (the received streams stay 0).
 #[derive(Debug, Clone, Default)]
 pub struct Published {
-    pub state: u64,
-    pub aero: u64,
-    pub power: u64,
-    pub tf: u64,
-    pub wingbeat: u64,
-    pub command_status: u64,
-    pub marker: u64,
-    pub diagnostics: u64,
+    /// Publish calls that succeeded.
+    pub sent: [u64; Stream::ALL.len()],
+    /// Publish calls, successful or not: what a recording must hold.
+    pub attempted: [u64; Stream::ALL.len()],
     /// Publish calls that failed.
     pub errors: u64,
+}
+
+impl Published {
+    pub fn sent(&self, s: Stream) -> u64 {
+        self.sent[s.index()]
+    }
 }
 
 /// What the node did, for the exit summary.
@@ -81,6 +90,27 @@ pub struct Summary {
     pub jitter_p50_us: f64,
     pub jitter_p99_us: f64,
     pub jitter_max_us: f64,
+    pub recording: Option<Recording>,
+}
+
+/// What a recording holds against what the node published and received.
+#[derive(Debug, Clone)]
+pub struct Recording {
+    /// None if the recorder could not start (the reason is in `start_error`).
+    pub report: Option<RecorderReport>,
+    pub start_error: Option<String>,
+    /// (topic, in the file, published or received): equal unless something was lost.
+    pub per_topic: Vec<(String, u64, u64)>,
+}
+
+impl Recording {
+    /// True if every message published or received is in the file.
+    pub fn complete(&self) -> bool {
+        self.report
+            .as_ref()
+            .is_some_and(|r| r.error.is_none() && r.lost == 0)
+            && self.per_topic.iter().all(|(_, file, sent)| file == sent)
+    }
 }
 
 /// The fully qualified names of the node's endpoints.
@@ -156,6 +186,9 @@ struct ParamState {
     rejections: Mutex<mpsc::Sender<m::CommandStatus>>,
     markers: Mutex<mpsc::Sender<WingParameters>>,
     telemetry: Arc<Telemetry>,
+    tap: Option<Tap>,
+    /// Fully qualified node name (for recorded parameter events).
+    node_fqn: String,
 }
 
 impl ParamState {
@@ -166,10 +199,11 @@ impl ParamState {
         }
     }
 
-    fn reject(&self, field: &str, reason: &str) {
+    fn reject(&self, source: Source, field: &str, reason: &str) {
         let p = self.current();
         let st = convert::rejection(
             wall_ns(),
+            source,
             field,
             reason,
             Telemetry::get(&self.telemetry.steps),
@@ -191,7 +225,7 @@ impl ParamState {
                     RosError::Parameter { name, reason } => (name.clone(), reason.clone()),
                     other => (name.to_owned(), other.to_string()),
                 };
-                self.reject(&field, &reason);
+                self.reject(Source::Parameter("parameter"), &field, &reason);
                 Err(format!("{field}: {reason}"))
             }
         }
@@ -211,8 +245,14 @@ impl ParamState {
         if !push_control(&self.controls, Control::Model { model, parameter }) {
             let reason = "control queue full: change not applied";
             drop(cur);
-            self.reject(parameter, reason);
+            self.reject(Source::Parameter(parameter), parameter, reason);
             return Err(reason.into());
+        }
+        if let Some(tap) = &self.tap {
+            // Recorded in the order the loop receives the changes (under the `current` lock).
+            let now = wall_ns();
+            let ev = convert::parameter_event(now, &self.node_fqn, name, value);
+            tap.record(Stream::ParameterEvents, &ev, now, now);
         }
         let morphology_changed = next.chord() != cur.chord()
             || next.morphology.wing_length != cur.morphology.wing_length
@@ -253,10 +293,24 @@ fn publisher<M: RosMessage>(
         .map_err(dds("create publisher"))
 }
 
-fn count<M: serde::Serialize>(p: &Publisher<M>, msg: M, n: &mut u64, errors: &mut u64) {
+/// Publishes `msg` on `stream` and, when recording, hands it to the recorder with the times it
+/// was sent and came back from DDS.
+fn send<M: serde::Serialize>(
+    p: &Publisher<M>,
+    stream: Stream,
+    msg: M,
+    tap: Option<&Tap>,
+    published: &mut Published,
+) {
+    published.attempted[stream.index()] += 1;
+    let t_pub = wall_ns();
+    let encoded = tap.map(|_| crate::bag::writer::cdr_bytes(&msg));
     match p.publish(msg) {
-        Ok(()) => *n += 1,
-        Err(_) => *errors += 1,
+        Ok(()) => published.sent[stream.index()] += 1,
+        Err(_) => published.errors += 1,
+    }
+    if let (Some(tap), Some(data)) = (tap, encoded) {
+        tap.record_encoded(stream, data, t_pub, wall_ns());
     }
 }
 
@@ -271,44 +325,53 @@ struct PublisherSide {
     telemetry: Arc<Telemetry>,
     params: Arc<ParamState>,
     published: Published,
+    tap: Option<Tap>,
+    /// Why the recorder did not start, if it was asked to and failed.
+    record_error: Option<String>,
 }
 
 impl PublisherSide {
     fn drain(&mut self) -> bool {
         let mut any = false;
         let p = &mut self.published;
+        let tap = self.tap.as_ref();
         while let Ok(s) = self.outputs.samples.pop() {
             any = true;
             let f = &self.frames;
-            count(
+            let (v, ns) = (&s.value, s.stamp_ns);
+            send(
                 &self.pubs.state,
-                convert::wing_state(&s.value, s.stamp_ns, f),
-                &mut p.state,
-                &mut p.errors,
+                Stream::State,
+                convert::wing_state(v, ns, f),
+                tap,
+                p,
             );
-            count(
+            send(
                 &self.pubs.aero,
-                convert::wing_aero(&s.value, s.stamp_ns, f),
-                &mut p.aero,
-                &mut p.errors,
+                Stream::Aero,
+                convert::wing_aero(v, ns, f),
+                tap,
+                p,
             );
-            count(
+            send(
                 &self.pubs.power,
-                convert::wing_power(&s.value, s.stamp_ns, f),
-                &mut p.power,
-                &mut p.errors,
+                Stream::Power,
+                convert::wing_power(v, ns, f),
+                tap,
+                p,
             );
-            count(
+            send(
                 &self.pubs.tf,
-                convert::transform(&s.value, s.stamp_ns, f),
-                &mut p.tf,
-                &mut p.errors,
+                Stream::Tf,
+                convert::transform(v, ns, f),
+                tap,
+                p,
             );
         }
         while let Ok(w) = self.outputs.wingbeats.pop() {
             any = true;
             let msg = convert::wingbeat(&w.value, w.stamp_ns, &self.frames);
-            count(&self.pubs.wingbeat, msg, &mut p.wingbeat, &mut p.errors);
+            send(&self.pubs.wingbeat, Stream::Wingbeat, msg, tap, p);
         }
         while let Ok(st) = self.outputs.statuses.pop() {
             any = true;
@@ -321,16 +384,12 @@ impl PublisherSide {
                     *p = Some(st.coefficients);
                 }
             }
-            count(
-                &self.pubs.status,
-                convert::command_status(&st),
-                &mut p.command_status,
-                &mut p.errors,
-            );
+            let msg = convert::command_status(&st);
+            send(&self.pubs.status, Stream::CommandStatus, msg, tap, p);
         }
         while let Ok(msg) = self.rejections.try_recv() {
             any = true;
-            count(&self.pubs.status, msg, &mut p.command_status, &mut p.errors);
+            send(&self.pubs.status, Stream::CommandStatus, msg, tap, p);
         }
         let mut latest = None;
         while let Ok(params) = self.markers.try_recv() {
@@ -346,7 +405,51 @@ impl PublisherSide {
     fn publish_marker(&mut self, params: &WingParameters) {
         let mk = convert::planform(params, wall_ns(), &self.frames);
         let p = &mut self.published;
-        count(&self.pubs.marker, mk, &mut p.marker, &mut p.errors);
+        send(&self.pubs.marker, Stream::Marker, mk, self.tap.as_ref(), p);
+    }
+
+    /// The recorder's line on /diagnostics: OK, WARN when the writer falls behind (more than
+    /// one second of messages queued), ERROR after a write error or if it could not start.
+    fn recorder_status(&self) -> m::DiagnosticStatus {
+        let kv = |k: &str, v: String| m::KeyValue {
+            key: k.into(),
+            value: v,
+        };
+        let name = format!("{}: recorder", self.node_name);
+        let Some(tap) = &self.tap else {
+            let (level, message) = match &self.record_error {
+                Some(e) => (m::DiagnosticStatus::ERROR, format!("not recording: {e}")),
+                None => (m::DiagnosticStatus::OK, "not recording".to_string()),
+            };
+            return m::DiagnosticStatus {
+                level,
+                name,
+                message,
+                hardware_id: self.node_name.clone(),
+                values: Vec::new(),
+            };
+        };
+        let h = tap.handle();
+        let backlog = h.backlog();
+        let (level, message) = match h.error() {
+            Some(e) => (m::DiagnosticStatus::ERROR, e),
+            None if backlog > 20_000 => (
+                m::DiagnosticStatus::WARN,
+                format!("writer behind: {backlog} messages queued"),
+            ),
+            None => (m::DiagnosticStatus::OK, "recording".to_string()),
+        };
+        m::DiagnosticStatus {
+            level,
+            name,
+            message,
+            hardware_id: self.node_name.clone(),
+            values: vec![
+                kv("written", h.written().to_string()),
+                kv("backlog", backlog.to_string()),
+                kv("lost", h.lost().to_string()),
+            ],
+        }
     }
 
     fn diagnostics(&mut self, window: &mut DiagWindow) {
@@ -432,6 +535,7 @@ impl PublisherSide {
                         kv("paused", paused.to_string()),
                     ],
                 },
+                self.recorder_status(),
                 m::DiagnosticStatus {
                     level: solver_level,
                     name: format!("{}: solver", self.node_name),
@@ -448,11 +552,12 @@ impl PublisherSide {
             ],
         };
         let p = &mut self.published;
-        count(
+        send(
             &self.pubs.diagnostics,
+            Stream::Diagnostics,
             msg,
-            &mut p.diagnostics,
-            &mut p.errors,
+            self.tap.as_ref(),
+            p,
         );
         *window = DiagWindow {
             at: now,
@@ -616,10 +721,19 @@ async fn commands(
 ) {
     loop {
         match sub.async_take().await {
-            Ok((cmd, _info)) => {
+            Ok((cmd, info)) => {
+                if let Some(tap) = &params.tap {
+                    let now = wall_ns();
+                    let sent = info.source_timestamp().map(|t| t.to_nanos()).unwrap_or(now);
+                    tap.record(Stream::Command, &cmd, sent, now);
+                }
                 if !push_control(&controls, Control::Coefficients(cmd.coefficients())) {
                     dropped.fetch_add(1, Ordering::Relaxed);
-                    params.reject("", "control queue full: command not applied");
+                    params.reject(
+                        Source::Command,
+                        "",
+                        "control queue full: command not applied",
+                    );
                 }
             }
             Err(e) => eprintln!("flapwing node: bad WingCommand: {e:?}"),
@@ -656,6 +770,40 @@ pub fn run(
     let controls: Controls = Arc::new(Mutex::new(ctl));
     let (rej_tx, rej_rx) = mpsc::channel();
     let (mk_tx, mk_rx) = mpsc::channel();
+    // ---- the recorder, before anything is published -----------------------------------------
+    let (recorder, tap, record_error) = match &config.record {
+        None => (None, None, None),
+        Some(rc) => {
+            let mut extra: Vec<(&'static str, String)> = vec![
+                ("rate", format!("{:?}", config.rate)),
+                ("publish_rate_hz", config.publish_rate.to_string()),
+                ("decimation", decimation.to_string()),
+                ("started_at_ns", wall_ns().to_string()),
+                (
+                    "flush_interval_ms",
+                    rc.flush_interval.as_millis().to_string(),
+                ),
+            ];
+            extra.extend(config.record_extra.iter().cloned());
+            let info = RunInfo {
+                source: "node",
+                node: &private,
+                params: &config.params,
+                engine: &config.engine,
+                extra,
+            };
+            match tap::start(rc.clone(), &private, tap::run_metadata(&info)) {
+                Ok((r, t)) => (Some(r), Some(t), None),
+                Err(e) => {
+                    eprintln!(
+                        "flapwing node: error: cannot record: {e}; the node runs without recording"
+                    );
+                    (None, None, Some(e.to_string()))
+                }
+            }
+        }
+    };
+
     let pstate = Arc::new(ParamState {
         current: Mutex::new(config.params),
         pending_sync: Mutex::new(None),
@@ -665,6 +813,8 @@ pub fn run(
         rejections: Mutex::new(rej_tx),
         markers: Mutex::new(mk_tx),
         telemetry: telemetry.clone(),
+        tap: tap.clone(),
+        node_fqn: private.clone(),
     });
 
     // ---- the ROS node -----------------------------------------------------------------
@@ -758,6 +908,8 @@ pub fn run(
         telemetry: telemetry.clone(),
         params: pstate.clone(),
         published: Published::default(),
+        tap: tap.clone(),
+        record_error: record_error.clone(),
     };
     let (done2, initial) = (pub_done.clone(), config.params);
     let pub_thread = std::thread::Builder::new()
@@ -844,6 +996,10 @@ pub fn run(
     let _ = ros_thread.join();
     drop(node);
     drop(context);
+    let recording = config
+        .record
+        .as_ref()
+        .map(|_| finish_recording(recorder, tap, &published, record_error));
 
     let t = &telemetry;
     Ok(Summary {
@@ -864,5 +1020,46 @@ pub fn run(
         jitter_p50_us: stats.percentile(0.5),
         jitter_p99_us: stats.percentile(0.99),
         jitter_max_us: stats.max_jitter_us,
+        recording,
     })
+}
+
+/// Writes the end-of-run metadata record (messages per topic as the node counted them), finishes
+/// the file and compares the file's counts with the node's.
+fn finish_recording(
+    recorder: Option<crate::bag::recorder::Recorder>,
+    tap: Option<Tap>,
+    published: &Published,
+    start_error: Option<String>,
+) -> Recording {
+    let (Some(recorder), Some(tap)) = (recorder, tap) else {
+        return Recording {
+            report: None,
+            start_error,
+            per_topic: Vec::new(),
+        };
+    };
+    let sent = |s: Stream| {
+        if s.received() {
+            tap.count(s)
+        } else {
+            published.attempted[s.index()]
+        }
+    };
+    let end: std::collections::BTreeMap<String, String> = tap::topics_of(&tap)
+        .iter()
+        .map(|(topic, s)| (topic.clone(), sent(*s).to_string()))
+        .collect();
+    tap.handle().metadata(tap::END_METADATA, end);
+    let report = recorder.finish();
+    let per_topic = tap::topics_of(&tap)
+        .into_iter()
+        .zip(&report.counts)
+        .map(|((topic, s), c)| (topic, c.messages, sent(s)))
+        .collect();
+    Recording {
+        report: Some(report),
+        start_error,
+        per_topic,
+    }
 }

@@ -15,6 +15,8 @@
 //! Matching rules to remember: a reliable reader never matches a best-effort writer, and a
 //! transient-local reader never matches a volatile writer (silently, on both sides).
 
+use crate::bag::qos::OfferedQos;
+use crate::bag::topics;
 use ros2_client::QosProfile;
 use ros2_client::qos::{Durability, History, Reliability, WhenFull};
 
@@ -40,37 +42,43 @@ fn profile(reliable: bool, depth: usize, transient_local: bool) -> QosProfile {
         })
 }
 
+/// The ros2-client profile of one row of the table in [`crate::bag::topics`] (shared with the
+/// recorder, which writes the same QoS into each channel's `offered_qos_profiles`).
+pub fn of(q: OfferedQos) -> QosProfile {
+    profile(q.reliable, q.depth as usize, q.transient_local)
+}
+
 /// Sensor-data style: state, aero, power.
 pub fn sensor_data() -> QosProfile {
-    profile(false, 10, false)
+    of(topics::SENSOR_DATA)
 }
 
 /// Events a late joiner wants the last of: wingbeat summaries, command statuses.
 pub fn latched_events() -> QosProfile {
-    profile(true, 100, true)
+    of(topics::LATCHED_EVENTS)
 }
 
 /// The command subscription.
 pub fn command() -> QosProfile {
-    profile(true, 100, false)
+    of(topics::COMMAND)
 }
 
 /// `/tf`.
 pub fn tf() -> QosProfile {
-    profile(true, 100, false)
+    of(topics::TF)
 }
 
 /// The wing-planform marker: published once and on change.
 pub fn marker() -> QosProfile {
-    profile(true, 1, true)
+    of(topics::MARKER)
 }
 
 /// `/diagnostics`.
 pub fn diagnostics() -> QosProfile {
-    profile(true, 10, false)
+    of(topics::DIAGNOSTICS)
 }
 
 /// Service request and reply topics (rmw's services default).
 pub fn services() -> QosProfile {
-    profile(true, 10, false)
+    of(topics::SERVICES)
 }

@@ -47,8 +47,22 @@ pub struct Stamped<T> {
 pub enum Source {
     Command,
     Parameter(&'static str),
+    /// `~/reset`, `~/pause` or `~/resume` (the name).
+    Service(&'static str),
     /// Not a control: the state diverged (this angle) and the wing was reset to rest.
     Divergence(&'static str),
+}
+
+impl Source {
+    /// The `CommandStatus.source` value.
+    pub fn name(self) -> &'static str {
+        match self {
+            Source::Command => "command",
+            Source::Parameter(_) => "parameter",
+            Source::Service(s) => s,
+            Source::Divergence(_) => "divergence",
+        }
+    }
 }
 
 /// The outcome of one control that changes the wing.
@@ -275,18 +289,24 @@ impl Loop {
             Control::Reset { ticket } => {
                 self.engine.reset();
                 self.telemetry.wingbeats.store(0, Ordering::Relaxed);
+                let step = self.engine.step_index();
+                self.status(Source::Service("reset"), None, step);
                 self.telemetry.acked_ticket.store(ticket, Ordering::Release);
                 true
             }
             Control::Pause { ticket } => {
                 self.paused = true;
                 self.telemetry.paused.store(true, Ordering::Relaxed);
+                let step = self.engine.step_index();
+                self.status(Source::Service("pause"), None, step);
                 self.telemetry.acked_ticket.store(ticket, Ordering::Release);
                 false
             }
             Control::Resume { ticket } => {
                 self.paused = false;
                 self.telemetry.paused.store(false, Ordering::Relaxed);
+                let step = self.engine.step_index();
+                self.status(Source::Service("resume"), None, step);
                 self.telemetry.acked_ticket.store(ticket, Ordering::Release);
                 true
             }
