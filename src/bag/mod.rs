@@ -8,11 +8,25 @@
 //! - [`writer`]: the MCAP writer (ros2 profile, lazy channels, timed flushes);
 //! - [`recorder`]: the writer on its own thread, fed by a channel, flushing on a timer;
 //! - [`topics`]: the topics the project records and their types and QoS.
+//! - [`dynamic`]: schema-driven CDR decoding into a `Value` tree, and its exact re-encoding;
+//! - [`reader`]: opening any MCAP file, finished or crashed, and iterating its messages;
+//! - [`inspect`], [`export`], [`repair`]: what the commands of the same names compute;
+//! - [`schedule`]: when `replay` sends each message;
+//! - [`simulation`]: an offline run written as a recording (`simulate --mcap`);
+//! - [`rerun`]: a node recording's controls fed into a fresh engine and compared (`replay --to-node`).
 
+pub mod dynamic;
+pub mod export;
+pub mod inspect;
 pub mod msgdef;
 pub mod qos;
+pub mod reader;
 pub mod recorder;
+pub mod repair;
+pub mod rerun;
+pub mod schedule;
 pub mod schema;
+pub mod simulation;
 pub mod topics;
 pub mod writer;
 
@@ -51,4 +65,17 @@ pub enum BagError {
     Decode(String),
     #[error("{0}")]
     Format(String),
+    #[error("{path}: not an MCAP file: {reason}")]
+    NotMcap {
+        path: std::path::PathBuf,
+        reason: String,
+    },
+    #[error("schema of {type_name}: {reason}")]
+    Schema { type_name: String, reason: String },
+    #[error("CDR payload of {type_name}, field {path}: {reason}")]
+    Payload {
+        type_name: String,
+        path: String,
+        reason: String,
+    },
 }

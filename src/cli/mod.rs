@@ -3,11 +3,15 @@
 
 mod bench;
 mod case_plots;
+mod export;
+mod inspect;
 mod merge;
 mod node;
 mod optimize;
 mod output;
 mod protocol;
+mod repair;
+mod replay;
 mod reproduce;
 mod simulate;
 mod sweep;
@@ -43,6 +47,14 @@ enum Command {
     Node(node::Args),
     /// Time one case in-process: integration, analysis, one derivative evaluation.
     Bench(bench::Args),
+    /// Describe an MCAP recording: topics, counts, rates, QoS, metadata, finished or crashed.
+    Inspect(inspect::Args),
+    /// Write an MCAP recording's topics as CSV files (any ROS 2 recording).
+    Export(export::Args),
+    /// Copy the readable part of a crashed MCAP recording into a finished file.
+    Repair(repair::Args),
+    /// Republish an MCAP recording on ROS 2 with its timing, or rerun its commands (--to-node).
+    Replay(replay::Args),
 }
 
 pub fn main() -> ExitCode {
@@ -62,6 +74,10 @@ pub fn main() -> ExitCode {
         Command::Reproduce(args) => reproduce::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Node(args) => node::run(args),
+        Command::Inspect(args) => inspect::run(args),
+        Command::Export(args) => export::run(args),
+        Command::Repair(args) => repair::run(args),
+        Command::Replay(args) => replay::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -97,7 +97,7 @@ impl RecordArgs {
     }
 }
 
-fn domain_id() -> Result<u16> {
+pub fn domain_id() -> Result<u16> {
     match std::env::var("ROS_DOMAIN_ID") {
         Err(_) => Ok(0),
         Ok(s) if s.trim().is_empty() => Ok(0),

@@ -22,6 +22,10 @@ pub struct Args {
     /// into DIR (PNG and SVG).
     #[arg(long, value_name = "DIR")]
     plot: Option<PathBuf>,
+    /// Write the whole run (state, aero, power, /tf at every dense sample, one wingbeat summary
+    /// per wingbeat) to FILE as an MCAP recording with the node's topics; time = simulated time.
+    #[arg(long, value_name = "FILE.mcap")]
+    mcap: Option<PathBuf>,
 }
 
 /// The flags that define a case: the protocol and the coefficient overrides.
@@ -62,7 +66,7 @@ pub fn resolve(args: &CaseArgs) -> Result<(WingParameters, RunOptions)> {
 
 pub fn run(args: Args) -> Result<()> {
     let (params, mut run) = resolve(&args.case)?;
-    run.keep_transient = args.csv.is_some();
+    run.keep_transient = args.csv.is_some() || args.mcap.is_some();
     let model = WingModel::new(params)?;
     let (summary, traj) = analysis::simulate(&model, &run);
     if let Some(path) = &args.csv {
@@ -90,10 +94,46 @@ pub fn run(args: Args) -> Result<()> {
             );
         }
     }
+    if let Some(path) = &args.mcap {
+        let counts = write_mcap(path, &model, &traj, &summary, &run)?;
+        if !args.json {
+            let n: u64 = counts.iter().map(|c| c.messages).sum();
+            println!("  recording: {} ({n} messages)", path.display());
+        }
+    }
     if args.json {
         println!("{}", output::summary_json(&model, &summary, &run)?);
     } else {
         print!("{}", output::summary_table(&model, &summary));
     }
     Ok(())
+}
+
+fn write_mcap(
+    path: &std::path::Path,
+    model: &WingModel,
+    traj: &flapwing::analysis::Trajectory,
+    summary: &flapwing::analysis::RunSummary,
+    run: &RunOptions,
+) -> Result<Vec<flapwing::bag::writer::TopicCount>> {
+    let info = flapwing::ros::tap::RunInfo {
+        source: "simulate",
+        node: "/flapwing",
+        params: model.params(),
+        engine: None,
+        extra: vec![
+            ("run_options", serde_json::to_string(run)?),
+            ("summary", output::summary_json(model, summary, run)?),
+            (
+                "time_base",
+                "simulated time from the start of the run".into(),
+            ),
+        ],
+    };
+    let meta = flapwing::ros::tap::run_metadata(&info);
+    let file =
+        std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+    let w = std::io::BufWriter::new(file);
+    flapwing::bag::simulation::write(w, Default::default(), model, traj, meta)
+        .with_context(|| format!("cannot write {}", path.display()))
 }

@@ -789,7 +789,7 @@ pub fn run(
                 source: "node",
                 node: &private,
                 params: &config.params,
-                engine: &config.engine,
+                engine: Some(&config.engine),
                 extra,
             };
             match tap::start(rc.clone(), &private, tap::run_metadata(&info)) {

@@ -81,7 +81,8 @@ pub struct RunInfo<'a> {
     pub source: &'a str,
     pub node: &'a str,
     pub params: &'a WingParameters,
-    pub engine: &'a EngineConfig,
+    /// The fixed-step engine (the node); None for an adaptive offline run.
+    pub engine: Option<&'a EngineConfig>,
     /// Free-form extras (rate, publish rate, protocol options...).
     pub extra: Vec<(&'static str, String)>,
 }
@@ -96,7 +97,9 @@ pub fn run_metadata(info: &RunInfo) -> BTreeMap<String, String> {
     m.insert("node".into(), info.node.into());
     m.insert("wing_parameters".into(), json(info.params));
     m.insert("model_options".into(), json(&info.params.options));
-    m.insert("engine".into(), json(info.engine));
+    if let Some(e) = info.engine {
+        m.insert("engine".into(), json(e));
+    }
     m.insert("parameters_yaml".into(), params_yaml(info.params));
     for (k, v) in &info.extra {
         m.insert((*k).into(), v.clone());

@@ -1,0 +1,278 @@
+//! What `flapwing inspect` reports about a recording (the content of `ros2 bag info`, plus the
+//! state of the file and its metadata records), as data: the CLI prints it, `--json` serializes
+//! it. Built from [`Bag`]'s summary-level figures only, so it is fast on large finished files.
+
+use super::BagError;
+use super::reader::{Bag, Damage, FileHeader, MetadataRecord};
+use serde::Serialize;
+use std::path::Path;
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BagInfo {
+    pub file: String,
+    pub size_bytes: u64,
+    #[serde(flatten)]
+    pub header: FileHeader,
+    /// The writer finished the file (footer and summary present).
+    pub finished: bool,
+    /// Messages that can be read (all of them for an undamaged file).
+    pub readable_messages: u64,
+    /// Where reading stopped, for a crashed or damaged file.
+    pub damage: Option<Damage>,
+    /// Why a footer's summary could not be read, if so.
+    pub summary_error: Option<String>,
+    /// Chunk compressions ("none" for uncompressed chunks).
+    pub compression: Vec<String>,
+    pub chunks: u64,
+    pub messages: u64,
+    pub start_ns: Option<u64>,
+    pub end_ns: Option<u64>,
+    pub start_utc: Option<String>,
+    pub end_utc: Option<String>,
+    pub duration_ns: u64,
+    pub topics: Vec<TopicInfo>,
+    pub metadata: Vec<MetadataRecord>,
+    pub attachments: usize,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TopicInfo {
+    pub name: String,
+    /// The schema name as written (`pkg/msg/Type`).
+    #[serde(rename = "type")]
+    pub type_name: String,
+    pub messages: u64,
+    /// Mean rate: (messages - 1) over the topic's own span, or messages over the recording's
+    /// duration when the topic's span is unknown. None below two messages.
+    pub rate_hz: Option<f64>,
+    pub serialization_format: String,
+    pub qos: Option<QosInfo>,
+}
+
+/// The offered QoS of a topic's first recorded publisher, as words.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct QosInfo {
+    /// Publishers listed in `offered_qos_profiles`.
+    pub publishers: usize,
+    /// `reliable`, `best_effort`, `system_default`, `unknown`.
+    pub reliability: String,
+    /// `keep_last`, `keep_all`, `system_default`, `unknown`.
+    pub history: String,
+    pub depth: u64,
+    /// `transient_local`, `volatile`, `system_default`, `unknown`.
+    pub durability: String,
+}
+
+impl QosInfo {
+    /// Reads `offered_qos_profiles` (integers, or the names Jazzy and later write). rosbag2
+    /// records history 3 (unknown) and depth 0 for what it saw on the wire, so the history is
+    /// kept as written rather than assumed to be keep-last.
+    pub fn from_yaml(text: &str) -> Option<Self> {
+        let doc: serde_norway::Value = serde_norway::from_str(text).ok()?;
+        let list = doc.as_sequence()?;
+        let first = list.first()?;
+        let word = |key: &str, names: [&str; 4]| -> String {
+            match first.get(key) {
+                Some(v) => match (v.as_u64(), v.as_str()) {
+                    (Some(i), _) => names
+                        .get(i as usize)
+                        .map_or_else(|| format!("{key} {i}"), |n| (*n).to_owned()),
+                    (None, Some(s)) => s.to_ascii_lowercase(),
+                    _ => "unknown".into(),
+                },
+                None => "unknown".into(),
+            }
+        };
+        Some(Self {
+            publishers: list.len(),
+            reliability: word(
+                "reliability",
+                ["system_default", "reliable", "best_effort", "unknown"],
+            ),
+            history: word(
+                "history",
+                ["system_default", "keep_last", "keep_all", "unknown"],
+            ),
+            depth: first.get("depth").and_then(|d| d.as_u64()).unwrap_or(0),
+            durability: word(
+                "durability",
+                ["system_default", "transient_local", "volatile", "unknown"],
+            ),
+        })
+    }
+
+    /// `reliable, keep last 10, transient local` (and the publisher count if more than one).
+    pub fn summary(&self) -> String {
+        let history = match self.history.as_str() {
+            "keep_last" => format!("keep last {}", self.depth),
+            "keep_all" => "keep all".to_owned(),
+            other => format!("history {}", other.replace('_', " ")),
+        };
+        let mut s = format!(
+            "{}, {history}, {}",
+            self.reliability.replace('_', " "),
+            self.durability.replace('_', " ")
+        );
+        if self.publishers > 1 {
+            s.push_str(&format!(" ({} publishers)", self.publishers));
+        }
+        s
+    }
+}
+
+impl TopicInfo {
+    /// The QoS summary, or `-` when the channel records none.
+    pub fn qos_summary(&self) -> String {
+        self.qos
+            .as_ref()
+            .map_or_else(|| "-".to_owned(), QosInfo::summary)
+    }
+}
+
+/// UTC ISO 8601 with nanoseconds: `2024-05-01T12:00:00.000000001Z`.
+pub fn utc_iso8601(ns: u64) -> String {
+    let secs = ns / 1_000_000_000;
+    let frac = ns % 1_000_000_000;
+    let days = (secs / 86_400) as i64;
+    let rem = secs % 86_400;
+    // Howard Hinnant's civil_from_days.
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!(
+        "{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}.{frac:09}Z",
+        rem / 3600,
+        rem / 60 % 60,
+        rem % 60
+    )
+}
+
+fn rate(messages: u64, span: Option<(u64, u64)>, bag_span: Option<(u64, u64)>) -> Option<f64> {
+    if messages < 2 {
+        return None;
+    }
+    if let Some((a, b)) = span {
+        if b > a {
+            return Some((messages - 1) as f64 / ((b - a) as f64 * 1e-9));
+        }
+    }
+    match bag_span {
+        Some((a, b)) if b > a => Some(messages as f64 / ((b - a) as f64 * 1e-9)),
+        _ => None,
+    }
+}
+
+/// The report of an opened recording.
+pub fn info(bag: &Bag) -> BagInfo {
+    let span = bag.time_span();
+    let mut topics: Vec<TopicInfo> = bag
+        .channels()
+        .map(|c| TopicInfo {
+            name: c.topic.clone(),
+            type_name: c.schema_name().to_owned(),
+            messages: c.message_count,
+            rate_hz: rate(c.message_count, c.first_log_time.zip(c.last_log_time), span),
+            serialization_format: c.message_encoding.clone(),
+            qos: c
+                .metadata
+                .get("offered_qos_profiles")
+                .and_then(|y| QosInfo::from_yaml(y)),
+        })
+        .collect();
+    topics.sort_by(|a, b| a.name.cmp(&b.name).then(a.type_name.cmp(&b.type_name)));
+    BagInfo {
+        file: bag.path().display().to_string(),
+        size_bytes: bag.size(),
+        header: bag.header().clone(),
+        finished: bag.is_finished(),
+        readable_messages: bag.message_count(),
+        damage: bag.damage().cloned(),
+        summary_error: bag.summary_error().map(str::to_owned),
+        compression: bag
+            .compressions()
+            .iter()
+            .map(|c| {
+                if c.is_empty() {
+                    "none".into()
+                } else {
+                    c.clone()
+                }
+            })
+            .collect(),
+        chunks: bag.chunk_count(),
+        messages: bag.message_count(),
+        start_ns: span.map(|s| s.0),
+        end_ns: span.map(|s| s.1),
+        start_utc: span.map(|s| utc_iso8601(s.0)),
+        end_utc: span.map(|s| utc_iso8601(s.1)),
+        duration_ns: span.map_or(0, |(a, b)| b.saturating_sub(a)),
+        topics,
+        metadata: bag.metadata().to_vec(),
+        attachments: bag.attachments().len(),
+    }
+}
+
+/// Opens `path` and reports on it.
+pub fn inspect(path: &Path) -> Result<BagInfo, BagError> {
+    Ok(info(&Bag::open(path)?))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn iso_dates_match_known_instants() {
+        assert_eq!(utc_iso8601(0), "1970-01-01T00:00:00.000000000Z");
+        assert_eq!(
+            utc_iso8601(951_782_400_000_000_001),
+            "2000-02-29T00:00:00.000000001Z"
+        );
+        assert_eq!(
+            utc_iso8601(1_700_000_000_123_456_789),
+            "2023-11-14T22:13:20.123456789Z"
+        );
+        assert_eq!(
+            utc_iso8601(4_102_444_799_999_999_999),
+            "2099-12-31T23:59:59.999999999Z"
+        );
+    }
+
+    #[test]
+    fn qos_words_from_integers_and_names() {
+        let ours = crate::bag::qos::OfferedQos {
+            reliable: false,
+            depth: 10,
+            transient_local: false,
+        };
+        let q = QosInfo::from_yaml(&ours.to_yaml()).expect("ours");
+        assert_eq!(q.summary(), "best effort, keep last 10, volatile");
+        let rosbag2 = "- history: 3\n  depth: 0\n  reliability: 1\n  durability: 1\n- history: 3\n  depth: 0\n  reliability: 1\n  durability: 1";
+        let q = QosInfo::from_yaml(rosbag2).expect("rosbag2");
+        assert_eq!(
+            q.summary(),
+            "reliable, history unknown, transient local (2 publishers)"
+        );
+        let jazzy =
+            "- history: keep_all\n  depth: 5\n  reliability: reliable\n  durability: volatile\n";
+        assert_eq!(
+            QosInfo::from_yaml(jazzy).expect("jazzy").summary(),
+            "reliable, keep all, volatile"
+        );
+        assert_eq!(QosInfo::from_yaml(""), None);
+    }
+
+    #[test]
+    fn rates_use_the_topic_span_then_the_bag_span() {
+        assert_eq!(rate(11, Some((0, 1_000_000_000)), None), Some(10.0));
+        assert_eq!(rate(10, None, Some((0, 2_000_000_000))), Some(5.0));
+        assert_eq!(rate(1, Some((0, 5)), Some((0, 5))), None);
+        assert_eq!(rate(3, Some((7, 7)), None), None);
+    }
+}

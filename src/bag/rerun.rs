@@ -1,0 +1,449 @@
+//! `replay --to-node`: the recorded control stream fed into a fresh engine, and the new states
+//! compared with the recorded ones, message by message: a regression test of the physics across
+//! versions (identical software gives identical bytes).
+//!
+//! What a recording of the node holds for this: the `flapwing` metadata record (parameters and
+//! engine configuration at start, exact JSON), `~/command_status` (every control that changed
+//! the wing, with the step it took effect at and the coefficients in force after it), and
+//! `/parameter_events` (the value of each parameter change). The engine is deterministic and
+//! step-indexed, so wall-clock timing plays no part: controls are applied at their recorded steps.
+//!
+//! Matching rules (docs/model.md §16):
+//! - `WingState` by its `step` field; `WingAero` and `WingPower` by order with the states (the node
+//!   publishes the three from the same sample);
+//! - `WingbeatSummary` by (reset epoch, wingbeat index): summaries dropped from a full ring at
+//!   `--rate max` leave gaps, and the index restarts at 0 after each reset;
+//! - header stamps are wall-clock and are taken from the recording; every other byte must match.
+
+use super::BagError;
+use super::writer::{cdr_bytes, from_cdr};
+use crate::model::{WingModel, WingParameters};
+use crate::realtime::{Engine, EngineConfig, StepEvent};
+use crate::ros::convert::{self, Frames};
+use crate::ros::messages as m;
+use crate::ros::tap::RUN_METADATA;
+use std::collections::{BTreeMap, HashMap};
+
+/// The parts of a node recording that a rerun needs, decoded.
+#[derive(Debug, Clone, Default)]
+pub struct RecordedRun {
+    pub params: WingParameters,
+    pub engine: EngineConfig,
+    pub statuses: Vec<m::CommandStatus>,
+    pub parameter_events: Vec<m::ParameterEvent>,
+    pub states: Vec<m::WingState>,
+    pub aero: Vec<m::WingAero>,
+    pub power: Vec<m::WingPower>,
+    pub wingbeats: Vec<m::WingbeatSummary>,
+    /// Messages that stopped the read (a crashed file): None if the whole file was read.
+    pub truncated: Option<String>,
+}
+
+fn decode<M: serde::de::DeserializeOwned>(
+    topic: &str,
+    seq: u32,
+    data: &[u8],
+) -> Result<M, BagError> {
+    from_cdr(data).map_err(|e| BagError::Format(format!("{topic} message {seq}: {e}")))
+}
+
+impl RecordedRun {
+    /// Reads a recording made by `flapwing node --record` (finished or crashed).
+    pub fn from_mcap(bytes: &[u8]) -> Result<Self, BagError> {
+        let mut run = RecordedRun::default();
+        let mut meta: Option<BTreeMap<String, String>> = None;
+        for record in mcap::read::LinearReader::new(bytes)? {
+            match record {
+                Ok(mcap::records::Record::Metadata(md)) if md.name == RUN_METADATA => {
+                    meta = Some(md.metadata);
+                }
+                Ok(_) => {}
+                Err(_) => break,
+            }
+        }
+        let meta = meta.ok_or_else(|| {
+            BagError::Format(format!(
+                "no `{RUN_METADATA}` metadata record: not a recording of `flapwing node`"
+            ))
+        })?;
+        let field = |k: &str| {
+            meta.get(k)
+                .ok_or_else(|| BagError::Format(format!("metadata record lacks `{k}`")))
+        };
+        if field("source")? != "node" {
+            return Err(BagError::Format(format!(
+                "--to-node needs a recording of `flapwing node`, this one is from `{}`",
+                field("source")?
+            )));
+        }
+        run.params = serde_json::from_str(field("wing_parameters")?)
+            .map_err(|e| BagError::Format(format!("metadata wing_parameters: {e}")))?;
+        run.engine = serde_json::from_str(field("engine")?)
+            .map_err(|e| BagError::Format(format!("metadata engine: {e}")))?;
+
+        for msg in mcap::MessageStream::new(bytes)? {
+            let msg = match msg {
+                Ok(msg) => msg,
+                Err(e) => {
+                    run.truncated = Some(e.to_string());
+                    break;
+                }
+            };
+            let schema = msg.channel.schema.as_ref().map(|s| s.name.as_str());
+            let (topic, seq, data) = (msg.channel.topic.as_str(), msg.sequence, &msg.data[..]);
+            match schema {
+                Some("flapwing_msgs/msg/CommandStatus") => {
+                    run.statuses.push(decode(topic, seq, data)?)
+                }
+                Some("rcl_interfaces/msg/ParameterEvent") => {
+                    run.parameter_events.push(decode(topic, seq, data)?)
+                }
+                Some("flapwing_msgs/msg/WingState") => run.states.push(decode(topic, seq, data)?),
+                Some("flapwing_msgs/msg/WingAero") => run.aero.push(decode(topic, seq, data)?),
+                Some("flapwing_msgs/msg/WingPower") => run.power.push(decode(topic, seq, data)?),
+                Some("flapwing_msgs/msg/WingbeatSummary") => {
+                    run.wingbeats.push(decode(topic, seq, data)?)
+                }
+                _ => {}
+            }
+        }
+        Ok(run)
+    }
+}
+
+/// How one topic compares.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct TopicComparison {
+    pub type_name: &'static str,
+    /// Recorded messages.
+    pub recorded: usize,
+    /// Recorded messages the rerun produced a counterpart for.
+    pub compared: usize,
+    /// Of those, byte-identical (headers aside).
+    pub identical: usize,
+    /// Largest |difference| over every numeric field.
+    pub max_abs_diff: f64,
+    /// The first differing message, described.
+    pub first_mismatch: Option<String>,
+}
+
+impl TopicComparison {
+    fn new(type_name: &'static str, recorded: usize) -> Self {
+        Self {
+            type_name,
+            recorded,
+            compared: 0,
+            identical: 0,
+            max_abs_diff: 0.0,
+            first_mismatch: None,
+        }
+    }
+
+    /// True if every recorded message was reproduced within `tolerance` (0: identical bytes).
+    pub fn reproduced(&self, tolerance: f64) -> bool {
+        self.compared == self.recorded
+            && if tolerance == 0.0 {
+                self.identical == self.compared
+            } else {
+                self.max_abs_diff <= tolerance
+            }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct RerunReport {
+    pub steps: u64,
+    pub controls_applied: usize,
+    pub divergences_recorded: usize,
+    pub divergences_rerun: usize,
+    pub topics: Vec<TopicComparison>,
+    /// Controls that could not be rebuilt (e.g. a parameter change without its event).
+    pub problems: Vec<String>,
+}
+
+impl RerunReport {
+    pub fn reproduced(&self, tolerance: f64) -> bool {
+        self.problems.is_empty()
+            && self.divergences_recorded == self.divergences_rerun
+            && self.topics.iter().all(|t| t.reproduced(tolerance))
+    }
+}
+
+/// A control to apply at a step.
+enum Action {
+    Coefficients(crate::model::Coefficients),
+    Model(Box<WingModel>),
+    Reset,
+}
+
+/// The recorded statuses as actions at steps, in order.
+fn actions(run: &RecordedRun, problems: &mut Vec<String>) -> Vec<(u64, Action)> {
+    let mut out = Vec::new();
+    let mut params = run.params;
+    let mut events = run.parameter_events.iter();
+    for st in &run.statuses {
+        let step = st.applied_at_step;
+        let coefficients = crate::model::Coefficients {
+            k_phi: st.coefficients.k_phi,
+            k_theta: st.coefficients.k_theta,
+            k_psi: st.coefficients.k_psi,
+            m_max: st.coefficients.m_max,
+        };
+        match (st.source.as_str(), st.accepted) {
+            ("command", true) => {
+                params.coefficients = coefficients;
+                out.push((step, Action::Coefficients(coefficients)));
+            }
+            ("parameter", true) => {
+                // The events of rejected changes (if any reached the loop) come first: skip to
+                // the one that names this parameter.
+                let event = events.by_ref().find(|e| {
+                    e.changed_parameters
+                        .iter()
+                        .chain(&e.new_parameters)
+                        .any(|p| p.name == st.field)
+                });
+                let Some(p) = event.and_then(|e| {
+                    e.changed_parameters
+                        .iter()
+                        .chain(&e.new_parameters)
+                        .find(|p| p.name == st.field)
+                }) else {
+                    problems.push(format!(
+                        "step {step}: parameter {} applied but no /parameter_events message gives its value",
+                        st.field
+                    ));
+                    continue;
+                };
+                let Some(value) = convert::from_parameter_value(&p.value) else {
+                    problems.push(format!(
+                        "step {step}: parameter {} has an unknown type",
+                        p.name
+                    ));
+                    continue;
+                };
+                match crate::ros::params::with_value(&params, &p.name, &value) {
+                    Ok(mut next) => {
+                        // The loop reports the coefficients in force after the swap.
+                        next.coefficients = coefficients;
+                        match WingModel::new(next) {
+                            Ok(model) => {
+                                params = next;
+                                out.push((step, Action::Model(Box::new(model))));
+                            }
+                            Err(e) => {
+                                problems.push(format!("step {step}: parameter {}: {e}", p.name))
+                            }
+                        }
+                    }
+                    Err(e) => problems.push(format!("step {step}: {e}")),
+                }
+            }
+            ("reset", _) => out.push((step, Action::Reset)),
+            _ => {}
+        }
+    }
+    out
+}
+
+/// |a - b| over every number of two messages of the same type (as JSON trees).
+fn max_abs_diff<M: serde::Serialize>(a: &M, b: &M) -> f64 {
+    fn walk(a: &serde_json::Value, b: &serde_json::Value, acc: &mut f64) {
+        use serde_json::Value as V;
+        match (a, b) {
+            (V::Number(x), V::Number(y)) => {
+                if let (Some(x), Some(y)) = (x.as_f64(), y.as_f64()) {
+                    let d = (x - y).abs();
+                    *acc = if d.is_nan() {
+                        f64::INFINITY
+                    } else {
+                        acc.max(d)
+                    };
+                }
+            }
+            (V::Array(x), V::Array(y)) => x.iter().zip(y).for_each(|(x, y)| walk(x, y, acc)),
+            (V::Object(x), V::Object(y)) => {
+                for (k, v) in x {
+                    if let Some(w) = y.get(k) {
+                        walk(v, w, acc);
+                    }
+                }
+            }
+            (V::Null, V::Null) => {}
+            _ if a != b => *acc = f64::INFINITY,
+            _ => {}
+        }
+    }
+    let (Ok(a), Ok(b)) = (serde_json::to_value(a), serde_json::to_value(b)) else {
+        return f64::INFINITY;
+    };
+    let mut acc = 0.0;
+    walk(&a, &b, &mut acc);
+    acc
+}
+
+/// Compares one rerun message with its recorded counterpart (header taken from the recording).
+fn compare<M: serde::Serialize + std::fmt::Debug>(
+    c: &mut TopicComparison,
+    what: &str,
+    recorded: &M,
+    rerun: &M,
+) {
+    c.compared += 1;
+    let same = matches!((cdr_bytes(recorded), cdr_bytes(rerun)), (Ok(a), Ok(b)) if a == b);
+    if same {
+        c.identical += 1;
+        return;
+    }
+    let d = max_abs_diff(recorded, rerun);
+    c.max_abs_diff = c.max_abs_diff.max(d);
+    if c.first_mismatch.is_none() {
+        c.first_mismatch = Some(format!(
+            "{what}: max |difference| {d:e}\n  recorded {recorded:?}\n  rerun    {rerun:?}"
+        ));
+    }
+}
+
+/// Feeds the recorded controls into a fresh engine and compares its messages with the recording.
+pub fn rerun(run: &RecordedRun) -> Result<RerunReport, BagError> {
+    let mut problems = Vec::new();
+    let model = WingModel::new(run.params)
+        .map_err(|e| BagError::Format(format!("recorded parameters: {e}")))?;
+    let mut engine = Engine::new(model, run.engine);
+    let actions = actions(run, &mut problems);
+    let controls_applied = actions.len();
+    let mut actions = actions.into_iter().peekable();
+    let frames = Frames::new("flapwing");
+
+    let mut states = TopicComparison::new("flapwing_msgs/WingState", run.states.len());
+    let mut aero = TopicComparison::new("flapwing_msgs/WingAero", run.aero.len());
+    let mut power = TopicComparison::new("flapwing_msgs/WingPower", run.power.len());
+    let mut beats = TopicComparison::new("flapwing_msgs/WingbeatSummary", run.wingbeats.len());
+    let divergences_recorded = run
+        .statuses
+        .iter()
+        .filter(|s| s.source == "divergence")
+        .count();
+    let mut divergences_rerun = 0;
+    // Rerun wingbeats by (epoch, index).
+    let mut rerun_beats: HashMap<(u64, u64), crate::realtime::WingbeatSummary> = HashMap::new();
+    let mut epoch = 0u64;
+
+    let last_step = run.states.iter().map(|s| s.step).max().unwrap_or(0).max(
+        run.statuses
+            .iter()
+            .map(|s| s.applied_at_step)
+            .max()
+            .unwrap_or(0),
+    );
+    let mut by_step: BTreeMap<u64, Vec<usize>> = BTreeMap::new();
+    for (i, s) in run.states.iter().enumerate() {
+        by_step.entry(s.step).or_default().push(i);
+    }
+    let mut samples = by_step.into_iter().peekable();
+    // At `--rate max` samples are ~1 ms of wall time apart, a few wingbeats.
+    let extra_steps = 64 * u64::from(run.engine.steps_per_beat.max(4));
+
+    loop {
+        let idx = engine.step_index();
+        // Samples are taken after a step, before the next tick's controls.
+        if let Some((step, _)) = samples.peek() {
+            if *step == idx {
+                let (_, list) = samples.next().unwrap_or_default();
+                let sample = engine.sample();
+                for i in list {
+                    let rec = &run.states[i];
+                    let mut new = convert::wing_state(&sample, 0, &frames);
+                    new.header = rec.header.clone();
+                    compare(&mut states, &format!("state at step {idx}"), rec, &new);
+                    if let Some(rec) = run.aero.get(i) {
+                        let mut new = convert::wing_aero(&sample, 0, &frames);
+                        new.header = rec.header.clone();
+                        compare(&mut aero, &format!("aero at step {idx}"), rec, &new);
+                    }
+                    if let Some(rec) = run.power.get(i) {
+                        let mut new = convert::wing_power(&sample, 0, &frames);
+                        new.header = rec.header.clone();
+                        compare(&mut power, &format!("power at step {idx}"), rec, &new);
+                    }
+                }
+            }
+        }
+        while actions.peek().is_some_and(|(s, _)| *s == idx) {
+            if let Some((_, a)) = actions.next() {
+                match a {
+                    Action::Coefficients(c) => {
+                        if let Err(e) = engine.apply(c) {
+                            problems.push(format!("step {idx}: recorded command rejected: {e}"));
+                        }
+                    }
+                    Action::Model(model) => {
+                        if let Err(e) = engine.replace_model(*model) {
+                            problems.push(format!("step {idx}: recorded parameter rejected: {e}"));
+                        }
+                    }
+                    Action::Reset => {
+                        engine.reset();
+                        epoch += 1;
+                    }
+                }
+            }
+        }
+        if let Some((s, _)) = actions.peek() {
+            if *s < idx {
+                problems.push(format!("a control at step {s} comes after step {idx}"));
+                actions.next();
+                continue;
+            }
+        }
+        if idx >= last_step {
+            // The last wingbeats may complete after the last sample: go on (bounded) until the
+            // rerun has produced the last recorded one.
+            let done = match run.wingbeats.last() {
+                None => true,
+                Some(w) => rerun_beats.contains_key(&(epoch, w.wingbeat)),
+            };
+            if done || idx >= last_step + extra_steps {
+                break;
+            }
+        }
+        match engine.step() {
+            StepEvent::Wingbeat(w) => {
+                rerun_beats.insert((epoch, w.wingbeat), w);
+            }
+            StepEvent::Diverged { .. } => {
+                divergences_rerun += 1;
+                epoch += 1;
+            }
+            StepEvent::Nothing => {}
+        }
+    }
+
+    // Recorded wingbeats: a drop in the index means a reset.
+    let mut rec_epoch = 0u64;
+    let mut last_index: Option<u64> = None;
+    for rec in &run.wingbeats {
+        if last_index.is_some_and(|l| rec.wingbeat <= l) {
+            rec_epoch += 1;
+        }
+        last_index = Some(rec.wingbeat);
+        // Resets with no wingbeat in between leave no trace here: try the next epochs too.
+        let found =
+            (rec_epoch..=epoch).find_map(|e| rerun_beats.get(&(e, rec.wingbeat)).map(|w| (e, w)));
+        if let Some((e, w)) = found {
+            rec_epoch = e;
+            let mut new = convert::wingbeat(w, 0, &frames);
+            new.header = rec.header.clone();
+            compare(&mut beats, &format!("wingbeat {}", rec.wingbeat), rec, &new);
+        }
+    }
+
+    Ok(RerunReport {
+        steps: engine.step_index(),
+        controls_applied,
+        divergences_recorded,
+        divergences_rerun,
+        topics: vec![states, aero, power, beats],
+        problems,
+    })
+}

@@ -1,0 +1,54 @@
+//! `flapwing export FILE.mcap --csv DIR`: one CSV per topic, decoded from the file's own
+//! schemas (any ROS 2 recording).
+
+use anyhow::Result;
+use clap::Args as ClapArgs;
+use flapwing::bag::export;
+use flapwing::bag::reader::Bag;
+use std::path::PathBuf;
+
+#[derive(ClapArgs, Debug)]
+pub struct Args {
+    /// The recording.
+    #[arg(value_name = "FILE.mcap")]
+    file: PathBuf,
+    /// Write one CSV file per topic into DIR (created if missing).
+    #[arg(long, value_name = "DIR")]
+    csv: PathBuf,
+    /// Only these topics (comma-separated).
+    #[arg(long, value_delimiter = ',', value_name = "TOPIC,...")]
+    topics: Option<Vec<String>>,
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let bag = Bag::open(&args.file)?;
+    let report = export::export_csv(&bag, &args.csv, args.topics.as_deref())?;
+    if let Some(d) = bag.damage() {
+        eprintln!(
+            "flapwing: note: {} is damaged or unfinished ({}); exported its {} readable messages",
+            args.file.display(),
+            d.reason,
+            bag.message_count()
+        );
+    }
+    for s in &report.skipped {
+        eprintln!("flapwing: warning: {} skipped: {}", s.topic, s.reason);
+    }
+    for t in &report.topics {
+        println!(
+            "  {}  {}  {} messages, {} columns -> {}",
+            t.topic,
+            t.type_name,
+            t.messages,
+            t.columns + 3,
+            t.file.display()
+        );
+    }
+    println!(
+        "exported {} topic(s), {} messages, into {}",
+        report.topics.len(),
+        report.topics.iter().map(|t| t.messages).sum::<u64>(),
+        args.csv.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,160 @@
+//! `flapwing inspect FILE.mcap`: what a recording holds (like `ros2 bag info`), whether the
+//! writer finished it, and its metadata records. `--json` for scripts.
+
+use anyhow::Result;
+use clap::Args as ClapArgs;
+use flapwing::bag::inspect::{self, BagInfo};
+use std::path::PathBuf;
+
+#[derive(ClapArgs, Debug)]
+pub struct Args {
+    /// The recording.
+    #[arg(value_name = "FILE.mcap")]
+    file: PathBuf,
+    /// Print the report as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let info = inspect::inspect(&args.file)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&info)?);
+    } else {
+        print!("{}", render(&info));
+    }
+    Ok(())
+}
+
+fn size(bytes: u64) -> String {
+    const UNITS: [&str; 4] = ["KiB", "MiB", "GiB", "TiB"];
+    let mut v = bytes as f64;
+    let mut unit = "B";
+    for u in UNITS {
+        if v < 1024.0 {
+            break;
+        }
+        v /= 1024.0;
+        unit = u;
+    }
+    if unit == "B" {
+        format!("{bytes} B")
+    } else {
+        format!("{v:.1} {unit} ({bytes} bytes)")
+    }
+}
+
+/// A metadata value on one line: long or multi-line values as their first line and length.
+fn short_value(v: &str) -> String {
+    const MAX: usize = 72;
+    let first = v.lines().next().unwrap_or("");
+    let lines = v.lines().count();
+    if lines <= 1 && v.chars().count() <= MAX {
+        return v.to_owned();
+    }
+    let head: String = first.chars().take(MAX).collect();
+    let cut = if head.len() < first.len() { "..." } else { "" };
+    format!("{head}{cut}  [{} bytes, {lines} lines]", v.len())
+}
+
+fn render(info: &BagInfo) -> String {
+    let mut out = String::new();
+    let line = |out: &mut String, k: &str, v: String| out.push_str(&format!("{k:<19}{v}\n"));
+    line(&mut out, "File:", info.file.clone());
+    line(&mut out, "Size:", size(info.size_bytes));
+    line(
+        &mut out,
+        "Profile:",
+        format!(
+            "{} (written by {})",
+            info.header.profile, info.header.library
+        ),
+    );
+    let state = match (&info.damage, info.finished) {
+        (None, true) => "finished".to_owned(),
+        (None, false) => format!(
+            "unfinished (no summary), but every message is readable ({}); run `flapwing repair` for a finished copy",
+            info.readable_messages
+        ),
+        (Some(d), finished) => format!(
+            "{}: {} messages readable; {} (byte {} of {}); run `flapwing repair {} OUT.mcap` to recover them into a finished file",
+            if finished {
+                "damaged"
+            } else {
+                "UNFINISHED (crashed?)"
+            },
+            info.readable_messages,
+            d.reason,
+            d.offset,
+            info.size_bytes,
+            info.file
+        ),
+    };
+    line(&mut out, "State:", state);
+    if let Some(e) = &info.summary_error {
+        line(&mut out, "Summary:", format!("unreadable ({e})"));
+    }
+    line(
+        &mut out,
+        "Storage:",
+        format!(
+            "mcap, {} chunk(s), compression {}",
+            info.chunks,
+            if info.compression.is_empty() {
+                "-".to_owned()
+            } else {
+                info.compression.join(", ")
+            }
+        ),
+    );
+    line(
+        &mut out,
+        "Duration:",
+        format!("{:.9} s", info.duration_ns as f64 * 1e-9),
+    );
+    match (&info.start_utc, info.start_ns, &info.end_utc, info.end_ns) {
+        (Some(s), Some(sn), Some(e), Some(en)) => {
+            line(&mut out, "Start:", format!("{s} ({sn} ns)"));
+            line(&mut out, "End:", format!("{e} ({en} ns)"));
+        }
+        _ => {
+            line(&mut out, "Start:", "-".into());
+            line(&mut out, "End:", "-".into());
+        }
+    }
+    line(&mut out, "Messages:", info.messages.to_string());
+    out.push_str(&format!("Topics:            {}\n", info.topics.len()));
+    let width = info.topics.iter().map(|t| t.name.len()).max().unwrap_or(0);
+    let twidth = info
+        .topics
+        .iter()
+        .map(|t| t.type_name.len())
+        .max()
+        .unwrap_or(0);
+    for t in &info.topics {
+        out.push_str(&format!(
+            "  {:<width$}  {:<twidth$}  {:>8} msgs  {:>11}  {}  {}\n",
+            t.name,
+            if t.type_name.is_empty() {
+                "-"
+            } else {
+                &t.type_name
+            },
+            t.messages,
+            t.rate_hz.map_or("-".to_owned(), |r| format!("{r:.3} Hz")),
+            t.serialization_format,
+            t.qos_summary(),
+        ));
+    }
+    out.push_str(&format!("Metadata records:  {}\n", info.metadata.len()));
+    for m in &info.metadata {
+        out.push_str(&format!("  {}\n", m.name));
+        for (k, v) in &m.entries {
+            out.push_str(&format!("    {k}: {}\n", short_value(v)));
+        }
+    }
+    if info.attachments > 0 {
+        out.push_str(&format!("Attachments:       {}\n", info.attachments));
+    }
+    out
+}
