@@ -697,6 +697,17 @@ impl Bag {
 
     /// Opens an MCAP file already in memory (`path` names it in errors and reports).
     pub fn from_bytes(path: &Path, data: Vec<u8>) -> Result<Self, BagError> {
+        Self::load(path, data, false)
+    }
+
+    /// The same file opened by scanning every record, ignoring its summary: for a finished file
+    /// whose chunks turn out damaged while reading, this finds the readable ones (the scan
+    /// checks each chunk's CRC and stops at the first bad one).
+    pub fn rescanned(&self) -> Result<Self, BagError> {
+        Self::load(&self.path, self.data.clone(), true)
+    }
+
+    fn load(path: &Path, data: Vec<u8>, force_scan: bool) -> Result<Self, BagError> {
         let magic = mcap::MAGIC;
         if data.len() < magic.len() {
             return Err(bad_file(
@@ -761,7 +772,10 @@ impl Bag {
             end: None,
             data: Vec::new(),
         };
-        match summary.and_then(|s| from_summary(&data, s)) {
+        match summary
+            .filter(|_| !force_scan)
+            .and_then(|s| from_summary(&data, s))
+        {
             Some(parts) => bag.fill_from_summary(&data, parts),
             None => bag.fill_from_scan(scan(&data, header_end)),
         }

@@ -94,7 +94,17 @@ pub fn repair_bag(bag: &Bag, output: &Path) -> Result<RepairReport, BagError> {
         .ok_or_else(|| BagError::Format(format!("{}: not a file name", output.display())))?;
     tmp_name.push(".repair-partial");
     let tmp = output.with_file_name(tmp_name);
-    let result = write_copy(bag, &tmp).and_then(|messages| {
+    // A finished file is read through its summary; if one of its chunks turns out unreadable,
+    // read it again record by record, which keeps every chunk before the bad one.
+    let rescanned;
+    let mut bag = bag;
+    let mut result = write_copy(bag, &tmp);
+    if matches!(result, Err(Failure::Input(_))) && bag.damage().is_none() {
+        rescanned = bag.rescanned()?;
+        bag = &rescanned;
+        result = write_copy(bag, &tmp);
+    }
+    let result = result.map_err(Failure::into_error).and_then(|messages| {
         std::fs::rename(&tmp, output).map_err(io_error(output))?;
         Ok(messages)
     });
@@ -121,7 +131,43 @@ pub fn repair_bag(bag: &Bag, output: &Path) -> Result<RepairReport, BagError> {
     })
 }
 
-fn write_copy(bag: &Bag, tmp: &Path) -> Result<u64, BagError> {
+/// A failed copy: reading the input, or writing the output.
+enum Failure {
+    Input(BagError),
+    Output(BagError),
+}
+
+impl Failure {
+    fn into_error(self) -> BagError {
+        match self {
+            Failure::Input(e) | Failure::Output(e) => e,
+        }
+    }
+}
+
+fn write_copy(bag: &Bag, tmp: &Path) -> Result<u64, Failure> {
+    let mut w = start(bag, tmp).map_err(Failure::Output)?;
+    let mut n = 0u64;
+    for m in bag.messages() {
+        let m = m.map_err(Failure::Input)?;
+        let header = MessageHeader {
+            channel_id: m.channel.id,
+            sequence: m.sequence,
+            log_time: m.log_time,
+            publish_time: m.publish_time,
+        };
+        w.write_to_known_channel(&header, &m.data)
+            .map_err(|e| Failure::Output(e.into()))?;
+        n += 1;
+    }
+    finish(bag, w, tmp).map_err(Failure::Output)?;
+    Ok(n)
+}
+
+type Out = mcap::Writer<BufWriter<std::fs::File>>;
+
+/// Creates the output with the input's header, metadata records, schemas and channels.
+fn start(bag: &Bag, tmp: &Path) -> Result<Out, BagError> {
     let file = std::fs::File::create(tmp).map_err(io_error(tmp))?;
     let header = bag.header();
     let mut w = mcap::WriteOptions::new()
@@ -151,18 +197,11 @@ fn write_copy(bag: &Bag, tmp: &Path) -> Result<u64, BagError> {
         let schema_id = c.schema.as_ref().map_or(0, |s| s.id);
         w.add_channel_with_id(c.id, schema_id, &c.topic, &c.message_encoding, &c.metadata)?;
     }
-    let mut n = 0u64;
-    for m in bag.messages() {
-        let m = m?;
-        let header = MessageHeader {
-            channel_id: m.channel.id,
-            sequence: m.sequence,
-            log_time: m.log_time,
-            publish_time: m.publish_time,
-        };
-        w.write_to_known_channel(&header, &m.data)?;
-        n += 1;
-    }
+    Ok(w)
+}
+
+/// Attachments, the summary, the footer, and the bytes on disk.
+fn finish(bag: &Bag, mut w: Out, tmp: &Path) -> Result<(), BagError> {
     for a in bag.attachments() {
         w.attach(&mcap::Attachment {
             log_time: a.log_time,
@@ -179,7 +218,7 @@ fn write_copy(bag: &Bag, tmp: &Path) -> Result<u64, BagError> {
         source: e.into_error(),
     })?;
     file.sync_all().map_err(io_error(tmp))?;
-    Ok(n)
+    Ok(())
 }
 
 /// Opens `input` and repairs it into `output` (refusing the same file).
