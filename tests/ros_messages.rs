@@ -169,6 +169,7 @@ fn messages_round_trip_through_cdr() {
     let status = m::CommandStatus {
         header: m::Header::default(),
         accepted: false,
+        source: "command".into(),
         field: "k_theta".into(),
         reason: "k_theta = -1 is negative".into(),
         applied_at_step: 1_000_001,
@@ -193,4 +194,47 @@ fn messages_round_trip_through_cdr() {
     let data = serialize(&mk);
     let (back, _) = from_bytes::<m::Marker, LittleEndian>(&data[4..]).expect("decode");
     assert_eq!(back, mk);
+}
+
+/// The standard types' field tables against the Kilted `.msg` texts the recordings embed
+/// (data/ros2msg), parsed by the same parser as the schemas.
+#[test]
+fn standard_types_match_their_embedded_definitions() {
+    use flapwing::bag::{msgdef, schema};
+    use flapwing::ros::messages::RosMessage;
+    fn check<M: RosMessage>() {
+        let name = format!("{}/{}", M::PACKAGE, M::TYPE);
+        let text = schema::definition(&name).unwrap_or_else(|| panic!("no definition of {name}"));
+        let want = msgdef::parse(&name, text).expect("parses").fields;
+        let ours: String = M::FIELDS.iter().map(|(n, t)| format!("{t} {n}\n")).collect();
+        let got = msgdef::parse(&name, &ours).expect("parses").fields;
+        let strip = |fs: Vec<msgdef::Field>| -> Vec<_> {
+            fs.into_iter().map(|f| (f.name, f.base, f.arity)).collect()
+        };
+        assert_eq!(strip(got), strip(want), "{name}");
+    }
+    check::<m::Time>();
+    check::<m::Duration>();
+    check::<m::Header>();
+    check::<m::ColorRGBA>();
+    check::<m::Vector3>();
+    check::<m::Point>();
+    check::<m::Quaternion>();
+    check::<m::Pose>();
+    check::<m::Transform>();
+    check::<m::TransformStamped>();
+    check::<m::TFMessage>();
+    check::<m::CompressedImage>();
+    check::<m::UVCoordinate>();
+    check::<m::MeshFile>();
+    check::<m::Marker>();
+    check::<m::KeyValue>();
+    check::<m::DiagnosticStatus>();
+    check::<m::DiagnosticArray>();
+    check::<m::ParameterValue>();
+    check::<m::Parameter>();
+    check::<m::ParameterEvent>();
+    for (stem, _) in m::FLAPWING_MESSAGES {
+        assert!(schema::definition(&format!("flapwing_msgs/{stem}")).is_some(), "{stem}");
+    }
 }

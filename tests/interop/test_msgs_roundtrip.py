@@ -146,6 +146,7 @@ def sample_messages():
     yield CommandStatus(
         header=header(frame_id=""),
         accepted=False,
+        source=CommandStatus.SOURCE_COMMAND,
         field="k_theta",
         reason="k_theta must be finite and > 0, got -1",
         applied_at_step=1_000_001,
