@@ -6,6 +6,7 @@
 mod common;
 
 use common::{flapwing, tmp};
+use flapwing::bag::reader::Bag;
 use flapwing::bag::rerun::{self, RecordedRun};
 
 fn bag(name: &str) -> Vec<u8> {
@@ -16,7 +17,11 @@ fn bag(name: &str) -> Vec<u8> {
 }
 
 fn rerun_exactly(name: &str, min_controls: usize) {
-    let run = RecordedRun::from_mcap(&bag(name)).expect("a node recording");
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("bags")
+        .join(name);
+    let bag = Bag::open(&path).expect("opens");
+    let run = RecordedRun::from_bag(&bag).expect("a node recording");
     assert!(run.truncated.is_none(), "{name} is a finished file");
     let r = rerun::rerun(&run).expect("rerun");
     for t in &r.topics {

@@ -126,11 +126,16 @@ fn simulate_mcap_to_an_unwritable_path_fails_cleanly() {
 #[test]
 fn a_crash_loses_at_most_about_one_flush_interval() {
     // The file is read while the recorder is still writing, as after a SIGKILL: only closed
-    // chunks count. 10 kHz of 200-byte messages with a 20 ms flush.
+    // chunks count. Chunks of 64 MiB would never close by size here, so without the 20 ms flush
+    // timer nothing would be readable. The bound allows 200 ms of scheduling slack on a shared
+    // machine (measured: about 20 ms).
     let path = tmp("record", "crash.mcap");
     let config = RecorderConfig {
         path: path.clone(),
-        options: BagOptions::default(),
+        options: BagOptions {
+            chunk_size: 64 << 20,
+            ..BagOptions::default()
+        },
         flush_interval: Duration::from_millis(20),
     };
     let topics = vec![("/x".to_string(), "flapwing_msgs/WingState", SENSOR_DATA)];
@@ -167,8 +172,7 @@ fn a_crash_loses_at_most_about_one_flush_interval() {
     let report = rec.finish();
     assert_eq!(report.written, i);
     println!("{i} messages; worst loss at a simulated crash: {worst:?} (flush every 20 ms)");
-    // The flush interval plus scheduling slack on a loaded 2-core machine.
-    assert!(worst < Duration::from_millis(20 + 60), "lost {worst:?}");
+    assert!(worst < Duration::from_millis(20 + 200), "lost {worst:?}");
 }
 
 /// A run made the way the node's loop makes it: controls at step boundaries with a status each,

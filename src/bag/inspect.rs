@@ -3,6 +3,7 @@
 //! it. Built from [`Bag`]'s summary-level figures only, so it is fast on large finished files.
 
 use super::BagError;
+use super::qos::QosInfo;
 use super::reader::{Bag, Damage, FileHeader, MetadataRecord};
 use serde::Serialize;
 use std::path::Path;
@@ -47,77 +48,6 @@ pub struct TopicInfo {
     pub rate_hz: Option<f64>,
     pub serialization_format: String,
     pub qos: Option<QosInfo>,
-}
-
-/// The offered QoS of a topic's first recorded publisher, as words.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
-pub struct QosInfo {
-    /// Publishers listed in `offered_qos_profiles`.
-    pub publishers: usize,
-    /// `reliable`, `best_effort`, `system_default`, `unknown`.
-    pub reliability: String,
-    /// `keep_last`, `keep_all`, `system_default`, `unknown`.
-    pub history: String,
-    pub depth: u64,
-    /// `transient_local`, `volatile`, `system_default`, `unknown`.
-    pub durability: String,
-}
-
-impl QosInfo {
-    /// Reads `offered_qos_profiles` (integers, or the names Jazzy and later write). rosbag2
-    /// records history 3 (unknown) and depth 0 for what it saw on the wire, so the history is
-    /// kept as written rather than assumed to be keep-last.
-    pub fn from_yaml(text: &str) -> Option<Self> {
-        let doc: serde_norway::Value = serde_norway::from_str(text).ok()?;
-        let list = doc.as_sequence()?;
-        let first = list.first()?;
-        let word = |key: &str, names: [&str; 4]| -> String {
-            match first.get(key) {
-                Some(v) => match (v.as_u64(), v.as_str()) {
-                    (Some(i), _) => names
-                        .get(i as usize)
-                        .map_or_else(|| format!("{key} {i}"), |n| (*n).to_owned()),
-                    (None, Some(s)) => s.to_ascii_lowercase(),
-                    _ => "unknown".into(),
-                },
-                None => "unknown".into(),
-            }
-        };
-        Some(Self {
-            publishers: list.len(),
-            reliability: word(
-                "reliability",
-                ["system_default", "reliable", "best_effort", "unknown"],
-            ),
-            history: word(
-                "history",
-                ["system_default", "keep_last", "keep_all", "unknown"],
-            ),
-            depth: first.get("depth").and_then(|d| d.as_u64()).unwrap_or(0),
-            durability: word(
-                "durability",
-                ["system_default", "transient_local", "volatile", "unknown"],
-            ),
-        })
-    }
-
-    /// `reliable, keep last 10, transient local` (and the publisher count if more than one).
-    pub fn summary(&self) -> String {
-        let history = match self.history.as_str() {
-            "keep_last" => format!("keep last {}", self.depth),
-            "keep_all" => "keep all".to_owned(),
-            other => format!("history {}", other.replace('_', " ")),
-        };
-        let mut s = format!(
-            "{}, {history}, {}",
-            self.reliability.replace('_', " "),
-            self.durability.replace('_', " ")
-        );
-        if self.publishers > 1 {
-            s.push_str(&format!(" ({} publishers)", self.publishers));
-        }
-        s
-    }
 }
 
 impl TopicInfo {

@@ -41,8 +41,15 @@ pub enum BagError {
         #[source]
         source: std::io::Error,
     },
-    #[error("MCAP: {0}")]
-    Mcap(#[from] mcap::McapError),
+    /// The mcap crate's error, with its causes (e.g. the I/O error under a failed write) in
+    /// the message, not as a source, so that a chain printer does not repeat them.
+    #[error("MCAP: {}", chain(.0))]
+    Mcap(mcap::McapError),
+    #[error("recording to {}: {reason}", path.display())]
+    Recording {
+        path: std::path::PathBuf,
+        reason: String,
+    },
     #[error("message definition of {type_name}, line {line}: {reason}")]
     MessageDefinition {
         type_name: String,
@@ -78,4 +85,25 @@ pub enum BagError {
         path: String,
         reason: String,
     },
+}
+
+impl From<mcap::McapError> for BagError {
+    fn from(e: mcap::McapError) -> Self {
+        BagError::Mcap(e)
+    }
+}
+
+/// An error and its causes, as one line.
+fn chain(e: &dyn std::error::Error) -> String {
+    let mut out = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        let text = c.to_string();
+        if !out.contains(&text) {
+            out.push_str(": ");
+            out.push_str(&text);
+        }
+        cause = c.source();
+    }
+    out
 }

@@ -27,27 +27,91 @@ impl OfferedQos {
     }
 
     /// Reads back the first profile of an `offered_qos_profiles` text (integers or the names
-    /// Jazzy writes); None if the text says nothing usable.
+    /// Jazzy writes); None if the text says nothing usable. A depth of 0 (rosbag2 writes it with
+    /// history "unknown" for what it saw on the wire) becomes 10, rclpy's default.
+    pub fn from_yaml(text: &str) -> Option<Self> {
+        let q = QosInfo::from_yaml(text)?;
+        let reliable = match q.reliability.as_str() {
+            "reliable" => true,
+            "best_effort" => false,
+            _ => return None,
+        };
+        Some(Self {
+            reliable,
+            depth: u32::try_from(q.depth).ok().filter(|d| *d > 0).unwrap_or(10),
+            transient_local: q.durability == "transient_local",
+        })
+    }
+}
+
+/// The offered QoS of a topic's first recorded publisher, as words.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct QosInfo {
+    /// Publishers listed in `offered_qos_profiles`.
+    pub publishers: usize,
+    /// `reliable`, `best_effort`, `system_default`, `unknown`.
+    pub reliability: String,
+    /// `keep_last`, `keep_all`, `system_default`, `unknown`.
+    pub history: String,
+    pub depth: u64,
+    /// `transient_local`, `volatile`, `system_default`, `unknown`.
+    pub durability: String,
+}
+
+impl QosInfo {
+    /// Reads `offered_qos_profiles` (integers, or the names Jazzy and later write). rosbag2
+    /// records history 3 (unknown) and depth 0 for what it saw on the wire, so the history is
+    /// kept as written rather than assumed to be keep-last.
     pub fn from_yaml(text: &str) -> Option<Self> {
         let doc: serde_norway::Value = serde_norway::from_str(text).ok()?;
-        let first = doc.as_sequence()?.first()?;
-        let int_or_name = |key: &str, names: &[(&str, i64)]| -> Option<i64> {
-            let v = first.get(key)?;
-            if let Some(i) = v.as_i64() {
-                return Some(i);
+        let list = doc.as_sequence()?;
+        let first = list.first()?;
+        let word = |key: &str, names: [&str; 4]| -> String {
+            match first.get(key) {
+                Some(v) => match (v.as_u64(), v.as_str()) {
+                    (Some(i), _) => names
+                        .get(i as usize)
+                        .map_or_else(|| format!("{key} {i}"), |n| (*n).to_owned()),
+                    (None, Some(s)) => s.to_ascii_lowercase(),
+                    _ => "unknown".into(),
+                },
+                None => "unknown".into(),
             }
-            let s = v.as_str()?.to_ascii_lowercase();
-            names.iter().find(|(n, _)| *n == s).map(|(_, i)| *i)
         };
-        let reliability = int_or_name("reliability", &[("reliable", 1), ("best_effort", 2)])?;
-        let durability =
-            int_or_name("durability", &[("transient_local", 1), ("volatile", 2)]).unwrap_or(2);
-        let depth = first.get("depth").and_then(|d| d.as_u64()).unwrap_or(10);
         Some(Self {
-            reliable: reliability != 2,
-            depth: u32::try_from(depth).unwrap_or(u32::MAX),
-            transient_local: durability == 1,
+            publishers: list.len(),
+            reliability: word(
+                "reliability",
+                ["system_default", "reliable", "best_effort", "unknown"],
+            ),
+            history: word(
+                "history",
+                ["system_default", "keep_last", "keep_all", "unknown"],
+            ),
+            depth: first.get("depth").and_then(|d| d.as_u64()).unwrap_or(0),
+            durability: word(
+                "durability",
+                ["system_default", "transient_local", "volatile", "unknown"],
+            ),
         })
+    }
+
+    /// `reliable, keep last 10, transient local` (and the publisher count if more than one).
+    pub fn summary(&self) -> String {
+        let history = match self.history.as_str() {
+            "keep_last" => format!("keep last {}", self.depth),
+            "keep_all" => "keep all".to_owned(),
+            other => format!("history {}", other.replace('_', " ")),
+        };
+        let mut s = format!(
+            "{}, {history}, {}",
+            self.reliability.replace('_', " "),
+            self.durability.replace('_', " ")
+        );
+        if self.publishers > 1 {
+            s.push_str(&format!(" ({} publishers)", self.publishers));
+        }
+        s
     }
 }
 

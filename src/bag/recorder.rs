@@ -10,7 +10,7 @@ use super::qos::OfferedQos;
 use super::writer::{BagOptions, BagWriter, TopicCount, TopicId};
 use std::collections::BTreeMap;
 use std::fs::File;
-use std::io::BufWriter;
+use std::io::{BufWriter, Seek, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{self, RecvTimeoutError};
@@ -159,9 +159,29 @@ impl Recorder {
         metadata: &[(String, BTreeMap<String, String>)],
     ) -> Result<(Self, Vec<TopicId>), BagError> {
         let file = File::create(&config.path).map_err(io_error(&config.path))?;
-        let mut writer = BagWriter::new(BufWriter::with_capacity(1 << 20, file), config.options)?;
+        Self::start_with(
+            BufWriter::with_capacity(1 << 20, file),
+            config,
+            topics,
+            metadata,
+        )
+    }
+
+    /// As [`Recorder::start`], into any sink (`config.path` then only names it in messages and
+    /// the report's file size is 0 unless it is a file there).
+    pub fn start_with<W: Write + Seek + Send + 'static>(
+        sink: W,
+        config: RecorderConfig,
+        topics: &[TopicSpec],
+        metadata: &[(String, BTreeMap<String, String>)],
+    ) -> Result<(Self, Vec<TopicId>), BagError> {
+        let at = |e: BagError| BagError::Recording {
+            path: config.path.clone(),
+            reason: e.to_string(),
+        };
+        let mut writer = BagWriter::new(sink, config.options).map_err(at)?;
         for (name, entries) in metadata {
-            writer.write_metadata(name, entries.clone())?;
+            writer.write_metadata(name, entries.clone()).map_err(at)?;
         }
         let mut ids = Vec::with_capacity(topics.len());
         for (name, type_name, qos) in topics {
@@ -174,7 +194,10 @@ impl Recorder {
         let interval = config.flush_interval.max(Duration::from_millis(1));
         let thread = std::thread::Builder::new()
             .name("flapwing-rec".into())
-            .spawn(move || run(writer, rx, s, interval, path))
+            .spawn(move || {
+                lower_priority();
+                run(writer, rx, s, interval, path)
+            })
             .map_err(io_error(&config.path))?;
         Ok((
             Self {
@@ -208,6 +231,19 @@ impl Recorder {
     }
 }
 
+/// The writer is not latency-critical: on Linux it runs at nice 10, so that compressing a chunk
+/// never takes a core from the real-time loop on a small machine. Best effort (ignored if
+/// refused).
+fn lower_priority() {
+    #[cfg(target_os = "linux")]
+    // SAFETY: gettid has no preconditions; setpriority on our own thread id only lowers this
+    // thread's priority, and its failure is harmless.
+    unsafe {
+        let tid = libc::syscall(libc::SYS_gettid) as libc::id_t;
+        libc::setpriority(libc::PRIO_PROCESS, tid, 10);
+    }
+}
+
 fn fail(shared: &Shared, path: &Path, e: &BagError) {
     let msg = format!("recording to {} failed: {e}", path.display());
     if !shared.failed.swap(true, Ordering::AcqRel) {
@@ -218,8 +254,8 @@ fn fail(shared: &Shared, path: &Path, e: &BagError) {
     }
 }
 
-fn run(
-    mut writer: BagWriter<BufWriter<File>>,
+fn run<W: Write + Seek>(
+    mut writer: BagWriter<W>,
     rx: mpsc::Receiver<Item>,
     shared: Arc<Shared>,
     interval: Duration,
@@ -228,7 +264,7 @@ fn run(
     let mut next_flush = Instant::now() + interval;
     let mut ok = true;
     // Returns false on Finish.
-    let handle = |writer: &mut BagWriter<BufWriter<File>>, item: Item, ok: &mut bool| -> bool {
+    let handle = |writer: &mut BagWriter<W>, item: Item, ok: &mut bool| -> bool {
         let e = match item {
             Item::Message(e) => e,
             Item::Finish => return false,
@@ -383,32 +419,62 @@ mod tests {
         assert!(e.to_string().contains("/nonexistent-dir/x.mcap"), "{e}");
     }
 
+    /// A disk that fills up after `room` bytes.
+    struct FillsUp {
+        inner: std::io::Cursor<Vec<u8>>,
+        room: usize,
+    }
+    impl Write for FillsUp {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            if self.inner.get_ref().len() + buf.len() > self.room {
+                return Err(std::io::Error::from_raw_os_error(28)); // ENOSPC
+            }
+            self.inner.write(buf)
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+    impl Seek for FillsUp {
+        fn seek(&mut self, pos: std::io::SeekFrom) -> std::io::Result<u64> {
+            self.inner.seek(pos)
+        }
+    }
+
     #[test]
-    #[cfg(target_os = "linux")]
-    fn a_full_disk_is_reported_and_nothing_blocks() {
-        // /dev/full accepts the open and fails every write with ENOSPC.
+    fn a_disk_filling_up_mid_run_is_reported_and_nothing_blocks() {
+        let sink = FillsUp {
+            inner: std::io::Cursor::new(Vec::new()),
+            room: 64 << 10,
+        };
         let config = RecorderConfig {
-            path: PathBuf::from("/dev/full"),
-            options: BagOptions::default(),
+            path: PathBuf::from("/mnt/full-disk/run.mcap"),
+            options: BagOptions {
+                compression: crate::bag::writer::Compression::None,
+                ..BagOptions::default()
+            },
             flush_interval: Duration::from_millis(5),
         };
         let topics = vec![("/x".to_string(), "flapwing_msgs/WingCommand", SENSOR_DATA)];
-        let Ok((rec, ids)) = Recorder::start(config, &topics, &[]) else {
-            return; // the header alone may already fail on some systems: also a clear error
-        };
+        let (rec, ids) = Recorder::start_with(sink, config, &topics, &[]).expect("starts");
         let h = rec.handle();
         let data = cdr_bytes(&m::WingCommand::default()).expect("cdr");
-        for i in 0..100 {
+        // (Sending never waits for the writer: were it to block on the failed disk, this loop
+        // would hang here.)
+        for i in 0..5000 {
             h.record(ids[0], i, i, data.clone());
+            if i % 500 == 0 {
+                std::thread::sleep(Duration::from_millis(10));
+            }
         }
-        std::thread::sleep(Duration::from_millis(50));
-        for i in 0..100 {
-            h.record(ids[0], i, i, data.clone());
-        }
+        let err = h.error().expect("the error is visible while running");
+        assert!(
+            err.contains("/mnt/full-disk/run.mcap") && err.contains("No space left"),
+            "{err}"
+        );
         drop(h);
         let report = rec.finish();
-        let err = report.error.expect("error reported");
-        assert!(err.contains("/dev/full"), "{err}");
-        assert_eq!(report.written + report.lost, 200);
+        assert!(report.written > 0 && report.lost > 0, "{report:?}");
+        assert_eq!(report.written + report.lost, 5000);
     }
 }

@@ -16,6 +16,7 @@
 //! - header stamps are wall-clock and are taken from the recording; every other byte must match.
 
 use super::BagError;
+use super::reader::Bag;
 use super::writer::{cdr_bytes, from_cdr};
 use crate::model::{WingModel, WingParameters};
 use crate::realtime::{Engine, EngineConfig, StepEvent};
@@ -35,7 +36,7 @@ pub struct RecordedRun {
     pub aero: Vec<m::WingAero>,
     pub power: Vec<m::WingPower>,
     pub wingbeats: Vec<m::WingbeatSummary>,
-    /// Messages that stopped the read (a crashed file): None if the whole file was read.
+    /// Why the read stopped early (a crashed file): None if the whole file was read.
     pub truncated: Option<String>,
 }
 
@@ -48,24 +49,20 @@ fn decode<M: serde::de::DeserializeOwned>(
 }
 
 impl RecordedRun {
-    /// Reads a recording made by `flapwing node --record` (finished or crashed).
-    pub fn from_mcap(bytes: &[u8]) -> Result<Self, BagError> {
+    /// Reads a recording made by `flapwing node --record` (finished or crashed: a crashed file
+    /// gives what its closed chunks hold, and `truncated` says where it ends).
+    pub fn from_bag(bag: &Bag) -> Result<Self, BagError> {
         let mut run = RecordedRun::default();
-        let mut meta: Option<BTreeMap<String, String>> = None;
-        for record in mcap::read::LinearReader::new(bytes)? {
-            match record {
-                Ok(mcap::records::Record::Metadata(md)) if md.name == RUN_METADATA => {
-                    meta = Some(md.metadata);
-                }
-                Ok(_) => {}
-                Err(_) => break,
-            }
-        }
-        let meta = meta.ok_or_else(|| {
-            BagError::Format(format!(
-                "no `{RUN_METADATA}` metadata record: not a recording of `flapwing node`"
-            ))
-        })?;
+        let meta = bag
+            .metadata()
+            .iter()
+            .find(|m| m.name == RUN_METADATA)
+            .map(|m| &m.entries)
+            .ok_or_else(|| {
+                BagError::Format(format!(
+                    "no `{RUN_METADATA}` metadata record: not a recording of `flapwing node`"
+                ))
+            })?;
         let field = |k: &str| {
             meta.get(k)
                 .ok_or_else(|| BagError::Format(format!("metadata record lacks `{k}`")))
@@ -80,8 +77,9 @@ impl RecordedRun {
             .map_err(|e| BagError::Format(format!("metadata wing_parameters: {e}")))?;
         run.engine = serde_json::from_str(field("engine")?)
             .map_err(|e| BagError::Format(format!("metadata engine: {e}")))?;
+        run.truncated = bag.damage().map(|d| d.reason.clone());
 
-        for msg in mcap::MessageStream::new(bytes)? {
+        for msg in bag.messages() {
             let msg = match msg {
                 Ok(msg) => msg,
                 Err(e) => {
@@ -89,19 +87,16 @@ impl RecordedRun {
                     break;
                 }
             };
-            let schema = msg.channel.schema.as_ref().map(|s| s.name.as_str());
-            let (topic, seq, data) = (msg.channel.topic.as_str(), msg.sequence, &msg.data[..]);
-            match schema {
-                Some("flapwing_msgs/msg/CommandStatus") => {
-                    run.statuses.push(decode(topic, seq, data)?)
-                }
-                Some("rcl_interfaces/msg/ParameterEvent") => {
+            let (topic, seq, data) = (msg.topic(), msg.sequence, &msg.data[..]);
+            match msg.channel.schema_name() {
+                "flapwing_msgs/msg/CommandStatus" => run.statuses.push(decode(topic, seq, data)?),
+                "rcl_interfaces/msg/ParameterEvent" => {
                     run.parameter_events.push(decode(topic, seq, data)?)
                 }
-                Some("flapwing_msgs/msg/WingState") => run.states.push(decode(topic, seq, data)?),
-                Some("flapwing_msgs/msg/WingAero") => run.aero.push(decode(topic, seq, data)?),
-                Some("flapwing_msgs/msg/WingPower") => run.power.push(decode(topic, seq, data)?),
-                Some("flapwing_msgs/msg/WingbeatSummary") => {
+                "flapwing_msgs/msg/WingState" => run.states.push(decode(topic, seq, data)?),
+                "flapwing_msgs/msg/WingAero" => run.aero.push(decode(topic, seq, data)?),
+                "flapwing_msgs/msg/WingPower" => run.power.push(decode(topic, seq, data)?),
+                "flapwing_msgs/msg/WingbeatSummary" => {
                     run.wingbeats.push(decode(topic, seq, data)?)
                 }
                 _ => {}

@@ -3,6 +3,7 @@
 
 use anyhow::{Context, Result, bail};
 use clap::Args as ClapArgs;
+use flapwing::bag::reader::Bag;
 use flapwing::bag::rerun::{self, RecordedRun, RerunReport};
 use flapwing::ros::replay::{self, ReplayConfig, ReplaySummary};
 use flapwing::ros::shutdown;
@@ -56,10 +57,6 @@ pub struct Args {
     json: bool,
 }
 
-fn read(path: &PathBuf) -> Result<Vec<u8>> {
-    std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))
-}
-
 fn print_rerun(r: &RerunReport, tolerance: f64) {
     println!(
         "flapwing replay --to-node: {} steps rerun, {} controls applied, divergences {} recorded / {} rerun",
@@ -92,8 +89,8 @@ fn to_node(args: &Args) -> Result<()> {
     if !(args.tolerance.is_finite() && args.tolerance >= 0.0) {
         bail!("--tolerance {} must be a number >= 0", args.tolerance);
     }
-    let bytes = read(&args.file)?;
-    let run = RecordedRun::from_mcap(&bytes).with_context(|| format!("{}", args.file.display()))?;
+    let bag = Bag::open(&args.file)?;
+    let run = RecordedRun::from_bag(&bag).with_context(|| format!("{}", args.file.display()))?;
     if let Some(t) = &run.truncated {
         eprintln!(
             "flapwing replay: warning: the recording ends early ({t}); comparing what is readable"
@@ -149,7 +146,7 @@ pub fn run(args: Args) -> Result<()> {
     if !(args.delay.is_finite() && args.delay >= 0.0) {
         bail!("--delay {} must be a number of seconds >= 0", args.delay);
     }
-    let bytes = read(&args.file)?;
+    let bag = Bag::open(&args.file)?;
     let config = ReplayConfig {
         rate: args.rate,
         repeat: args.repeat,
@@ -161,7 +158,7 @@ pub fn run(args: Args) -> Result<()> {
         delay: args.delay,
     };
     let stop = shutdown::install();
-    let summary = replay::run(&bytes, &config, stop).context("replay")?;
+    let summary = replay::run(&bag, &config, stop).context("replay")?;
     print_replay(&summary);
     Ok(())
 }

@@ -8,7 +8,7 @@
 use super::RosError;
 use crate::bag::BagError;
 use crate::bag::dynamic::{Decoder, Value};
-use crate::bag::qos::OfferedQos;
+use crate::bag::reader::Bag;
 use crate::bag::schedule::{self, Lateness};
 use crate::bag::topics;
 use ros2_client::{
@@ -65,7 +65,7 @@ fn dds<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> RosError + '_ {
     move |e| RosError::Dds(format!("{what}: {e:?}"))
 }
 
-fn bag(e: BagError) -> RosError {
+fn bag_error(e: BagError) -> RosError {
     RosError::Dds(format!("recording: {e}"))
 }
 
@@ -85,27 +85,22 @@ fn wanted(topic: &str, only: &Option<Vec<String>>) -> bool {
     }
 }
 
-/// Republishes `bytes` (an MCAP file) until done or `stop`.
-pub fn run(
-    bytes: &[u8],
-    config: &ReplayConfig,
-    stop: &AtomicBool,
-) -> Result<ReplaySummary, RosError> {
+/// Republishes the messages of `bag` until done or `stop`.
+pub fn run(bag: &Bag, config: &ReplayConfig, stop: &AtomicBool) -> Result<ReplaySummary, RosError> {
     if !(config.rate.is_finite() && config.rate > 0.0) {
         return Err(RosError::Parameter {
             name: "rate".into(),
             reason: format!("{} must be a number > 0", config.rate),
         });
     }
-    // Messages of the wanted channels, in log-time order.
+    // Messages of the wanted channels, in log-time order; the window is measured from the
+    // recording's first message, whatever topics are replayed.
     let mut messages = Vec::new();
-    let mut truncated = None;
-    let mut origin = u64::MAX;
-    for m in mcap::MessageStream::new(bytes).map_err(|e| bag(e.into()))? {
+    let mut truncated = bag.damage().map(|d| d.reason.clone());
+    for m in bag.messages() {
         match m {
             Ok(m) => {
-                origin = origin.min(m.log_time);
-                if wanted(&m.channel.topic, &config.topics) {
+                if wanted(m.topic(), &config.topics) {
                     messages.push(m);
                 }
             }
@@ -116,18 +111,16 @@ pub fn run(
         }
     }
     messages.sort_by_key(|m| m.log_time);
+    let origin = bag.time_span().map(|(a, _)| a).unwrap_or(0);
     let log_times: Vec<u64> = messages.iter().map(|m| m.log_time).collect();
     let range = schedule::window(&log_times, origin, config.start, config.duration);
     let messages = &messages[range];
 
-    let recorded_node = mcap::read::LinearReader::new(bytes).ok().and_then(|r| {
-        r.filter_map(Result::ok).find_map(|rec| match rec {
-            mcap::records::Record::Metadata(md) if md.name == super::tap::RUN_METADATA => {
-                md.metadata.get("node").cloned()
-            }
-            _ => None,
-        })
-    });
+    let recorded_node = bag
+        .metadata()
+        .iter()
+        .find(|m| m.name == super::tap::RUN_METADATA)
+        .and_then(|m| m.entries.get("node").cloned());
     let full_name = config
         .node
         .clone()
@@ -145,41 +138,29 @@ pub fn run(
         .new_node(node_name, NodeOptions::new().enable_rosout(false))
         .map_err(dds("create node"))?;
 
-    // One publisher per channel id.
+    // One publisher per channel.
     let mut channels: BTreeMap<u16, Channel> = BTreeMap::new();
     for m in messages {
-        if channels.contains_key(&m.channel.id) {
+        let ch = m.channel;
+        if channels.contains_key(&ch.id) {
             continue;
         }
-        let schema = m.channel.schema.as_ref().ok_or_else(|| {
-            RosError::Dds(format!(
-                "topic {} has no schema: cannot republish it",
-                m.channel.topic
-            ))
-        })?;
-        let text = std::str::from_utf8(&schema.data)
-            .map_err(|_| RosError::Dds(format!("schema {} is not UTF-8 text", schema.name)))?;
-        let decoder = Decoder::from_schema(&schema.name, text).map_err(bag)?;
-        let parts: Vec<&str> = schema.name.split('/').collect();
+        let decoder = ch.decoder().map_err(bag_error)?;
+        let schema = ch.schema_name();
+        let parts: Vec<&str> = schema.split('/').collect();
         let type_name = match parts.as_slice() {
             [pkg, "msg", t] | [pkg, t] => MessageTypeName::new(pkg, t),
             _ => {
                 return Err(RosError::Dds(format!(
-                    "schema name {} is not pkg/msg/Type",
-                    schema.name
+                    "topic {}: schema name {schema} is not pkg/msg/Type",
+                    ch.topic
                 )));
             }
         };
-        let qos = m
-            .channel
-            .metadata
-            .get("offered_qos_profiles")
-            .and_then(|y| OfferedQos::from_yaml(y))
-            .unwrap_or(topics::DIAGNOSTICS);
-        let qos = super::qos::of(qos);
-        let (t_ns, t_base) = split_name(&m.channel.topic);
+        let qos = super::qos::of(ch.qos().unwrap_or(topics::DIAGNOSTICS));
+        let (t_ns, t_base) = split_name(&ch.topic);
         let name = Name::new(&t_ns, &t_base).map_err(|e| RosError::Name {
-            name: m.channel.topic.clone(),
+            name: ch.topic.clone(),
             reason: format!("{e:?}"),
         })?;
         let topic = node
@@ -189,10 +170,10 @@ pub fn run(
             .create_publisher::<Value>(&topic, Some(qos))
             .map_err(dds("create publisher"))?;
         channels.insert(
-            m.channel.id,
+            ch.id,
             Channel {
-                topic: m.channel.topic.clone(),
-                type_name: schema.name.clone(),
+                topic: ch.topic.clone(),
+                type_name: schema.to_owned(),
                 decoder,
                 publisher,
                 sent: 0,

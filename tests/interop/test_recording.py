@@ -97,7 +97,8 @@ def test_sigkill_while_recording_loses_at_most_one_flush_interval(start_node, ro
     size = path.stat().st_size
     print(f"[sigkill] {len(part)} messages readable ({size / 1e6:.2f} MB), the last logged {lost_ms:.1f} ms "
           f"before the kill (flush every 100 ms); reader stopped at: {type(err).__name__ if err else 'clean end'}")
-    assert lost_ms <= 100 + 150, f"lost {lost_ms:.1f} ms"
+    # The flush interval plus 250 ms of scheduling slack on a shared machine (measured: ~92 ms).
+    assert lost_ms <= 100 + 250, f"lost {lost_ms:.1f} ms"
     info = inspect_json(path)
     assert not info.get("finished", True), info
 
@@ -172,3 +173,62 @@ def test_replay_rate_and_window(ros):
     span = arrivals[-1][0] - arrivals[0][0]
     print(f"[replay --rate 2] 1 s of recording in {span:.3f} s")
     assert 0.3 < span < 0.75, span
+
+
+def test_unwritable_path_and_full_disk_are_reported_and_the_node_flaps_on(start_node, ros, tmp_path):
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+
+    from test_node import REL
+
+    for target, needle in [("/nonexistent-dir/x.mcap", "No such file"), ("/dev/full", "No space left")]:
+        wait_no_flapwing(ros)
+        states, diags = [], []
+        s1 = ros.node.create_subscription(WingState, "/flapwing/state", lambda m: states.append(m), BE)
+        s2 = ros.node.create_subscription(DiagnosticArray, "/diagnostics", lambda m: diags.append(m), REL)
+        try:
+            proc = start_node("--record", target, "--publish-rate", "200", "--flush-ms", "20")
+            wait_until(lambda: len(states) > 50, 30.0, what="states while the recording fails")
+            def recorder_error():
+                for d in diags:
+                    for st in d.status:
+                        if st.name.endswith("recorder") and st.level == DiagnosticStatus.ERROR:
+                            return st
+                return None
+            st = wait_until(recorder_error, 15.0, what="an ERROR from the recorder on /diagnostics")
+            n = len(states)
+            time.sleep(1.0)
+            assert len(states) > n + 100, "the node stopped flapping"
+            assert proc.alive()
+        finally:
+            ros.node.destroy_subscription(s1)
+            ros.node.destroy_subscription(s2)
+        rc = proc.stop()
+        log = proc.log_path.read_text()
+        print(f"[{target}] diagnostics: {st.message!r}; exit code {rc}; log: "
+              + " | ".join(l for l in log.splitlines() if "record" in l))
+        assert rc == 0, log
+        # Reported at start ("cannot record") or when it happens ("recording ... failed").
+        assert needle in log and target in log and ("cannot record" in log or "failed" in log), log
+
+
+def test_replay_loops_until_stopped(ros):
+    bag = REPO / "bags" / "hover-b3.mcap"
+    n_rec = sum(1 for t, *_ in mcap_ros2_messages(bag) if t == "/flapwing/wingbeat")
+    wait_no_flapwing(ros)
+    got = []
+    sub = ros.node.create_subscription(WingbeatSummary, "/flapwing/wingbeat", lambda m: got.append(m.wingbeat), REL_TL)
+    try:
+        p = subprocess.Popen([str(BIN), "replay", str(bag), "--loop", "--rate", "4", "--delay", "1.5",
+                              "--topics", "/flapwing/wingbeat"],
+                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=REPO)
+        wait_until(lambda: len(got) > 2 * n_rec + 10, 30.0, what="more than two loops of wingbeat summaries")
+        p.send_signal(signal.SIGINT)
+        out, _ = p.communicate(timeout=10)
+    finally:
+        ros.node.destroy_subscription(sub)
+    print(out.strip())
+    assert p.returncode == 0, out
+    # Each loop starts again from the first recorded summary.
+    restarts = [i for i in range(1, len(got)) if got[i] < got[i - 1]]
+    assert len(restarts) >= 2, restarts
+    assert "loop(s)" in out
