@@ -6,7 +6,7 @@ mod common;
 use common::{assert_rejected, flapwing, tmp};
 use flapwing::bag::recorder::{Recorder, RecorderConfig};
 use flapwing::bag::rerun::{self, RecordedRun};
-use flapwing::bag::topics::{SENSOR_DATA, Stream};
+use flapwing::bag::topics::SENSOR_DATA;
 use flapwing::bag::writer::{BagOptions, cdr_bytes, from_cdr};
 use flapwing::model::{Coefficients, WingModel, WingParameters};
 use flapwing::realtime::{Engine, EngineConfig, StepEvent};
@@ -352,5 +352,4 @@ fn replay_rejects_bad_input() {
     assert!(out.status.success());
     let out = flapwing(&["replay", sim.to_str().expect("path"), "--to-node"]);
     assert_rejected(&out, &["flapwing node"]);
-    let _ = Stream::ALL;
 }
