@@ -15,4 +15,5 @@ cargo test --release --doc
 
 echo "== rclpy interop (flapwing_msgs + tf2_msgs built into .venv; node over DDS in a netns)"
 scripts/setup-ros-venv.sh
+tests/foxglove/run.sh --install-only  # node + Foxglove's npm decoders, before the offline netns
 scripts/test-interop.sh
