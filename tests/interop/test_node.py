@@ -744,7 +744,8 @@ def test_survives_a_command_flood(client):
     try:
         read_line(p, "START", 30.0)
         sent_line = read_line(p, "SENT", 30.0)
-        _, sent, secs = sent_line.split()
+        _, sent, secs, *rest = sent_line.split()
+        refused = int(rest[0]) if rest else 0
         p.wait(timeout=15)
     finally:
         if p.poll() is None:
@@ -755,7 +756,8 @@ def test_survives_a_command_flood(client):
     got = len(c.status) - n_status
     statuses = c.status.msgs(n_status)
     acc = sum(1 for s in statuses if s.accepted)
-    print(f"[flood] sent {sent} commands in {float(secs):.2f} s ({sent / float(secs):.0f}/s); "
+    print(f"[flood] sent {sent} commands in {float(secs):.2f} s ({sent / float(secs):.0f}/s; {refused} refused by "
+          f"the client's own DDS queue); "
           f"{got} statuses came back ({100.0 * got / max(sent, 1):.1f}%; {acc} accepted, {got - acc} rejected), "
           f"3 s after the flood")
     assert c.proc.alive(), f"node died under the flood:\n{c.proc.log_tail()}"

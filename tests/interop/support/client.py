@@ -10,7 +10,7 @@
                                      each callback, for SECS s; print LAGGING once subscribed
     python client.py flood RATE SECS publish WingCommand at RATE Hz for SECS s (reliable, depth
                                      100; a mix of two valid commands and a NaN one), then print
-                                     SENT <n> <seconds> and exit
+                                     SENT <n> <seconds> <refused> and exit
 
 Must run inside the same private network namespace as the test (it inherits it).
 """
@@ -91,7 +91,7 @@ def flood(rate, secs):
     print("START", flush=True)
     period = 1.0 / rate
     t0 = time.perf_counter()
-    n = 0
+    n = refused = 0
     while True:
         now = time.perf_counter()
         if now - t0 >= secs:
@@ -101,10 +101,13 @@ def flood(rate, secs):
             continue  # busy-wait: sleep() cannot pace 100 us
         m = msgs[n % 3]
         m.header.stamp = node.get_clock().now().to_msg()
-        pub.publish(m)
+        try:
+            pub.publish(m)
+        except Exception:  # rclpy's RCLError: this side's reliable queue is full (backpressure)
+            refused += 1
         n += 1
     dt = time.perf_counter() - t0
-    print(f"SENT {n} {dt:.3f}", flush=True)
+    print(f"SENT {n - refused} {dt:.3f} {refused}", flush=True)
     # let reliable retransmissions drain before the participant goes away
     t1 = time.monotonic()
     while time.monotonic() - t1 < 1.0:
