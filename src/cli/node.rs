@@ -53,6 +53,10 @@ pub struct RecordArgs {
     /// Record every published and received message to this MCAP file (ROS 2 profile).
     #[arg(long, value_name = "FILE.mcap")]
     pub record: Option<PathBuf>,
+    /// Replace the --record file if it exists (by default an existing recording is never
+    /// overwritten).
+    #[arg(long)]
+    pub overwrite: bool,
     /// Close and write the open chunk at least this often: a crash loses at most about this
     /// span of the recording.
     #[arg(
@@ -80,6 +84,12 @@ impl RecordArgs {
     /// The recorder configuration, if recording was asked for (path `path`).
     pub fn config(&self, path: Option<&PathBuf>) -> Result<Option<RecorderConfig>> {
         let Some(path) = path else { return Ok(None) };
+        if path.exists() && !self.overwrite {
+            bail!(
+                "--record {}: the file exists; choose another name or add --overwrite",
+                path.display()
+            );
+        }
         if !(self.flush_ms.is_finite() && self.flush_ms >= 1.0) {
             bail!(
                 "--flush-ms {} must be a number of milliseconds >= 1",

@@ -93,6 +93,27 @@ pub fn run(bag: &Bag, config: &ReplayConfig, stop: &AtomicBool) -> Result<Replay
             reason: format!("{} must be a number > 0", config.rate),
         });
     }
+    if let Some(list) = &config.topics {
+        let missing: Vec<&String> = list
+            .iter()
+            .filter(|t| bag.channels_on(t).next().is_none())
+            .collect();
+        if !missing.is_empty() {
+            let have: Vec<&str> = bag.channels().map(|c| c.topic.as_str()).collect();
+            return Err(RosError::Parameter {
+                name: "topics".into(),
+                reason: format!(
+                    "not in the recording: {}; it has {}",
+                    missing
+                        .iter()
+                        .map(|s| s.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    have.join(", ")
+                ),
+            });
+        }
+    }
     // Messages of the wanted channels, in log-time order; the window is measured from the
     // recording's first message, whatever topics are replayed.
     let mut messages = Vec::new();

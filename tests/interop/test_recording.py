@@ -232,3 +232,16 @@ def test_replay_loops_until_stopped(ros):
     restarts = [i for i in range(1, len(got)) if got[i] < got[i - 1]]
     assert len(restarts) >= 2, restarts
     assert "loop(s)" in out
+
+
+def test_bad_recording_and_replay_arguments_are_refused(tmp_path):
+    existing = tmp_path / "kept.mcap"
+    existing.write_bytes(b"an earlier recording")
+    p = flapwing("node", "--record", existing, "--duration", "0", check=False)
+    assert p.returncode == 2 and "exists" in p.stderr and "--overwrite" in p.stderr, p.stderr
+    assert existing.read_bytes() == b"an earlier recording", "the existing file was touched"
+    p = flapwing("replay", REPO / "bags" / "hover-b3.mcap", "--topics", "/nope", check=False)
+    assert p.returncode == 2 and "/nope" in p.stderr and "/flapwing/state" in p.stderr, p.stderr
+    p = flapwing("replay", tmp_path / "missing.mcap", check=False)
+    assert p.returncode == 2 and "missing.mcap" in p.stderr, p.stderr
+    print(f"[refused] {p.stderr.strip()}")
