@@ -41,3 +41,24 @@ pub enum RosError {
     #[error("cannot start thread {0}")]
     Thread(String),
 }
+
+/// "/a/b" → ("/a", "b"); "/b" → ("/", "b"): a fully qualified ROS name as namespace and base.
+pub fn split_name(full: &str) -> (String, String) {
+    match full.rfind('/') {
+        Some(0) | None => ("/".into(), full.trim_start_matches('/').into()),
+        Some(i) => (full[..i].into(), full[i + 1..].into()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn names_split_into_namespace_and_base() {
+        assert_eq!(
+            super::split_name("/flapwing/state"),
+            ("/flapwing".into(), "state".into())
+        );
+        assert_eq!(super::split_name("/tf"), ("/".into(), "tf".into()));
+        assert_eq!(super::split_name("/a/b/c"), ("/a/b".into(), "c".into()));
+    }
+}

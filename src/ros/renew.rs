@@ -98,10 +98,7 @@ fn publisher<M: RosMessage>(
 /// A fresh writer for `stream` of the node whose private namespace is `private` (main thread).
 pub fn make(node: &mut Node, stream: Stream, private: &str) -> Result<Fresh, RosError> {
     let full = stream.topic(private);
-    let (ns, base) = match full.rfind('/') {
-        Some(0) | None => ("/".to_string(), full.trim_start_matches('/').to_string()),
-        Some(i) => (full[..i].to_string(), full[i + 1..].to_string()),
-    };
+    let (ns, base) = super::split_name(&full);
     let name = Name::new(&ns, &base).map_err(|e| RosError::Name {
         name: full.clone(),
         reason: format!("{e:?}"),

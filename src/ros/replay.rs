@@ -5,7 +5,7 @@
 //! Received topics of a node recording (`~/command`, `/parameter_events`) are not replayed
 //! unless asked for with `--topics` (a replay stands in for the node, not for its clients).
 
-use super::RosError;
+use super::{RosError, split_name};
 use crate::bag::BagError;
 use crate::bag::dynamic::{Decoder, Value};
 use crate::bag::reader::Bag;
@@ -67,14 +67,6 @@ fn dds<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> RosError + '_ {
 
 fn bag_error(e: BagError) -> RosError {
     RosError::Dds(format!("recording: {e}"))
-}
-
-/// "/a/b" → ("/a", "b").
-fn split_name(full: &str) -> (String, String) {
-    match full.rfind('/') {
-        Some(0) | None => ("/".into(), full.trim_start_matches('/').into()),
-        Some(i) => (full[..i].into(), full[i + 1..].into()),
-    }
 }
 
 /// Which recorded channels to replay.
