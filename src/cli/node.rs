@@ -141,7 +141,7 @@ fn print_summary(s: &Summary) {
         .collect();
     println!(
         "flapwing node: stopped after {:.2} s: {} steps ({:.3} simulated s, RTF {:.3}), {} wingbeats, \
-         {} divergences; published {} (errors {}, writers renewed {}); dropped samples {} wingbeats {} statuses {} \
+         {} divergences; published {} (errors {}); dropped samples {} wingbeats {} statuses {} \
          commands {}; {} service calls; loop {} ticks, {} overruns, {} backlog skips, jitter p50 {:.0} us p99 {:.0} us \
          max {:.0} us",
         s.wall_seconds,
@@ -152,7 +152,6 @@ fn print_summary(s: &Summary) {
         s.divergences,
         published.join(" "),
         p.errors,
-        p.renewals,
         s.samples_dropped,
         s.wingbeats_dropped,
         s.statuses_dropped,

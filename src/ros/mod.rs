@@ -7,7 +7,6 @@
 //! - [`runtime`]: the loop thread and its rings (no locks, no allocation, no I/O);
 //! - [`convert`]: engine values to messages;
 //! - [`node`]: the ROS side (publishers, subscription, services, parameters) and its threads;
-//! - [`renew`]: a stuck reliable writer replaced (a reader gone without a goodbye);
 //! - [`replay`]: `flapwing replay`, a recording republished with its timing;
 //! - [`shutdown`]: SIGINT/SIGTERM to a flag;
 //! - [`tap`]: the node's recording tap and the metadata records of a recording.
@@ -17,7 +16,6 @@ pub mod messages;
 pub mod node;
 pub mod params;
 pub mod qos;
-pub mod renew;
 pub mod replay;
 pub mod runtime;
 pub mod shutdown;

@@ -12,7 +12,6 @@ use super::convert::{self, Frames};
 use super::messages::{self as m, RosMessage};
 use super::params;
 use super::qos;
-use super::renew::{self, Fresh, Health};
 use super::runtime::{Control, Loop, LoopConfig, LoopOutputs, Source, Telemetry};
 use super::tap::{self, RunInfo, Tap};
 use crate::bag::recorder::{RecorderConfig, RecorderReport};
@@ -61,8 +60,6 @@ pub struct Published {
     pub attempted: [u64; Stream::ALL.len()],
     /// Publish calls that failed.
     pub errors: u64,
-    /// Stuck reliable writers replaced ([`renew`]).
-    pub renewals: u64,
 }
 
 impl Published {
@@ -304,18 +301,14 @@ fn send<M: serde::Serialize>(
     msg: M,
     tap: Option<&Tap>,
     published: &mut Published,
-    health: &mut Health,
 ) {
     published.attempted[stream.index()] += 1;
     let t_pub = wall_ns();
     let encoded = tap.map(|_| crate::bag::writer::cdr_bytes(&msg));
-    let ok = p.publish(msg).is_ok();
-    if ok {
-        published.sent[stream.index()] += 1;
-    } else {
-        published.errors += 1;
+    match p.publish(msg) {
+        Ok(()) => published.sent[stream.index()] += 1,
+        Err(_) => published.errors += 1,
     }
-    health.record(stream, ok, Instant::now());
     if let (Some(tap), Some(data)) = (tap, encoded) {
         tap.record_encoded(stream, data, t_pub, wall_ns());
     }
@@ -335,51 +328,12 @@ struct PublisherSide {
     tap: Option<Tap>,
     /// Why the recorder did not start, if it was asked to and failed.
     record_error: Option<String>,
-    health: Health,
-    /// Fresh writers from the main thread, replacing stuck ones.
-    fresh: mpsc::Receiver<Fresh>,
 }
 
 impl PublisherSide {
-    /// Swaps in the fresh writers the main thread made (the stuck ones are dropped here).
-    fn install_fresh(&mut self) {
-        while let Ok(f) = self.fresh.try_recv() {
-            let stream = match f {
-                Fresh::Wingbeat(p) => {
-                    self.pubs.wingbeat = p;
-                    Stream::Wingbeat
-                }
-                Fresh::CommandStatus(p) => {
-                    self.pubs.status = p;
-                    Stream::CommandStatus
-                }
-                Fresh::Tf(p) => {
-                    self.pubs.tf = p;
-                    Stream::Tf
-                }
-                Fresh::Marker(p) => {
-                    self.pubs.marker = p;
-                    Stream::Marker
-                }
-                Fresh::Diagnostics(p) => {
-                    self.pubs.diagnostics = p;
-                    Stream::Diagnostics
-                }
-            };
-            self.health.renewed(stream);
-            eprintln!(
-                "flapwing node: writes on {} failed for {} ms (a reader gone without a goodbye?): writer renewed",
-                stream.topic(&self.params.node_fqn),
-                renew::STUCK_AFTER.as_millis()
-            );
-        }
-    }
-
     fn drain(&mut self) -> bool {
-        self.install_fresh();
         let mut any = false;
         let p = &mut self.published;
-        let h = &mut self.health;
         let tap = self.tap.as_ref();
         while let Ok(s) = self.outputs.samples.pop() {
             any = true;
@@ -391,7 +345,6 @@ impl PublisherSide {
                 convert::wing_state(v, ns, f),
                 tap,
                 p,
-                h,
             );
             send(
                 &self.pubs.aero,
@@ -399,7 +352,6 @@ impl PublisherSide {
                 convert::wing_aero(v, ns, f),
                 tap,
                 p,
-                h,
             );
             send(
                 &self.pubs.power,
@@ -407,7 +359,6 @@ impl PublisherSide {
                 convert::wing_power(v, ns, f),
                 tap,
                 p,
-                h,
             );
             send(
                 &self.pubs.tf,
@@ -415,13 +366,12 @@ impl PublisherSide {
                 convert::transform(v, ns, f),
                 tap,
                 p,
-                h,
             );
         }
         while let Ok(w) = self.outputs.wingbeats.pop() {
             any = true;
             let msg = convert::wingbeat(&w.value, w.stamp_ns, &self.frames);
-            send(&self.pubs.wingbeat, Stream::Wingbeat, msg, tap, p, h);
+            send(&self.pubs.wingbeat, Stream::Wingbeat, msg, tap, p);
         }
         while let Ok(st) = self.outputs.statuses.pop() {
             any = true;
@@ -435,11 +385,11 @@ impl PublisherSide {
                 }
             }
             let msg = convert::command_status(&st);
-            send(&self.pubs.status, Stream::CommandStatus, msg, tap, p, h);
+            send(&self.pubs.status, Stream::CommandStatus, msg, tap, p);
         }
         while let Ok(msg) = self.rejections.try_recv() {
             any = true;
-            send(&self.pubs.status, Stream::CommandStatus, msg, tap, p, h);
+            send(&self.pubs.status, Stream::CommandStatus, msg, tap, p);
         }
         let mut latest = None;
         while let Ok(params) = self.markers.try_recv() {
@@ -454,15 +404,8 @@ impl PublisherSide {
 
     fn publish_marker(&mut self, params: &WingParameters) {
         let mk = convert::planform(params, wall_ns(), &self.frames);
-        let (p, h) = (&mut self.published, &mut self.health);
-        send(
-            &self.pubs.marker,
-            Stream::Marker,
-            mk,
-            self.tap.as_ref(),
-            p,
-            h,
-        );
+        let p = &mut self.published;
+        send(&self.pubs.marker, Stream::Marker, mk, self.tap.as_ref(), p);
     }
 
     /// The recorder's line on /diagnostics: OK, WARN when the writer falls behind (more than
@@ -608,14 +551,13 @@ impl PublisherSide {
                 },
             ],
         };
-        let (p, h) = (&mut self.published, &mut self.health);
+        let p = &mut self.published;
         send(
             &self.pubs.diagnostics,
             Stream::Diagnostics,
             msg,
             self.tap.as_ref(),
             p,
-            h,
         );
         *window = DiagWindow {
             at: now,
@@ -652,7 +594,6 @@ impl PublisherSide {
                 std::thread::sleep(Duration::from_micros(500));
             }
         }
-        self.published.renewals = self.health.renewals;
         self.published
     }
 }
@@ -957,8 +898,6 @@ pub fn run(
         .map_err(|e| RosError::Thread(format!("flapwing-rt: {e}")))?;
 
     let pub_done = Arc::new(AtomicBool::new(false));
-    let (renew_tx, renew_rx) = mpsc::channel::<Stream>();
-    let (fresh_tx, fresh_rx) = mpsc::channel::<Fresh>();
     let side = PublisherSide {
         pubs,
         outputs,
@@ -971,8 +910,6 @@ pub fn run(
         published: Published::default(),
         tap: tap.clone(),
         record_error: record_error.clone(),
-        health: Health::new(renew_tx),
-        fresh: fresh_rx,
     };
     let (done2, initial) = (pub_done.clone(), config.params);
     let pub_thread = std::thread::Builder::new()
@@ -1029,15 +966,6 @@ pub fn run(
         }
         if config.duration.is_some_and(|d| started.elapsed() >= d) {
             break;
-        }
-        // Fresh writers for stuck reliable topics (only this thread may touch the node).
-        while let Ok(stream) = renew_rx.try_recv() {
-            match renew::make(&mut node, stream, &private) {
-                Ok(f) => {
-                    let _ = fresh_tx.send(f);
-                }
-                Err(e) => eprintln!("flapwing node: cannot renew a stuck writer: {e}"),
-            }
         }
         // Commanded coefficients into the parameter store, so `get_parameters` tells the truth.
         let pending = pstate.pending_sync.lock().ok().and_then(|mut p| p.take());
