@@ -84,7 +84,8 @@ impl RecordArgs {
     /// The recorder configuration, if recording was asked for (path `path`).
     pub fn config(&self, path: Option<&PathBuf>) -> Result<Option<RecorderConfig>> {
         let Some(path) = path else { return Ok(None) };
-        if path.exists() && !self.overwrite {
+        // Only a regular file holds an earlier recording (a device such as /dev/full is fine).
+        if path.is_file() && !self.overwrite {
             bail!(
                 "--record {}: the file exists; choose another name or add --overwrite",
                 path.display()
@@ -141,7 +142,7 @@ fn print_summary(s: &Summary) {
         .collect();
     println!(
         "flapwing node: stopped after {:.2} s: {} steps ({:.3} simulated s, RTF {:.3}), {} wingbeats, \
-         {} divergences; published {} (errors {}); dropped samples {} wingbeats {} statuses {} \
+         {} divergences; published {} (errors {}; statuses retried {}, unsent {}); dropped samples {} wingbeats {} statuses {} \
          commands {}; {} service calls; loop {} ticks, {} overruns, {} backlog skips, jitter p50 {:.0} us p99 {:.0} us \
          max {:.0} us",
         s.wall_seconds,
@@ -152,6 +153,8 @@ fn print_summary(s: &Summary) {
         s.divergences,
         published.join(" "),
         p.errors,
+        p.status_retries,
+        p.statuses_unsent,
         s.samples_dropped,
         s.wingbeats_dropped,
         s.statuses_dropped,

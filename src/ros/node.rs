@@ -26,6 +26,7 @@ use ros2_client::{
     ServiceMapping, Subscription,
 };
 use rtrb::Producer;
+use std::collections::VecDeque;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc;
 use std::sync::{Arc, Mutex};
@@ -58,8 +59,12 @@ pub struct Published {
     pub sent: [u64; Stream::ALL.len()],
     /// Publish calls, successful or not: what a recording must hold.
     pub attempted: [u64; Stream::ALL.len()],
-    /// Publish calls that failed.
+    /// Publish calls that failed (a command status retried later counts once).
     pub errors: u64,
+    /// Command statuses whose first write failed and that were queued for a retry.
+    pub status_retries: u64,
+    /// Command statuses never sent: the retry queue was full, or still waiting at exit.
+    pub statuses_unsent: u64,
 }
 
 impl Published {
@@ -314,6 +319,61 @@ fn send<M: serde::Serialize>(
     }
 }
 
+/// At most this many command statuses wait for a retry; beyond it new ones are dropped (counted).
+const MAX_PENDING_STATUSES: usize = 10_000;
+
+/// A command status: like [`send`], but a failed write is kept and sent again later, in order
+/// (a lagging or vanished reliable reader must not leave a command unanswered). Recorded once,
+/// at the first attempt.
+fn send_status(
+    p: &Publisher<m::CommandStatus>,
+    msg: m::CommandStatus,
+    tap: Option<&Tap>,
+    published: &mut Published,
+    pending: &mut VecDeque<m::CommandStatus>,
+) {
+    let stream = Stream::CommandStatus;
+    published.attempted[stream.index()] += 1;
+    let t_pub = wall_ns();
+    if let Some(tap) = tap {
+        tap.record(stream, &msg, t_pub, t_pub);
+    }
+    if !pending.is_empty() {
+        if pending.len() < MAX_PENDING_STATUSES {
+            pending.push_back(msg);
+        } else {
+            published.statuses_unsent += 1;
+        }
+        return;
+    }
+    match p.publish(msg.clone()) {
+        Ok(()) => published.sent[stream.index()] += 1,
+        Err(_) => {
+            published.errors += 1;
+            published.status_retries += 1;
+            pending.push_back(msg);
+        }
+    }
+}
+
+/// Sends the waiting statuses, oldest first, until one fails; true if any went out.
+fn retry_statuses(
+    p: &Publisher<m::CommandStatus>,
+    pending: &mut VecDeque<m::CommandStatus>,
+    published: &mut Published,
+) -> bool {
+    let mut any = false;
+    while let Some(msg) = pending.front() {
+        if p.publish(msg.clone()).is_err() {
+            break;
+        }
+        pending.pop_front();
+        published.sent[Stream::CommandStatus.index()] += 1;
+        any = true;
+    }
+    any
+}
+
 /// The publisher thread's state.
 struct PublisherSide {
     pubs: Publishers,
@@ -328,11 +388,17 @@ struct PublisherSide {
     tap: Option<Tap>,
     /// Why the recorder did not start, if it was asked to and failed.
     record_error: Option<String>,
+    /// Command statuses whose write failed, sent again in order before any newer one.
+    pending_statuses: VecDeque<m::CommandStatus>,
 }
 
 impl PublisherSide {
     fn drain(&mut self) -> bool {
-        let mut any = false;
+        let mut any = retry_statuses(
+            &self.pubs.status,
+            &mut self.pending_statuses,
+            &mut self.published,
+        );
         let p = &mut self.published;
         let tap = self.tap.as_ref();
         while let Ok(s) = self.outputs.samples.pop() {
@@ -385,11 +451,11 @@ impl PublisherSide {
                 }
             }
             let msg = convert::command_status(&st);
-            send(&self.pubs.status, Stream::CommandStatus, msg, tap, p);
+            send_status(&self.pubs.status, msg, tap, p, &mut self.pending_statuses);
         }
         while let Ok(msg) = self.rejections.try_recv() {
             any = true;
-            send(&self.pubs.status, Stream::CommandStatus, msg, tap, p);
+            send_status(&self.pubs.status, msg, tap, p, &mut self.pending_statuses);
         }
         let mut latest = None;
         while let Ok(params) = self.markers.try_recv() {
@@ -581,6 +647,7 @@ impl PublisherSide {
             sim: 0.0,
             dropped: 0,
         };
+        let mut grace: Option<Instant> = None;
         loop {
             let finishing = done.load(Ordering::Acquire);
             let any = self.drain();
@@ -588,12 +655,18 @@ impl PublisherSide {
                 self.diagnostics(&mut window);
             }
             if finishing && !any {
-                break;
+                // Waiting statuses get up to a second more before the node stops.
+                let deadline =
+                    *grace.get_or_insert_with(|| Instant::now() + Duration::from_secs(1));
+                if self.pending_statuses.is_empty() || Instant::now() >= deadline {
+                    break;
+                }
             }
             if !any {
                 std::thread::sleep(Duration::from_micros(500));
             }
         }
+        self.published.statuses_unsent += self.pending_statuses.len() as u64;
         self.published
     }
 }
@@ -910,6 +983,7 @@ pub fn run(
         published: Published::default(),
         tap: tap.clone(),
         record_error: record_error.clone(),
+        pending_statuses: VecDeque::new(),
     };
     let (done2, initial) = (pub_done.clone(), config.params);
     let pub_thread = std::thread::Builder::new()

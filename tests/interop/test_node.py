@@ -884,7 +884,12 @@ def test_survives_a_vanishing_client(client, rate_arg):
             os.killpg(obs.pid, signal.SIGKILL)
         obs.wait(timeout=5)
     print(f"[vanish] fresh observer process, state per second over 8 s after the SIGKILLs: {observed}")
-    assert all(st > 0 for st, _ in timeline[:3]), "state stopped after a client vanished"
+    # The fresh observer (its own process) tells whether the node kept publishing; this process's
+    # executor can stall for a second under the --rate max wingbeat stream (seen once: 0 states
+    # here in one second while the observer counted 197-199/s throughout).
+    counts = [int(x) for x in observed.split("[", 1)[1].rstrip("]").split(",")]
+    assert all(x > 0 for x in counts), f"state stopped after a client vanished (fresh observer: {observed})"
+    assert sum(st for st, _ in timeline[:3]) > 0, "no state at all in this process after the clients vanished"
     # Known limitation (README, issue notes): RustDDS's reliable writer holds unacknowledged
     # samples for a reader until that reader's participant lease expires (Fast DDS: 20 s), so
     # the *reliable* wingbeat stream pauses up to the lease after a SIGKILLed subscriber; the
