@@ -206,7 +206,10 @@ fn standard_types_match_their_embedded_definitions() {
         let name = format!("{}/{}", M::PACKAGE, M::TYPE);
         let text = schema::definition(&name).unwrap_or_else(|| panic!("no definition of {name}"));
         let want = msgdef::parse(&name, text).expect("parses").fields;
-        let ours: String = M::FIELDS.iter().map(|(n, t)| format!("{t} {n}\n")).collect();
+        let ours: String = M::FIELDS
+            .iter()
+            .map(|(n, t)| format!("{t} {n}\n"))
+            .collect();
         let got = msgdef::parse(&name, &ours).expect("parses").fields;
         let strip = |fs: Vec<msgdef::Field>| -> Vec<_> {
             fs.into_iter().map(|f| (f.name, f.base, f.arity)).collect()
@@ -235,6 +238,9 @@ fn standard_types_match_their_embedded_definitions() {
     check::<m::Parameter>();
     check::<m::ParameterEvent>();
     for (stem, _) in m::FLAPWING_MESSAGES {
-        assert!(schema::definition(&format!("flapwing_msgs/{stem}")).is_some(), "{stem}");
+        assert!(
+            schema::definition(&format!("flapwing_msgs/{stem}")).is_some(),
+            "{stem}"
+        );
     }
 }
