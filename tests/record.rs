@@ -22,14 +22,10 @@ fn messages(bytes: &[u8]) -> Vec<mcap::Message<'_>> {
 }
 
 fn metadata(bytes: &[u8], name: &str) -> std::collections::BTreeMap<String, String> {
-    mcap::read::LinearReader::new(bytes)
-        .expect("reader")
-        .filter_map(Result::ok)
-        .find_map(|r| match r {
-            mcap::records::Record::Metadata(md) if md.name == name => Some(md.metadata),
-            _ => None,
-        })
-        .expect("metadata record")
+    let bag =
+        flapwing::bag::reader::Bag::from_bytes(std::path::Path::new("b3.mcap"), bytes.to_vec())
+            .expect("opens");
+    bag.metadata_record(name).expect("metadata record").clone()
 }
 
 #[test]

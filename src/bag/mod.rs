@@ -32,6 +32,13 @@ pub mod writer;
 
 use thiserror::Error;
 
+/// Name of the metadata record at the start of every recording the project writes: software
+/// version, source, parameters in force, model options (and the engine, for the node).
+pub const RUN_METADATA: &str = "flapwing";
+/// Name of the metadata record a node recording ends with: messages published or received per
+/// topic, as the node counted them.
+pub const END_METADATA: &str = "flapwing.published";
+
 /// What can go wrong writing or reading a recording.
 #[derive(Debug, Error)]
 pub enum BagError {

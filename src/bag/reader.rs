@@ -925,6 +925,14 @@ impl Bag {
         &self.metadata
     }
 
+    /// The entries of the first metadata record named `name`.
+    pub fn metadata_record(&self, name: &str) -> Option<&BTreeMap<String, String>> {
+        self.metadata
+            .iter()
+            .find(|m| m.name == name)
+            .map(|m| &m.entries)
+    }
+
     pub fn attachments(&self) -> &[AttachmentRecord] {
         &self.attachments
     }

@@ -15,14 +15,13 @@
 //!   `--rate max` leave gaps, and the index restarts at 0 after each reset;
 //! - header stamps are wall-clock and are taken from the recording; every other byte must match.
 
-use super::BagError;
 use super::reader::Bag;
 use super::writer::{cdr_bytes, from_cdr};
+use super::{BagError, RUN_METADATA};
 use crate::model::{WingModel, WingParameters};
 use crate::realtime::{Engine, EngineConfig, StepEvent};
 use crate::ros::convert::{self, Frames};
 use crate::ros::messages as m;
-use crate::ros::tap::RUN_METADATA;
 use std::collections::{BTreeMap, HashMap};
 
 /// The parts of a node recording that a rerun needs, decoded.
@@ -53,16 +52,11 @@ impl RecordedRun {
     /// gives what its closed chunks hold, and `truncated` says where it ends).
     pub fn from_bag(bag: &Bag) -> Result<Self, BagError> {
         let mut run = RecordedRun::default();
-        let meta = bag
-            .metadata()
-            .iter()
-            .find(|m| m.name == RUN_METADATA)
-            .map(|m| &m.entries)
-            .ok_or_else(|| {
-                BagError::Format(format!(
-                    "no `{RUN_METADATA}` metadata record: not a recording of `flapwing node`"
-                ))
-            })?;
+        let meta = bag.metadata_record(RUN_METADATA).ok_or_else(|| {
+            BagError::Format(format!(
+                "no `{RUN_METADATA}` metadata record: not a recording of `flapwing node`"
+            ))
+        })?;
         let field = |k: &str| {
             meta.get(k)
                 .ok_or_else(|| BagError::Format(format!("metadata record lacks `{k}`")))

@@ -25,7 +25,7 @@ pub fn write<W: Write + Seek>(
     metadata: BTreeMap<String, String>,
 ) -> Result<Vec<TopicCount>, BagError> {
     let mut bag = BagWriter::new(w, options)?;
-    bag.write_metadata(crate::ros::tap::RUN_METADATA, metadata)?;
+    bag.write_metadata(super::RUN_METADATA, metadata)?;
     let private = "/flapwing";
     let mut ids = Vec::new();
     for s in Stream::ALL {

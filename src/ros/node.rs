@@ -299,24 +299,27 @@ fn publisher<M: RosMessage>(
 }
 
 /// Publishes `msg` on `stream` and, when recording, hands it to the recorder with the times it
-/// was sent and came back from DDS.
+/// was sent and came back from DDS; true if the write succeeded.
 fn send<M: serde::Serialize>(
     p: &Publisher<M>,
     stream: Stream,
     msg: M,
     tap: Option<&Tap>,
     published: &mut Published,
-) {
+) -> bool {
     published.attempted[stream.index()] += 1;
     let t_pub = wall_ns();
     let encoded = tap.map(|_| crate::bag::writer::cdr_bytes(&msg));
-    match p.publish(msg) {
-        Ok(()) => published.sent[stream.index()] += 1,
-        Err(_) => published.errors += 1,
+    let ok = p.publish(msg).is_ok();
+    if ok {
+        published.sent[stream.index()] += 1;
+    } else {
+        published.errors += 1;
     }
     if let (Some(tap), Some(data)) = (tap, encoded) {
         tap.record_encoded(stream, data, t_pub, wall_ns());
     }
+    ok
 }
 
 /// At most this many command statuses wait for a retry; beyond it new ones are dropped (counted).
@@ -333,26 +336,23 @@ fn send_status(
     pending: &mut VecDeque<m::CommandStatus>,
 ) {
     let stream = Stream::CommandStatus;
-    published.attempted[stream.index()] += 1;
-    let t_pub = wall_ns();
-    if let Some(tap) = tap {
-        tap.record(stream, &msg, t_pub, t_pub);
-    }
-    if !pending.is_empty() {
-        if pending.len() < MAX_PENDING_STATUSES {
-            pending.push_back(msg);
-        } else {
-            published.statuses_unsent += 1;
-        }
-        return;
-    }
-    match p.publish(msg.clone()) {
-        Ok(()) => published.sent[stream.index()] += 1,
-        Err(_) => {
-            published.errors += 1;
+    if pending.is_empty() {
+        if !send(p, stream, msg.clone(), tap, published) {
             published.status_retries += 1;
             pending.push_back(msg);
         }
+        return;
+    }
+    // Behind older waiting statuses: queued, not written (recorded now, when it was made).
+    published.attempted[stream.index()] += 1;
+    if let Some(tap) = tap {
+        let now = wall_ns();
+        tap.record(stream, &msg, now, now);
+    }
+    if pending.len() < MAX_PENDING_STATUSES {
+        pending.push_back(msg);
+    } else {
+        published.statuses_unsent += 1;
     }
 }
 

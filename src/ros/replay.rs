@@ -130,10 +130,8 @@ pub fn run(bag: &Bag, config: &ReplayConfig, stop: &AtomicBool) -> Result<Replay
     let messages = &messages[range];
 
     let recorded_node = bag
-        .metadata()
-        .iter()
-        .find(|m| m.name == super::tap::RUN_METADATA)
-        .and_then(|m| m.entries.get("node").cloned());
+        .metadata_record(crate::bag::RUN_METADATA)
+        .and_then(|m| m.get("node").cloned());
     let full_name = config
         .node
         .clone()

@@ -13,10 +13,7 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 
-/// Name of the metadata record written at the start of every recording.
-pub const RUN_METADATA: &str = "flapwing";
-/// Name of the metadata record written at the end: messages published per topic.
-pub const END_METADATA: &str = "flapwing.published";
+pub use crate::bag::{END_METADATA, RUN_METADATA};
 
 /// Where the node's messages go when it records.
 #[derive(Debug, Clone)]
