@@ -176,3 +176,58 @@ fn samples_are_si_and_the_stroke_cycle_runs_from_zero_to_one() {
     assert!(s.wingbeat >= 10);
     assert!((e.step_seconds() - 1.0 / 240.0 / 200.0).abs() < 1e-15);
 }
+
+/// The engine's specialised RK4 (first stage carried over, shared drive cosines) is the generic
+/// RK4 bit for bit, through a coefficient change and a reset; and its observations are
+/// `lift_and_input_power` and the stroke rate at each step boundary, bit for bit.
+#[test]
+fn the_engine_stepper_is_the_generic_rk4_bit_for_bit() {
+    use flapwing::model::dynamics::drive_phase;
+    use flapwing::realtime::stepper::WingRk4;
+    use flapwing::solver::Rk4;
+
+    let n = 200;
+    let h = 1.0 / f64::from(n);
+    let mut m = model(r3());
+    let mut generic = Rk4::<6>::new(h);
+    let mut special = WingRk4::new(h);
+    let (mut ya, mut yb) = (m.rest_state(), m.rest_state());
+    let mut t = 0.0;
+    for step in 0..3000u32 {
+        if step == 1000 {
+            m.set_coefficients(b3()).unwrap();
+            special.invalidate();
+        }
+        if step == 2000 {
+            ya = m.rest_state();
+            yb = m.rest_state();
+            special.invalidate();
+        }
+        generic.step(&m, t, &mut ya);
+        let o = special.step(&m, t, &mut yb);
+        t += h;
+        assert_eq!(
+            ya.map(f64::to_bits),
+            yb.map(f64::to_bits),
+            "state at step {step}"
+        );
+        let (lift, power) = m.lift_and_input_power(t, &ya);
+        assert_eq!(o.lift.to_bits(), lift.to_bits(), "lift at step {step}");
+        assert_eq!(
+            o.input_power.to_bits(),
+            power.to_bits(),
+            "power at step {step}"
+        );
+        let rate = WingModel::stroke_rate(&ya);
+        assert_eq!(
+            o.stroke_rate.to_bits(),
+            rate.to_bits(),
+            "stroke rate at {step}"
+        );
+        assert_eq!(drive_phase(t), (std::f64::consts::TAU * t).cos());
+    }
+    // Three evaluations per step plus one per step boundary (the carried-over first stage), and
+    // one more after each invalidation.
+    assert_eq!(special.evaluations(), 4 * 3000 + 1 + 2);
+    assert_eq!(generic.evaluations(), 4 * 3000);
+}

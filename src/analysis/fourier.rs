@@ -68,9 +68,16 @@ fn harmonics<const N: usize>(x: f64) -> ([f64; N], [f64; N]) {
 
 /// General least-squares fit of q₀ + Σ (sᵢ sin iωt + cᵢ cos iωt) at any sample times.
 pub fn fit(t: &[f64], q: &[f64], frequency: f64) -> FourierSeries {
+    let [out] = fit_many(t, [q], frequency);
+    out
+}
+
+/// [`fit`] of several signals sampled at the same times: the basis and the normal matrix are
+/// built once (each result is bit for bit what [`fit`] gives for that signal alone).
+pub fn fit_many<const K: usize>(t: &[f64], q: [&[f64]; K], frequency: f64) -> [FourierSeries; K] {
     const M: usize = 2 * HARMONICS + 1;
     let mut ata = SMatrix::<f64, M, M>::zeros();
-    let mut atb = SVector::<f64, M>::zeros();
+    let mut atb = [SVector::<f64, M>::zeros(); K];
     let basis = |ti: f64| {
         let (s, c) = harmonics::<HARMONICS>(frequency * ti);
         let mut b = SVector::<f64, M>::zeros();
@@ -81,30 +88,40 @@ pub fn fit(t: &[f64], q: &[f64], frequency: f64) -> FourierSeries {
         }
         b
     };
-    for (&ti, &qi) in t.iter().zip(q) {
+    let n = q.iter().fold(t.len(), |n, qk| n.min(qk.len()));
+    for (i, &ti) in t[..n].iter().enumerate() {
         let b = basis(ti);
         ata += b * b.transpose();
-        atb += b * qi;
+        for (k, qk) in q.iter().enumerate() {
+            atb[k] += b * qk[i];
+        }
     }
-    let x = ata
-        .cholesky()
-        .map(|ch| ch.solve(&atb))
-        .unwrap_or_else(SVector::<f64, M>::zeros);
-    let mut sc = [(0.0, 0.0); HARMONICS];
-    for (i, v) in sc.iter_mut().enumerate() {
-        *v = (x[1 + 2 * i], x[2 + 2 * i]);
+    let ch = ata.cholesky();
+    let x: [SVector<f64, M>; K] = std::array::from_fn(|k| {
+        ch.as_ref()
+            .map(|ch| ch.solve(&atb[k]))
+            .unwrap_or_else(SVector::<f64, M>::zeros)
+    });
+    let mut ss = [0.0; K];
+    for (i, &ti) in t[..n].iter().enumerate() {
+        let b = basis(ti);
+        for (k, qk) in q.iter().enumerate() {
+            ss[k] += (qk[i] - b.dot(&x[k])).powi(2);
+        }
     }
-    let mut out = FourierSeries::from_coefficients(frequency, x[0], sc);
-    let mut ss = 0.0;
-    for (&ti, &qi) in t.iter().zip(q) {
-        ss += (qi - basis(ti).dot(&x)).powi(2);
-    }
-    out.residual_rms = if t.is_empty() {
-        0.0
-    } else {
-        (ss / t.len() as f64).sqrt()
-    };
-    out
+    std::array::from_fn(|k| {
+        let mut sc = [(0.0, 0.0); HARMONICS];
+        for (i, v) in sc.iter_mut().enumerate() {
+            *v = (x[k][1 + 2 * i], x[k][2 + 2 * i]);
+        }
+        let mut out = FourierSeries::from_coefficients(frequency, x[k][0], sc);
+        out.residual_rms = if t.is_empty() {
+            0.0
+        } else {
+            (ss[k] / t.len() as f64).sqrt()
+        };
+        out
+    })
 }
 
 /// Uniform samples over whole drive periods: t̂ₙ = t̂₀ + n / P with t̂₀ an integer and the count
@@ -259,6 +276,24 @@ mod tests {
         0.1 + 0.9 * (TAU * t + 0.3).sin()
             + 0.2 * (2.0 * TAU * t - 1.0).sin()
             + 0.05 * (3.0 * TAU * t + 2.0).sin()
+    }
+
+    #[test]
+    fn fit_many_is_fit_of_each_signal_bit_for_bit() {
+        let t: Vec<f64> = (0..203).map(|n| 7.013 + n as f64 * 0.00493).collect();
+        let a: Vec<f64> = t.iter().map(|&x| signal(x)).collect();
+        let b: Vec<f64> = t.iter().map(|&x| signal(1.7 * x) - 0.4).collect();
+        let c: Vec<f64> = t.iter().map(|&x| (x * 9.0).cos()).collect();
+        let w = TAU / 1.0021;
+        let many = fit_many(&t, [&a, &b, &c], w);
+        for (m, q) in many.iter().zip([&a, &b, &c]) {
+            let one = fit(&t, q, w);
+            assert_eq!(format!("{m:?}"), format!("{one:?}"));
+            assert_eq!(m.a0.to_bits(), one.a0.to_bits());
+            assert_eq!(m.residual_rms.to_bits(), one.residual_rms.to_bits());
+        }
+        let [s] = fit_many(&t, [&a], w);
+        assert!((s.amplitude[0] - 0.9).abs() < 0.05, "{s:?}");
     }
 
     #[test]

@@ -167,7 +167,13 @@ impl WingModel {
 
     /// Input torque 2π M̂ cos(2π t̂) e_z'' (2.10, 2.84), internal units.
     fn input_torque(&self, t_hat: f64, axes: &JointAxes) -> Vector3<f64> {
-        TAU * self.params.coefficients.m_max * (TAU * t_hat).cos() * axes.stroke
+        self.input_torque_at(drive_phase(t_hat), axes)
+    }
+
+    /// [`Self::input_torque`] for a precomputed `drive` = cos(2π t̂).
+    #[inline]
+    fn input_torque_at(&self, drive: f64, axes: &JointAxes) -> Vector3<f64> {
+        TAU * self.params.coefficients.m_max * drive * axes.stroke
     }
 
     /// Gravity torque r_g × F_g with F_g = −m_w g e_Z (2.67-2.69, docs/model.md §6), SI.
@@ -199,26 +205,52 @@ impl WingModel {
         )
     }
 
-    /// Total torque on the wing, internal units, and the pieces the outputs need.
-    fn torques(&self, t_hat: f64, y: &State, trig: &Trig) -> Vector3<f64> {
-        let axes = JointAxes::from_trig(trig);
+    /// The state derivative for `drive` = cos(2π t̂), with the pieces it was built from: the
+    /// sines and cosines of θ, ψ, the joint axes and the aerodynamic loads (SI).
+    #[inline]
+    fn evaluate(&self, drive: f64, y: &State, dy: &mut State) -> (JointAxes, AeroLoads) {
+        let trig = Trig::new(y[1], y[2]);
+        let axes = JointAxes::from_trig(&trig);
         let f = self.frequency();
         let w = Vector3::new(y[3], y[4], y[5]);
         let loads = self.aero_loads_si(&(w * f));
-        (loads.moment() + self.gravity_torque_si(&axes)) * self.torque_scale
+        let m = (loads.moment() + self.gravity_torque_si(&axes)) * self.torque_scale
             + self.spring_torque(y, &axes)
-            + self.input_torque(t_hat, &axes)
+            + self.input_torque_at(drive, &axes);
+        let rates = kinematics::rates_from_omega_trig(&trig, &w);
+        let acc = self.angular_acceleration(&w, &m);
+        *dy = [rates.phi, rates.theta, rates.psi, acc.x, acc.y, acc.z];
+        (axes, loads)
+    }
+
+    /// The state derivative at (t̂, y) for `drive` = cos(2π t̂) (see [`drive_phase`]), so that a
+    /// fixed-step integrator can share one cosine between the stages at the same time.
+    #[inline]
+    pub fn rhs_at_drive(&self, drive: f64, y: &State, dy: &mut State) {
+        self.evaluate(drive, y, dy);
+    }
+
+    /// The state derivative and (F_Z in N, input power 2.92 in W) at (t̂, y) in one evaluation,
+    /// `drive` = cos(2π t̂): the same numbers, bit for bit, as [`OdeSystem::rhs`] and
+    /// [`Self::lift_and_input_power`]. The stroke rate φ̇ is `dy[0]` (internal units).
+    #[inline]
+    pub fn rhs_lift_and_input_power(&self, drive: f64, y: &State, dy: &mut State) -> (f64, f64) {
+        let (axes, aero) = self.evaluate(drive, y, dy);
+        let (lift, torque) = self.lift_and_torque_at(drive, &axes, &aero);
+        (lift, torque * (dy[0] * self.frequency()))
     }
 
     /// F_Z (2.85, N) and the actuator torque M_max cos 2πft (N m): the two figures the wingbeat
     /// means need, shared by [`Self::outputs`] and [`Self::lift_and_input_power`].
     fn lift_and_input_torque(&self, t_hat: f64, axes: &JointAxes, aero: &AeroLoads) -> (f64, f64) {
+        self.lift_and_torque_at(drive_phase(t_hat), axes, aero)
+    }
+
+    #[inline]
+    fn lift_and_torque_at(&self, drive: f64, axes: &JointAxes, aero: &AeroLoads) -> (f64, f64) {
         let f = self.frequency();
         let m_max_si = self.params.coefficients.m_max * TAU * self.inertia.ixx * f * f;
-        (
-            aero.force().dot(&axes.stroke),
-            m_max_si * (TAU * t_hat).cos(),
-        )
+        (aero.force().dot(&axes.stroke), m_max_si * drive)
     }
 
     /// (F_Z in N, input power 2.92 in W) at (t̂, y): the same numbers as [`Self::outputs`]'s
@@ -299,11 +331,12 @@ impl WingModel {
 impl OdeSystem<STATE_LEN> for WingModel {
     #[inline]
     fn rhs(&self, t_hat: f64, y: &State, dy: &mut State) {
-        let trig = Trig::new(y[1], y[2]);
-        let m = self.torques(t_hat, y, &trig);
-        let w = Vector3::new(y[3], y[4], y[5]);
-        let rates = kinematics::rates_from_omega_trig(&trig, &w);
-        let acc = self.angular_acceleration(&w, &m);
-        *dy = [rates.phi, rates.theta, rates.psi, acc.x, acc.y, acc.z];
+        self.evaluate(drive_phase(t_hat), y, dy);
     }
+}
+
+/// cos(2π t̂): the phase of the sinusoidal drive (2.10), M(t̂) = M_max · this.
+#[inline]
+pub fn drive_phase(t_hat: f64) -> f64 {
+    (TAU * t_hat).cos()
 }

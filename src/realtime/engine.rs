@@ -3,11 +3,12 @@
 //! between steps ([`Engine::apply`]); a diverged state is brought back to rest. No allocation,
 //! no locking, no I/O, no clock: the node paces it and moves its outputs off the thread.
 
+use super::stepper::{Observation, WingRk4};
 use super::wingbeat::{Point, WingbeatSummary, WingbeatTracker};
 use crate::model::{
     CoefficientBounds, CoefficientError, Coefficients, State, WingModel, WingOutputs,
 };
-use crate::solver::{OdeSystem, Rk4};
+use crate::solver::OdeSystem;
 use serde::{Deserialize, Serialize};
 
 /// Configuration of the fixed-step engine.
@@ -64,7 +65,7 @@ pub enum StepEvent {
 pub struct Engine {
     model: WingModel,
     config: EngineConfig,
-    rk: Rk4<6>,
+    rk: WingRk4,
     y: State,
     t_hat: f64,
     step: u64,
@@ -84,7 +85,7 @@ impl Engine {
             y: model.rest_state(),
             model,
             config,
-            rk: Rk4::new(1.0 / f64::from(n)),
+            rk: WingRk4::new(1.0 / f64::from(n)),
             t_hat: 0.0,
             step: 0,
             tracker: WingbeatTracker::new(half_weight, n as usize),
@@ -136,6 +137,7 @@ impl Engine {
                 value: f64::NAN,
             },
         })?;
+        self.rk.invalidate();
         Ok(self.step)
     }
 
@@ -144,12 +146,14 @@ impl Engine {
     pub fn replace_model(&mut self, model: WingModel) -> Result<u64, CoefficientError> {
         model.coefficients().validate_within(&self.config.bounds)?;
         self.model = model;
+        self.rk.invalidate();
         Ok(self.step)
     }
 
     /// Back to rest (all six states zero, §3.1); time and the step counter go on.
     pub fn reset(&mut self) {
         self.y = self.model.rest_state();
+        self.rk.invalidate();
         // Restart the drive phase too, so that a reset case repeats the thesis's protocol.
         self.t_hat = self.t_hat.ceil();
         self.tracker.clear();
@@ -158,14 +162,13 @@ impl Engine {
         self.wingbeats = 0;
     }
 
-    fn point(&self) -> Point {
-        let (lift, input_power) = self.model.lift_and_input_power(self.t_hat, &self.y);
+    fn point(&self, o: Observation) -> Point {
         Point {
             t_hat: self.t_hat,
             state: self.y,
-            stroke_rate: WingModel::stroke_rate(&self.y),
-            lift,
-            input_power,
+            stroke_rate: o.stroke_rate,
+            lift: o.lift,
+            input_power: o.input_power,
         }
     }
 
@@ -191,10 +194,10 @@ impl Engine {
     /// One fixed step.
     pub fn step(&mut self) -> StepEvent {
         if self.step == 0 && self.t_hat == 0.0 {
-            let p = self.point();
-            self.tracker.push(p, self.coefficients());
+            let o = self.rk.observe(&self.model, self.t_hat, &self.y);
+            self.tracker.push(self.point(o), self.coefficients());
         }
-        self.rk.step(&self.model, self.t_hat, &mut self.y);
+        let o = self.rk.step(&self.model, self.t_hat, &mut self.y);
         self.step += 1;
         self.t_hat += self.rk.h();
         if let Some((angle, value)) = self.diverged() {
@@ -206,8 +209,7 @@ impl Engine {
                 value,
             };
         }
-        let p = self.point();
-        match self.tracker.push(p, self.coefficients()) {
+        match self.tracker.push(self.point(o), self.coefficients()) {
             Some(s) => {
                 self.last_minimum = Some(s.t_end);
                 self.last_period = s.t_end - s.t_start;

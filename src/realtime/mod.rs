@@ -1,8 +1,9 @@
 //! The real-time side of the wing, free of ROS: the fixed-step [`engine`] with its on-the-fly
-//! [`wingbeat`] summaries, and the wall-clock [`pacing`] that the node's loop uses.
+//! [`wingbeat`] summaries and its [`stepper`] (RK4 with the wing's repeated work taken out), and the wall-clock [`pacing`] that the node's loop uses.
 
 pub mod engine;
 pub mod pacing;
+pub mod stepper;
 pub mod wingbeat;
 
 pub use engine::{Engine, EngineConfig, Sample, StepEvent};

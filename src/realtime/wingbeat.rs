@@ -198,10 +198,8 @@ impl WingbeatTracker {
         let mean_lift = self.lift_integral / period;
         let mean_power = self.power_integral / period;
         let w = TAU / period;
-        let fit = |q: &[f64]| fourier::fit(&self.t, q, w);
-        let stroke = fit(&self.q[0]);
-        let rotation = fit(&self.q[2]);
-        let mut deviation = fit(&self.q[1]);
+        let [stroke, mut deviation, rotation] =
+            fourier::fit_many(&self.t, [&self.q[0], &self.q[1], &self.q[2]], w);
         // A figure-of-eight's deviation runs at twice the stroke frequency (§4.4).
         if deviation.amplitude[1] > deviation.amplitude[0] {
             deviation = fourier::fit(&self.t, &self.q[1], 2.0 * w);
