@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import signal
 import statistics
 import subprocess
@@ -776,10 +777,11 @@ def test_survives_a_command_flood(client):
         obs.wait(timeout=5)
     print(f"[flood] fresh observer process, state per second over 8 s from 3 s after the flood: {observed}")
     assert stalled <= 1, f"no state for ~{stalled} s after a command flood (fresh observer: {observed})"
-    # The answer to one more command, read by a fresh reader: a Fast DDS reader that fell more
-    # than the node's status history (100) behind during the flood can stay stuck waiting for
-    # statuses the RustDDS writer no longer holds (no GAP for them; the node sent every status:
-    # see its exit summary), which is a reader-side state this test does not judge the node by.
+    # The answer to one more command, read by a fresh reader. The flooded reader fell far more
+    # than the status history (KEEP_LAST 100) behind and missed the statuses replaced meanwhile,
+    # as its QoS says; before the vendored rustdds fix it sometimes stayed stuck altogether
+    # (the writer refused writes instead). How it fares is printed, not judged: the node's
+    # duty is to answer, and a fresh reader shows that it does.
     fresh = Sub(c.node, "/flapwing/command_status")
     try:
         wait_until(lambda: fresh.sub.get_publisher_count() >= 1, 10.0, what="a fresh status reader to match")
@@ -873,6 +875,14 @@ def test_command_latency(client, rate_arg):
 # ---- last: it leaves dead participants behind (their leases run ~20 s) ------------------
 
 
+def published_and_errors(proc):
+    """(messages published, writes refused) from the node's exit summary
+    ("published state N aero N ... (errors E; ...")."""
+    m = re.search(r"; published ([^(]*)\(errors (\d+);", proc.log_path.read_text(errors="replace"))
+    assert m, f"no exit summary in the node's log:\n{proc.log_tail()}"
+    return sum(int(x) for x in re.findall(r" (\d+)", " " + m.group(1))), int(m.group(2))
+
+
 @pytest.mark.parametrize("rate_arg", ["1.0", "max"])
 def test_survives_a_vanishing_client(client, rate_arg):
     c = client("--rate", rate_arg)
@@ -906,11 +916,11 @@ def test_survives_a_vanishing_client(client, rate_arg):
     counts = [int(x) for x in observed.split("[", 1)[1].rstrip("]").split(",")]
     assert all(x > 0 for x in counts), f"state stopped after a client vanished (fresh observer: {observed})"
     assert sum(st for st, _ in timeline[:3]) > 0, "no state at all in this process after the clients vanished"
-    # Known limitation (README, issue notes): RustDDS's reliable writer holds unacknowledged
-    # samples for a reader until that reader's participant lease expires (Fast DDS: 20 s), so
-    # the *reliable* wingbeat stream pauses up to the lease after a SIGKILLed subscriber; the
-    # best-effort streams (asserted above) never stop, and the node neither blocks nor dies.
-    assert stalled <= 25, f"wingbeat summaries stopped for ~{stalled} s (> the 20 s lease) after a client was SIGKILLed"
+    # The reliable streams do not wait for the dead readers' leases (Fast DDS: 20 s): with the
+    # vendored rustdds fix (vendor/README.md) a KEEP_LAST writer replaces its oldest sent sample
+    # instead of refusing writes while a dead reader has not acknowledged it. Unpatched, the
+    # wingbeat stream stopped here for ~20 s and the node counted thousands of failed writes.
+    assert stalled <= 10, f"wingbeat summaries stopped for ~{stalled} s after a client was SIGKILLed"
     st, dt = c.command(**R3)
     print(f"[vanish] command answered in {dt * 1e3:.2f} ms after the clients vanished")
     assert st.accepted
@@ -918,3 +928,6 @@ def test_survives_a_vanishing_client(client, rate_arg):
     rc = c.proc.stop(timeout=10.0)
     print(f"[vanish] node exit code {rc} {time.monotonic() - t0:.2f} s after SIGINT")
     assert rc == 0, f"node did not shut down cleanly on SIGINT after a client vanished (code {rc}):\n{c.proc.log_tail()}"
+    published, errors = published_and_errors(c.proc)
+    print(f"[vanish] node published {published} messages, {errors} writes refused")
+    assert errors == 0, f"{errors} writes refused after a client vanished:\n{c.proc.log_tail()}"
