@@ -143,7 +143,7 @@ fn print_summary(s: &Summary) {
     println!(
         "flapwing node: stopped after {:.2} s: {} steps ({:.3} simulated s, RTF {:.3}), {} wingbeats, \
          {} divergences; published {} (errors {}; statuses retried {}, unsent {}); dropped samples {} wingbeats {} statuses {} \
-         commands {}; {} service calls; loop {} ticks, {} overruns, {} backlog skips, jitter p50 {:.0} us p99 {:.0} us \
+         commands {}; {} service calls; loop {} ticks, {} overruns, {} backlog skips, {} backpressure ticks, jitter p50 {:.0} us p99 {:.0} us \
          max {:.0} us",
         s.wall_seconds,
         s.steps,
@@ -163,6 +163,7 @@ fn print_summary(s: &Summary) {
         s.ticks,
         s.overruns,
         s.rebases,
+        s.backpressure,
         s.jitter_p50_us,
         s.jitter_p99_us,
         s.jitter_max_us

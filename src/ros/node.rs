@@ -90,6 +90,8 @@ pub struct Summary {
     /// Requests to ~/reset, ~/pause, ~/resume answered.
     pub service_calls: u64,
     pub rebases: u64,
+    /// Free-running ticks cut short to let the publisher catch up (`--rate max`).
+    pub backpressure: u64,
     pub ticks: u64,
     pub overruns: u64,
     pub jitter_p50_us: f64,
@@ -598,6 +600,10 @@ impl PublisherSide {
                             Telemetry::get(&t.statuses_dropped).to_string(),
                         ),
                         kv("backlog_skips", Telemetry::get(&t.rebases).to_string()),
+                        kv(
+                            "backpressure_ticks",
+                            Telemetry::get(&t.backpressure).to_string(),
+                        ),
                         kv("paused", paused.to_string()),
                     ],
                 },
@@ -1089,6 +1095,7 @@ pub fn run(
         commands_dropped: commands_dropped.load(Ordering::Relaxed),
         service_calls: ss.served.load(Ordering::Relaxed),
         rebases: Telemetry::get(&t.rebases),
+        backpressure: Telemetry::get(&t.backpressure),
         ticks: stats.ticks,
         overruns: stats.overruns,
         jitter_p50_us: stats.percentile(0.5),

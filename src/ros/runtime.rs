@@ -100,6 +100,8 @@ pub struct Telemetry {
     pub statuses_dropped: AtomicU64,
     /// Times the loop fell so far behind that it gave up the backlog.
     pub rebases: AtomicU64,
+    /// Free-running ticks cut short because the publisher had not drained the rings yet.
+    pub backpressure: AtomicU64,
     pub jitter_p50_us: AtomicU64,
     pub jitter_p99_us: AtomicU64,
     pub jitter_max_us: AtomicU64,
@@ -136,6 +138,9 @@ pub struct LoopConfig {
     /// Nominal tick.
     pub tick: Duration,
 }
+
+/// Steps between two looks at the clock when free-running (`--rate max`).
+const MAX_BATCH: usize = 32;
 
 /// Ring capacities (allocated once, before the loop starts).
 pub const CONTROL_RING: usize = 256;
@@ -412,9 +417,20 @@ impl Loop {
                         }
                     }
                     Rate::Max => {
-                        let budget = tick.mul_f64(0.9);
+                        // The whole tick: free-running has no deadline to leave room for.
+                        let budget = tick;
+                        // As fast as possible, but never faster than the publisher drains
+                        // the rings: with no deadline to keep, waiting loses nothing, while a
+                        // full ring would drop wingbeat summaries or statuses.
+                        let margin = MAX_BATCH
+                            .div_ceil(self.engine.config().steps_per_beat.max(1) as usize)
+                            + 1;
                         loop {
-                            for _ in 0..32 {
+                            if self.wingbeats.slots() < margin || self.statuses.slots() < margin {
+                                self.telemetry.backpressure.fetch_add(1, Ordering::Relaxed);
+                                break;
+                            }
+                            for _ in 0..MAX_BATCH {
                                 self.step_once(false);
                             }
                             let now = Instant::now();
@@ -442,7 +458,9 @@ impl Loop {
             }
 
             let now = Instant::now();
-            late = now - start > tick;
+            // Free-running, a tick is only a slice between looks at the controls: it uses all of
+            // its time by design and is never late.
+            late = !matches!(self.config.rate, Rate::Max) && now - start > tick;
             next += tick;
             if next > now {
                 std::thread::sleep(next - now);

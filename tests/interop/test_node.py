@@ -883,6 +883,13 @@ def published_and_errors(proc):
     return sum(int(x) for x in re.findall(r" (\d+)", " " + m.group(1))), int(m.group(2))
 
 
+def dropped_by_loop(proc):
+    """What the loop could not hand to the publisher, from the exit summary."""
+    m = re.search(r"dropped samples (\d+) wingbeats (\d+) statuses (\d+)", proc.log_path.read_text(errors="replace"))
+    assert m, f"no exit summary in the node's log:\n{proc.log_tail()}"
+    return {"samples": int(m.group(1)), "wingbeats": int(m.group(2)), "statuses": int(m.group(3))}
+
+
 @pytest.mark.parametrize("rate_arg", ["1.0", "max"])
 def test_survives_a_vanishing_client(client, rate_arg):
     c = client("--rate", rate_arg)
@@ -929,5 +936,8 @@ def test_survives_a_vanishing_client(client, rate_arg):
     print(f"[vanish] node exit code {rc} {time.monotonic() - t0:.2f} s after SIGINT")
     assert rc == 0, f"node did not shut down cleanly on SIGINT after a client vanished (code {rc}):\n{c.proc.log_tail()}"
     published, errors = published_and_errors(c.proc)
-    print(f"[vanish] node published {published} messages, {errors} writes refused")
+    dropped = dropped_by_loop(c.proc)
+    print(f"[vanish] node published {published} messages, {errors} writes refused; the loop dropped {dropped}")
     assert errors == 0, f"{errors} writes refused after a client vanished:\n{c.proc.log_tail()}"
+    # Free-running, the loop waits for the publisher rather than drop (backpressure).
+    assert dropped == {"samples": 0, "wingbeats": 0, "statuses": 0}, c.proc.log_tail()
