@@ -72,39 +72,77 @@ pub fn fit(t: &[f64], q: &[f64], frequency: f64) -> FourierSeries {
     out
 }
 
+/// Number of basis functions: 1, then sin and cos of each harmonic.
+const BASIS: usize = 2 * HARMONICS + 1;
+type Basis = SVector<f64, BASIS>;
+
+/// The basis at one sample time: 1, sin iωt, cos iωt.
+#[inline]
+fn basis(frequency: f64, ti: f64) -> Basis {
+    let (s, c) = harmonics::<HARMONICS>(frequency * ti);
+    let mut b = Basis::zeros();
+    b[0] = 1.0;
+    for i in 0..HARMONICS {
+        b[1 + 2 * i] = s[i];
+        b[2 + 2 * i] = c[i];
+    }
+    b
+}
+
+/// Room for the basis of up to `capacity` samples, so that a fit computes it once (the fit and
+/// its residual both need it) and never allocates: the real-time wingbeat tracker keeps one.
+#[derive(Debug, Clone)]
+pub struct FitScratch {
+    basis: Vec<Basis>,
+}
+
+impl FitScratch {
+    pub fn with_capacity(capacity: usize) -> Self {
+        Self {
+            basis: Vec::with_capacity(capacity),
+        }
+    }
+}
+
 /// [`fit`] of several signals sampled at the same times: the basis and the normal matrix are
 /// built once (each result is bit for bit what [`fit`] gives for that signal alone).
 pub fn fit_many<const K: usize>(t: &[f64], q: [&[f64]; K], frequency: f64) -> [FourierSeries; K] {
-    const M: usize = 2 * HARMONICS + 1;
-    let mut ata = SMatrix::<f64, M, M>::zeros();
-    let mut atb = [SVector::<f64, M>::zeros(); K];
-    let basis = |ti: f64| {
-        let (s, c) = harmonics::<HARMONICS>(frequency * ti);
-        let mut b = SVector::<f64, M>::zeros();
-        b[0] = 1.0;
-        for i in 0..HARMONICS {
-            b[1 + 2 * i] = s[i];
-            b[2 + 2 * i] = c[i];
-        }
-        b
-    };
+    fit_many_with(&mut FitScratch::with_capacity(0), t, q, frequency)
+}
+
+/// [`fit_many`] keeping the basis in `scratch` between the fit and the residual (bit for bit the
+/// same results). Samples beyond the scratch's capacity have their basis computed twice instead,
+/// so this never allocates.
+pub fn fit_many_with<const K: usize>(
+    scratch: &mut FitScratch,
+    t: &[f64],
+    q: [&[f64]; K],
+    frequency: f64,
+) -> [FourierSeries; K] {
+    let mut ata = SMatrix::<f64, BASIS, BASIS>::zeros();
+    let mut atb = [Basis::zeros(); K];
     let n = q.iter().fold(t.len(), |n, qk| n.min(qk.len()));
+    let kept = &mut scratch.basis;
+    kept.clear();
     for (i, &ti) in t[..n].iter().enumerate() {
-        let b = basis(ti);
+        let b = basis(frequency, ti);
+        if kept.len() < kept.capacity() {
+            kept.push(b);
+        }
         ata += b * b.transpose();
         for (k, qk) in q.iter().enumerate() {
             atb[k] += b * qk[i];
         }
     }
     let ch = ata.cholesky();
-    let x: [SVector<f64, M>; K] = std::array::from_fn(|k| {
+    let x: [Basis; K] = std::array::from_fn(|k| {
         ch.as_ref()
             .map(|ch| ch.solve(&atb[k]))
-            .unwrap_or_else(SVector::<f64, M>::zeros)
+            .unwrap_or_else(Basis::zeros)
     });
     let mut ss = [0.0; K];
     for (i, &ti) in t[..n].iter().enumerate() {
-        let b = basis(ti);
+        let b = kept.get(i).copied().unwrap_or_else(|| basis(frequency, ti));
         for (k, qk) in q.iter().enumerate() {
             ss[k] += (qk[i] - b.dot(&x[k])).powi(2);
         }
@@ -291,6 +329,15 @@ mod tests {
             assert_eq!(format!("{m:?}"), format!("{one:?}"));
             assert_eq!(m.a0.to_bits(), one.a0.to_bits());
             assert_eq!(m.residual_rms.to_bits(), one.residual_rms.to_bits());
+        }
+        for capacity in [0, 50, 1000] {
+            let mut scratch = FitScratch::with_capacity(capacity);
+            let kept = fit_many_with(&mut scratch, &t, [&a, &b, &c], w);
+            assert_eq!(
+                format!("{kept:?}"),
+                format!("{many:?}"),
+                "capacity {capacity}"
+            );
         }
         let [s] = fit_many(&t, [&a], w);
         assert!((s.amplitude[0] - 0.9).abs() < 0.05, "{s:?}");
