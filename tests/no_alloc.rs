@@ -1,0 +1,213 @@
+//! "No allocation, locking or I/O on the integration path" (issue 4), checked for the allocation
+//! part: a counting global allocator counts what the thread under test allocates
+//! - while the engine steps through wingbeats, accepted and rejected commands, a model swap, a
+//!   reset and a divergence;
+//! - while the node's loop (`ros::runtime::Loop`, the real-time thread without DDS) runs, at
+//!   real time and free-running, with controls arriving and its rings drained.
+//!
+//! Everything is built before counting starts, as the node builds it before the loop starts.
+
+use flapwing::model::{CoefficientBounds, Coefficients, WingModel, WingParameters};
+use flapwing::realtime::pacing::Rate;
+use flapwing::realtime::{Engine, EngineConfig, StepEvent};
+use flapwing::ros::runtime::{Control, Loop, LoopConfig, Telemetry};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+struct Counting;
+
+thread_local! {
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+    static COUNT: Cell<u64> = const { Cell::new(0) };
+}
+
+fn note() {
+    let _ = COUNTING.try_with(|on| {
+        if on.get() {
+            let _ = COUNT.try_with(|n| n.set(n.get() + 1));
+        }
+    });
+}
+
+// SAFETY: every call is passed on to the system allocator unchanged; the counting touches only
+// const-initialised thread-locals, which never allocate.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        note();
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        note();
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        note();
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+/// Allocations made on this thread by `f`.
+fn allocations<T>(f: impl FnOnce() -> T) -> (T, u64) {
+    COUNT.with(|n| n.set(0));
+    COUNTING.with(|on| on.set(true));
+    let out = f();
+    COUNTING.with(|on| on.set(false));
+    (out, COUNT.with(|n| n.get()))
+}
+
+fn b3() -> Coefficients {
+    Coefficients {
+        k_phi: 120.24,
+        k_theta: 1388.6,
+        k_psi: 11.31,
+        m_max: 21.0,
+    }
+}
+
+fn model(c: Coefficients) -> WingModel {
+    WingModel::new(WingParameters {
+        coefficients: c,
+        ..Default::default()
+    })
+    .expect("model")
+}
+
+#[test]
+fn the_counter_sees_an_allocation() {
+    let (v, n) = allocations(|| std::hint::black_box(vec![1u8; 64]));
+    assert_eq!(v.len(), 64);
+    assert!(n >= 1, "the counting allocator does not count");
+}
+
+#[test]
+fn the_engine_never_allocates_after_construction() {
+    let loose = CoefficientBounds {
+        k_phi: [0.0, 200.0],
+        k_theta: [0.0, 5e4],
+        k_psi: [0.0, 50.0],
+        m_max: [0.0, 40.0],
+    };
+    let config = EngineConfig {
+        bounds: loose,
+        ..Default::default()
+    };
+    let mut engine = Engine::new(model(Coefficients::default()), config);
+    let swapped = model(b3());
+    let bad = Coefficients {
+        k_psi: f64::NAN,
+        ..b3()
+    };
+    // No springs and a strong drive, without aerodynamics: the stroke runs past its limit.
+    let mut wild = WingParameters::default();
+    wild.coefficients = Coefficients {
+        k_phi: 0.0,
+        k_theta: 0.0,
+        k_psi: 0.0,
+        m_max: 40.0,
+    };
+    wild.options.aerodynamics = false;
+    let wild = WingModel::new(wild).expect("model");
+
+    let ((wingbeats, diverged), n) = allocations(|| {
+        let mut wingbeats = 0;
+        let mut diverged = 0;
+        let mut run = |e: &mut Engine, steps: usize| {
+            for _ in 0..steps {
+                match e.step() {
+                    StepEvent::Wingbeat(_) => wingbeats += 1,
+                    StepEvent::Diverged { .. } => diverged += 1,
+                    StepEvent::Nothing => {}
+                }
+                std::hint::black_box(e.sample());
+            }
+        };
+        run(&mut engine, 30 * 200);
+        assert!(engine.apply(b3()).is_ok());
+        assert!(engine.apply(bad).is_err());
+        run(&mut engine, 10 * 200);
+        assert!(engine.replace_model(swapped).is_ok());
+        run(&mut engine, 10 * 200);
+        engine.reset();
+        run(&mut engine, 10 * 200);
+        assert!(engine.replace_model(wild).is_ok());
+        run(&mut engine, 20_000);
+        (wingbeats, diverged)
+    });
+    assert!(wingbeats > 40, "{wingbeats} wingbeats");
+    assert!(diverged >= 1, "the wild model did not diverge");
+    assert_eq!(n, 0, "the engine allocated {n} times while stepping");
+}
+
+/// Runs the loop on its own thread for `wall`, feeding controls and draining its rings from
+/// this one; returns the loop thread's allocations and the steps it made.
+fn run_loop(rate: Rate, wall: Duration) -> (u64, u64) {
+    let engine = Engine::new(model(b3()), EngineConfig::default());
+    let telemetry = Arc::new(Telemetry::default());
+    let stop = Arc::new(AtomicBool::new(false));
+    let config = LoopConfig {
+        rate,
+        publish_rate: 1000.0,
+        tick: Duration::from_millis(1),
+    };
+    let (l, mut ctl, mut out) = Loop::new(engine, config, telemetry, stop.clone());
+    let h = std::thread::spawn(move || allocations(move || l.run()));
+    let bad = Coefficients {
+        k_theta: -1.0,
+        ..b3()
+    };
+    let controls = [
+        Control::Coefficients(Coefficients::default()),
+        Control::Coefficients(bad),
+        Control::Model {
+            model: model(b3()),
+            parameter: "k_psi",
+        },
+        Control::Pause { ticket: 1 },
+        Control::Resume { ticket: 2 },
+        Control::Reset { ticket: 3 },
+    ];
+    let start = std::time::Instant::now();
+    let mut next = controls.iter();
+    let (mut samples, mut wingbeats, mut statuses) = (0u64, 0u64, 0u64);
+    while start.elapsed() < wall {
+        if let Some(c) = next.next() {
+            ctl.push(*c).expect("control ring");
+        }
+        while out.samples.pop().is_ok() {
+            samples += 1;
+        }
+        while out.wingbeats.pop().is_ok() {
+            wingbeats += 1;
+        }
+        while out.statuses.pop().is_ok() {
+            statuses += 1;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    stop.store(true, Ordering::Relaxed);
+    let ((engine, _stats), n) = h.join().expect("loop thread");
+    assert!(
+        samples > 0 && wingbeats > 0,
+        "{samples} samples, {wingbeats} wingbeats"
+    );
+    assert!(statuses >= 5, "{statuses} statuses for 6 controls");
+    (n, engine.step_index())
+}
+
+#[test]
+fn the_real_time_loop_never_allocates() {
+    for rate in [Rate::Factor(1.0), Rate::Max] {
+        let (n, steps) = run_loop(rate, Duration::from_millis(600));
+        assert!(steps > 10_000, "{rate:?}: {steps} steps");
+        assert_eq!(n, 0, "{rate:?}: the loop thread allocated {n} times");
+    }
+}
