@@ -107,12 +107,14 @@ fn the_engine_never_allocates_after_construction() {
         ..b3()
     };
     // No springs and a strong drive, without aerodynamics: the stroke runs past its limit.
-    let mut wild = WingParameters::default();
-    wild.coefficients = Coefficients {
-        k_phi: 0.0,
-        k_theta: 0.0,
-        k_psi: 0.0,
-        m_max: 40.0,
+    let mut wild = WingParameters {
+        coefficients: Coefficients {
+            k_phi: 0.0,
+            k_theta: 0.0,
+            k_psi: 0.0,
+            m_max: 40.0,
+        },
+        ..Default::default()
     };
     wild.options.aerodynamics = false;
     let wild = WingModel::new(wild).expect("model");
