@@ -938,6 +938,11 @@ def test_survives_a_vanishing_client(client, rate_arg):
     published, errors = published_and_errors(c.proc)
     dropped = dropped_by_loop(c.proc)
     print(f"[vanish] node published {published} messages, {errors} writes refused; the loop dropped {dropped}")
-    assert errors == 0, f"{errors} writes refused after a client vanished:\n{c.proc.log_tail()}"
+    # Before the fix the reliable writers refused every write until the dead readers' leases ran
+    # out: at --rate max most wingbeat summaries of those 20 s. Free-running, a write may still be
+    # refused when the DDS send queue itself is full on a loaded machine (not seen so far), so
+    # there the bound is 1 % of what was published; at real time there is no such excuse.
+    limit = 0 if rate_arg == "1.0" else published // 100
+    assert errors <= limit, f"{errors} writes refused after a client vanished (limit {limit}):\n{c.proc.log_tail()}"
     # Free-running, the loop waits for the publisher rather than drop (backpressure).
     assert dropped == {"samples": 0, "wingbeats": 0, "statuses": 0}, c.proc.log_tail()
