@@ -422,9 +422,9 @@ impl Loop {
                         // As fast as possible, but never faster than the publisher drains
                         // the rings: with no deadline to keep, waiting loses nothing, while a
                         // full ring would drop wingbeat summaries or statuses.
-                        let margin = MAX_BATCH
-                            .div_ceil(self.engine.config().steps_per_beat.max(1) as usize)
-                            + 1;
+                        // A step completes at most one wingbeat and reports at most one
+                        // divergence, so a batch needs at most MAX_BATCH free slots in each ring.
+                        let margin = MAX_BATCH;
                         loop {
                             if self.wingbeats.slots() < margin || self.statuses.slots() < margin {
                                 self.telemetry.backpressure.fetch_add(1, Ordering::Relaxed);
@@ -520,5 +520,63 @@ mod tests {
         assert!(s2.error.is_none());
         assert!(out.samples.slots() > 10);
         assert!(out.wingbeats.slots() > 5);
+    }
+
+    /// Free-running with nobody draining the wingbeat ring: the loop waits instead of dropping
+    /// summaries, and goes on once the ring is drained.
+    #[test]
+    fn free_running_waits_for_the_publisher_instead_of_dropping() {
+        let model = WingModel::new(WingParameters::default()).expect("model");
+        let engine = Engine::new(model, EngineConfig::default());
+        let telemetry = Arc::new(Telemetry::default());
+        let stop = Arc::new(AtomicBool::new(false));
+        let config = LoopConfig {
+            rate: Rate::Max,
+            publish_rate: 1000.0,
+            tick: Duration::from_millis(1),
+        };
+        let (l, _ctl, mut out) = Loop::new(engine, config, telemetry.clone(), stop.clone());
+        let h = std::thread::spawn(move || l.run());
+        // Free-running, WINGBEAT_RING wingbeats take well under a second; wait until the loop
+        // has stopped on the full ring (bounded: 60 s).
+        let t0 = Instant::now();
+        while Telemetry::get(&telemetry.backpressure) == 0 && t0.elapsed() < Duration::from_secs(60)
+        {
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        let held = Telemetry::get(&telemetry.wingbeats_total);
+        assert!(
+            Telemetry::get(&telemetry.backpressure) > 0,
+            "no backpressure after {held} wingbeats"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+        assert_eq!(
+            Telemetry::get(&telemetry.wingbeats_total),
+            held,
+            "stepped on with a full ring"
+        );
+        let mut drained = 0;
+        while out.wingbeats.pop().is_ok() {
+            drained += 1;
+        }
+        assert_eq!(drained, held, "every wingbeat is in the ring");
+        // Drained: it goes on.
+        let t1 = Instant::now();
+        while Telemetry::get(&telemetry.wingbeats_total) == held
+            && t1.elapsed() < Duration::from_secs(60)
+        {
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        stop.store(true, Ordering::Relaxed);
+        h.join().expect("join");
+        assert!(
+            Telemetry::get(&telemetry.wingbeats_total) > held,
+            "did not resume"
+        );
+        assert_eq!(Telemetry::get(&telemetry.wingbeats_dropped), 0);
+        assert!(
+            held as usize >= WINGBEAT_RING - MAX_BATCH,
+            "stopped early: {held}"
+        );
     }
 }
