@@ -12,6 +12,9 @@ use flapwing::realtime::pacing::Rate;
 use flapwing::realtime::{Engine, EngineConfig, StepEvent};
 use flapwing::ros::runtime::{Control, Loop, LoopConfig, Telemetry};
 use std::alloc::{GlobalAlloc, Layout, System};
+
+mod common;
+use common::{b3, model};
 use std::cell::Cell;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -62,23 +65,6 @@ fn allocations<T>(f: impl FnOnce() -> T) -> (T, u64) {
     let out = f();
     COUNTING.with(|on| on.set(false));
     (out, COUNT.with(|n| n.get()))
-}
-
-fn b3() -> Coefficients {
-    Coefficients {
-        k_phi: 120.24,
-        k_theta: 1388.6,
-        k_psi: 11.31,
-        m_max: 21.0,
-    }
-}
-
-fn model(c: Coefficients) -> WingModel {
-    WingModel::new(WingParameters {
-        coefficients: c,
-        ..Default::default()
-    })
-    .expect("model")
 }
 
 #[test]

@@ -5,31 +5,8 @@ use flapwing::analysis::{self, Pattern, RunOptions};
 use flapwing::model::{Coefficients, WingModel, WingParameters};
 use flapwing::realtime::{Engine, EngineConfig, StepEvent, WingbeatSummary};
 
-fn model(c: Coefficients) -> WingModel {
-    WingModel::new(WingParameters {
-        coefficients: c,
-        ..Default::default()
-    })
-    .unwrap()
-}
-
-fn r3() -> Coefficients {
-    Coefficients {
-        k_phi: 33.92,
-        k_theta: 1410.0,
-        k_psi: 8.0,
-        m_max: 21.0,
-    }
-}
-
-fn b3() -> Coefficients {
-    Coefficients {
-        k_phi: 120.24,
-        k_theta: 1388.6,
-        k_psi: 11.31,
-        m_max: 21.0,
-    }
-}
+mod common;
+use common::{b3, model, r3};
 
 /// Runs until `beats` wingbeats have completed; returns the summaries.
 fn run(engine: &mut Engine, beats: usize) -> Vec<WingbeatSummary> {
@@ -217,6 +194,18 @@ fn the_engine_stepper_is_the_generic_rk4_bit_for_bit() {
             o.input_power.to_bits(),
             power.to_bits(),
             "power at step {step}"
+        );
+        // The same figures from the independent path of the published outputs.
+        let out = m.outputs(t, &ya);
+        assert_eq!(
+            o.lift.to_bits(),
+            out.lift.to_bits(),
+            "outputs lift at {step}"
+        );
+        assert_eq!(
+            o.input_power.to_bits(),
+            out.input_power.to_bits(),
+            "outputs power at {step}"
         );
         let rate = WingModel::stroke_rate(&ya);
         assert_eq!(

@@ -15,7 +15,7 @@
 
 use super::BagError;
 use super::dynamic::{Decoder, Value};
-use super::reader::{Bag, ChannelInfo};
+use super::reader::{Bag, BagMessage, ChannelInfo};
 use std::collections::{BTreeMap, HashMap};
 use std::fmt::Write as _;
 use std::io::Write;
@@ -216,11 +216,17 @@ fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> BagError + '_ {
     }
 }
 
-fn decode_error(c: &ChannelInfo, sequence: u32, log_time: u64, e: BagError) -> BagError {
-    BagError::Format(format!(
-        "{}: message {sequence} (log time {log_time} ns): {e}",
-        c.topic
-    ))
+impl Job<'_> {
+    /// Decodes one message of this job's channel; an error names the topic, the sequence number
+    /// and the log time.
+    fn decode(&self, m: &BagMessage) -> Result<Value, BagError> {
+        self.decoder.decode(&m.data).map_err(|e| {
+            BagError::Format(format!(
+                "{}: message {} (log time {} ns): {e}",
+                m.channel.topic, m.sequence, m.log_time
+            ))
+        })
+    }
 }
 
 /// Selects the channels to export: all, or those of the named topics (a missing leading `/`
@@ -316,10 +322,7 @@ pub fn export_csv(
         let Some(job) = jobs.get_mut(&m.channel.id) else {
             continue;
         };
-        let v = job
-            .decoder
-            .decode(&m.data)
-            .map_err(|e| decode_error(m.channel, m.sequence, m.log_time, e))?;
+        let v = job.decode(&m)?;
         sh.clear();
         shape(&v, &mut sh);
         job.columns.add_shape(sh.clone(), &v);
@@ -362,10 +365,7 @@ pub fn export_csv(
         else {
             continue;
         };
-        let v = job
-            .decoder
-            .decode(&m.data)
-            .map_err(|e| decode_error(m.channel, m.sequence, m.log_time, e))?;
+        let v = job.decode(&m)?;
         sh.clear();
         shape(&v, &mut sh);
         let layout = out.layouts.get(&sh).ok_or_else(|| {

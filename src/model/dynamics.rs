@@ -231,8 +231,8 @@ impl WingModel {
     }
 
     /// The state derivative and (F_Z in N, input power 2.92 in W) at (t̂, y) in one evaluation,
-    /// `drive` = cos(2π t̂): the same numbers, bit for bit, as [`OdeSystem::rhs`] and
-    /// [`Self::lift_and_input_power`]. The stroke rate φ̇ is `dy[0]` (internal units).
+    /// `drive` = cos(2π t̂); the derivative is [`OdeSystem::rhs`]'s. The stroke rate φ̇ is
+    /// `dy[0]` (internal units).
     #[inline]
     pub fn rhs_lift_and_input_power(&self, drive: f64, y: &State, dy: &mut State) -> (f64, f64) {
         let (axes, aero) = self.evaluate(drive, y, dy);
@@ -254,16 +254,10 @@ impl WingModel {
     }
 
     /// (F_Z in N, input power 2.92 in W) at (t̂, y): the same numbers as [`Self::outputs`]'s
-    /// `lift` and `input_power`, without the rest (for the real-time wingbeat tracker).
+    /// `lift` and `input_power`, without the rest (for wingbeat means).
     pub fn lift_and_input_power(&self, t_hat: f64, y: &State) -> (f64, f64) {
-        let f = self.frequency();
-        let trig = Trig::new(y[1], y[2]);
-        let axes = JointAxes::from_trig(&trig);
-        let w_hat = Vector3::new(y[3], y[4], y[5]);
-        let aero = self.aero_loads_si(&(w_hat * f));
-        let (lift, torque) = self.lift_and_input_torque(t_hat, &axes, &aero);
-        let phi_rate = kinematics::rates_from_omega_trig(&trig, &w_hat).phi * f;
-        (lift, torque * phi_rate)
+        let mut dy = [0.0; STATE_LEN];
+        self.rhs_lift_and_input_power(drive_phase(t_hat), y, &mut dy)
     }
 
     /// Observables at (t̂, y), SI.

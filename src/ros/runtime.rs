@@ -482,6 +482,29 @@ mod tests {
     use crate::model::WingParameters;
     use crate::realtime::EngineConfig;
 
+    /// The loop at R3 with a 1 ms tick, with its control producer, outputs, telemetry and stop.
+    fn default_loop(
+        rate: Rate,
+    ) -> (
+        Loop,
+        Producer<Control>,
+        LoopOutputs,
+        Arc<Telemetry>,
+        Arc<AtomicBool>,
+    ) {
+        let model = WingModel::new(WingParameters::default()).expect("model");
+        let engine = Engine::new(model, EngineConfig::default());
+        let telemetry = Arc::new(Telemetry::default());
+        let stop = Arc::new(AtomicBool::new(false));
+        let config = LoopConfig {
+            rate,
+            publish_rate: 1000.0,
+            tick: Duration::from_millis(1),
+        };
+        let (l, ctl, out) = Loop::new(engine, config, telemetry.clone(), stop.clone());
+        (l, ctl, out, telemetry, stop)
+    }
+
     #[test]
     fn decimation_rule() {
         assert_eq!(decimation(48_000.0, 1000.0), 48);
@@ -491,16 +514,7 @@ mod tests {
 
     #[test]
     fn loop_applies_controls_and_reports() {
-        let model = WingModel::new(WingParameters::default()).expect("model");
-        let engine = Engine::new(model, EngineConfig::default());
-        let telemetry = Arc::new(Telemetry::default());
-        let stop = Arc::new(AtomicBool::new(false));
-        let config = LoopConfig {
-            rate: Rate::Factor(1.0),
-            publish_rate: 1000.0,
-            tick: Duration::from_millis(1),
-        };
-        let (l, mut ctl, mut out) = Loop::new(engine, config, telemetry.clone(), stop.clone());
+        let (l, mut ctl, mut out, _telemetry, stop) = default_loop(Rate::Factor(1.0));
         assert_eq!(l.decimation(), 48);
         let bad = Coefficients {
             k_theta: -1.0,
@@ -526,16 +540,7 @@ mod tests {
     /// summaries, and goes on once the ring is drained.
     #[test]
     fn free_running_waits_for_the_publisher_instead_of_dropping() {
-        let model = WingModel::new(WingParameters::default()).expect("model");
-        let engine = Engine::new(model, EngineConfig::default());
-        let telemetry = Arc::new(Telemetry::default());
-        let stop = Arc::new(AtomicBool::new(false));
-        let config = LoopConfig {
-            rate: Rate::Max,
-            publish_rate: 1000.0,
-            tick: Duration::from_millis(1),
-        };
-        let (l, _ctl, mut out) = Loop::new(engine, config, telemetry.clone(), stop.clone());
+        let (l, _ctl, mut out, telemetry, stop) = default_loop(Rate::Max);
         let h = std::thread::spawn(move || l.run());
         // Free-running, WINGBEAT_RING wingbeats take well under a second; wait until the loop
         // has stopped on the full ring (bounded: 60 s).

@@ -1,4 +1,4 @@
-//! Helpers shared by the integration tests that run the `flapwing` binary.
+//! Helpers shared by the integration tests: running the `flapwing` binary, and the thesis cases.
 #![allow(dead_code)]
 
 use std::path::PathBuf;
@@ -37,4 +37,33 @@ pub fn assert_rejected(out: &Output, needles: &[&str]) {
         assert!(err.contains(n), "`{n}` missing from: {err}");
     }
     assert!(out.stdout.is_empty(), "nothing on stdout on error");
+}
+
+/// Case R3 of Table 3.1.
+pub fn r3() -> flapwing::model::Coefficients {
+    flapwing::model::Coefficients {
+        k_phi: 33.92,
+        k_theta: 1410.0,
+        k_psi: 8.0,
+        m_max: 21.0,
+    }
+}
+
+/// Case B3 of Table 4.3.
+pub fn b3() -> flapwing::model::Coefficients {
+    flapwing::model::Coefficients {
+        k_phi: 120.24,
+        k_theta: 1388.6,
+        k_psi: 11.31,
+        m_max: 21.0,
+    }
+}
+
+/// The default wing with coefficients `c`.
+pub fn model(c: flapwing::model::Coefficients) -> flapwing::model::WingModel {
+    flapwing::model::WingModel::new(flapwing::model::WingParameters {
+        coefficients: c,
+        ..Default::default()
+    })
+    .expect("model")
 }

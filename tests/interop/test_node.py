@@ -875,19 +875,17 @@ def test_command_latency(client, rate_arg):
 # ---- last: it leaves dead participants behind (their leases run ~20 s) ------------------
 
 
-def published_and_errors(proc):
-    """(messages published, writes refused) from the node's exit summary
-    ("published state N aero N ... (errors E; ...")."""
-    m = re.search(r"; published ([^(]*)\(errors (\d+);", proc.log_path.read_text(errors="replace"))
-    assert m, f"no exit summary in the node's log:\n{proc.log_tail()}"
-    return sum(int(x) for x in re.findall(r" (\d+)", " " + m.group(1))), int(m.group(2))
-
-
-def dropped_by_loop(proc):
-    """What the loop could not hand to the publisher, from the exit summary."""
-    m = re.search(r"dropped samples (\d+) wingbeats (\d+) statuses (\d+)", proc.log_path.read_text(errors="replace"))
-    assert m, f"no exit summary in the node's log:\n{proc.log_tail()}"
-    return {"samples": int(m.group(1)), "wingbeats": int(m.group(2)), "statuses": int(m.group(3))}
+def exit_summary(proc):
+    """From the node's exit summary ("... published state N aero N ... (errors E; ...); dropped
+    samples S wingbeats W statuses T ..."): messages published, writes refused, and what the
+    loop could not hand to the publisher."""
+    text = proc.log_path.read_text(errors="replace")
+    p = re.search(r"; published ([^(]*)\(errors (\d+);", text)
+    d = re.search(r"dropped samples (\d+) wingbeats (\d+) statuses (\d+)", text)
+    assert p and d, f"no exit summary in the node's log:\n{proc.log_tail()}"
+    published = sum(int(x) for x in re.findall(r" (\d+)", " " + p.group(1)))
+    dropped = {"samples": int(d.group(1)), "wingbeats": int(d.group(2)), "statuses": int(d.group(3))}
+    return published, int(p.group(2)), dropped
 
 
 @pytest.mark.parametrize("rate_arg", ["1.0", "max"])
@@ -935,8 +933,7 @@ def test_survives_a_vanishing_client(client, rate_arg):
     rc = c.proc.stop(timeout=10.0)
     print(f"[vanish] node exit code {rc} {time.monotonic() - t0:.2f} s after SIGINT")
     assert rc == 0, f"node did not shut down cleanly on SIGINT after a client vanished (code {rc}):\n{c.proc.log_tail()}"
-    published, errors = published_and_errors(c.proc)
-    dropped = dropped_by_loop(c.proc)
+    published, errors, dropped = exit_summary(c.proc)
     print(f"[vanish] node published {published} messages, {errors} writes refused; the loop dropped {dropped}")
     # Before the fix the reliable writers refused every write until the dead readers' leases ran
     # out: at --rate max most wingbeat summaries of those 20 s. Free-running, a write may still be
