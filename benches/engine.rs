@@ -1,8 +1,11 @@
-//! The real-time engine's step, one wingbeat (200 steps) per iteration, against the way it was
-//! stepped before `realtime::stepper` in the same run: the generic `solver::Rk4` plus a separate
+//! The real-time engine, one wingbeat per iteration, at equal or better accuracy than before
+//! (docs/model.md §15), against the way it was stepped before `realtime::stepper` in the same
+//! run: the generic `solver::Rk4` at the old default of 200 steps per wingbeat plus a separate
 //! step-boundary evaluation for the wingbeat tracker (`lift_and_input_power`, `stroke_rate`).
-//! Also the whole `Engine::step` (stepper, divergence check, wingbeat tracker, Fourier fits).
-//! Steps per second = elements per second in criterion's report; RTF = that / (200 · 240 Hz).
+//! Then `WingRk4::plain` at 200 (the first stage kept, nothing else), `WingRk4` at the default
+//! 150 (split at the lift switch, substeps, stage quadrature, series trigonometry), and the whole
+//! `Engine::step` at 150 (with the divergence check, the wingbeat tracker and its Fourier fits).
+//! Wingbeats per second = elements per second in criterion's report; RTF = that / 240 Hz.
 //!
 //! `cargo bench --bench engine`
 
@@ -13,8 +16,10 @@ use flapwing::realtime::{Engine, EngineConfig};
 use flapwing::solver::Rk4;
 use std::hint::black_box;
 
-const STEPS: u32 = 200;
-
+/// The old default: plain RK4 at 200 steps per wingbeat.
+const OLD_STEPS: u32 = 200;
+/// The default now (`EngineConfig::default()`): the engine's stepper at 150.
+const STEPS: u32 = 150;
 fn b3() -> WingModel {
     let c = Coefficients {
         k_phi: 120.24,
@@ -30,12 +35,12 @@ fn b3() -> WingModel {
 }
 
 /// A state on the steady wingbeat (40 wingbeats from rest), so every branch is the usual one.
-fn steady(m: &WingModel) -> (f64, State) {
-    let h = 1.0 / f64::from(STEPS);
+fn steady(m: &WingModel, steps: u32) -> (f64, State) {
+    let h = 1.0 / f64::from(steps);
     let mut rk = Rk4::<6>::new(h);
     let mut y = m.rest_state();
     let mut t = 0.0;
-    for _ in 0..40 * STEPS {
+    for _ in 0..40 * steps {
         rk.step(m, t, &mut y);
         t += h;
     }
@@ -44,15 +49,14 @@ fn steady(m: &WingModel) -> (f64, State) {
 
 fn engine_step(c: &mut Criterion) {
     let m = b3();
-    let h = 1.0 / f64::from(STEPS);
-    let (t0, y0) = steady(&m);
-    let mut g = c.benchmark_group("engine_step");
-    g.throughput(Throughput::Elements(u64::from(STEPS)));
-    g.bench_function("baseline: generic Rk4 + boundary evaluation", |b| {
+    let mut g = c.benchmark_group("engine_wingbeat");
+    g.throughput(Throughput::Elements(1));
+    g.bench_function("baseline: generic Rk4 at 200 + boundary evaluation", |b| {
+        let h = 1.0 / f64::from(OLD_STEPS);
+        let (mut t, mut y) = steady(&m, OLD_STEPS);
         let mut rk = Rk4::<6>::new(h);
-        let (mut t, mut y) = (t0, y0);
         b.iter(|| {
-            for _ in 0..STEPS {
+            for _ in 0..OLD_STEPS {
                 rk.step(&m, t, &mut y);
                 t += h;
                 black_box(m.lift_and_input_power(t, &y));
@@ -60,9 +64,21 @@ fn engine_step(c: &mut Criterion) {
             }
         })
     });
-    g.bench_function("WingRk4 (first stage kept, shared drive)", |b| {
-        let mut rk = WingRk4::new(h);
-        let (mut t, mut y) = (t0, y0);
+    g.bench_function("WingRk4::plain at 200 (first stage kept)", |b| {
+        let h = 1.0 / f64::from(OLD_STEPS);
+        let (mut t, mut y) = steady(&m, OLD_STEPS);
+        let mut rk = WingRk4::plain(h);
+        b.iter(|| {
+            for _ in 0..OLD_STEPS {
+                black_box(rk.step(&m, t, &mut y));
+                t += h;
+            }
+        })
+    });
+    g.bench_function("WingRk4 at 150 (the engine's stepper)", |b| {
+        let h = 1.0 / f64::from(STEPS);
+        let (mut t, mut y) = steady(&m, STEPS);
+        let mut rk = WingRk4::new(h, &m);
         b.iter(|| {
             for _ in 0..STEPS {
                 black_box(rk.step(&m, t, &mut y));
@@ -70,14 +86,9 @@ fn engine_step(c: &mut Criterion) {
             }
         })
     });
-    g.bench_function("Engine::step (with the wingbeat tracker)", |b| {
-        let mut e = Engine::new(
-            m,
-            EngineConfig {
-                steps_per_beat: STEPS,
-                ..Default::default()
-            },
-        );
+    g.bench_function("Engine::step at 150 (with the wingbeat tracker)", |b| {
+        let mut e = Engine::new(m, EngineConfig::default());
+        assert_eq!(e.config().steps_per_beat, STEPS);
         for _ in 0..40 * STEPS {
             e.step();
         }

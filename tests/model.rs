@@ -316,3 +316,32 @@ fn multiplied_out_rotation_equals_the_product() {
         assert!((m - body_from_wing(&a)).norm() < 1e-14);
     }
 }
+
+/// A given lift side is the state's own away from the switch, and holds the lift on that side
+/// across it: the force on the other side of ω_z = 0 is the mirror of the state's (the split
+/// steps of the real-time engine, docs/model.md §15).
+#[test]
+fn a_given_lift_side_is_the_states_away_from_the_switch() {
+    use flapwing::model::aero::LiftSide;
+    let a = model(LiftDirection::Physical, 1e-3);
+    for (wx, wz) in [(300.0, 800.0), (-500.0, 200.0), (40.0, -900.0), (-700.0, -30.0)] {
+        let w = Vector3::new(wx, 120.0, wz);
+        let own = if wz > 0.0 { LiftSide::Positive } else { LiftSide::Negative };
+        let other = if wz > 0.0 { LiftSide::Negative } else { LiftSide::Positive };
+        assert_eq!(LiftSide::of(wz), own);
+        assert_eq!(a.loads_on(&w, own), a.loads(&w));
+        assert_eq!(a.loads_on(&w, LiftSide::FromState), a.loads(&w));
+        // On the other side only the lift term changes sign: drag and the rotational parts stay.
+        let (l0, l1) = (a.loads_on(&w, own), a.loads_on(&w, other));
+        assert_eq!(l0.force_rot, l1.force_rot);
+        assert_eq!(l0.moment_rd, l1.moment_rd);
+        assert!((l0.force_tran - l1.force_tran).norm() > 1e-3 * l0.force_tran.norm());
+    }
+    // Inside the regularised band the state's side is partial; a given side is not.
+    let w = Vector3::new(500.0, 0.0, 1e-4);
+    let inside = a.loads(&w).force_tran;
+    let pos = a.loads_on(&w, LiftSide::Positive).force_tran;
+    let neg = a.loads_on(&w, LiftSide::Negative).force_tran;
+    assert!((inside - 0.5 * (pos + neg)).norm() < (pos - neg).norm());
+    assert_eq!(LiftSide::of(0.0), LiftSide::FromState);
+}

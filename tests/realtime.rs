@@ -6,7 +6,7 @@ use flapwing::model::{Coefficients, WingModel, WingParameters};
 use flapwing::realtime::{Engine, EngineConfig, StepEvent, WingbeatSummary};
 
 mod common;
-use common::{b3, model, r3};
+use common::{a3, b3, box_corner, model, r3, r4};
 
 /// Runs until `beats` wingbeats have completed; returns the summaries.
 fn run(engine: &mut Engine, beats: usize) -> Vec<WingbeatSummary> {
@@ -31,7 +31,7 @@ fn rel(a: f64, b: f64) -> f64 {
 fn wingbeat_summaries_converge_to_simulate() {
     for c in [r3(), b3()] {
         let reference = analysis::simulate(&model(c), &RunOptions::default()).0;
-        for (steps, tol) in [(100, 1e-3), (200, 1e-4), (400, 1e-4)] {
+        for (steps, tol) in [(100, 1e-3), (150, 1e-4), (400, 1e-4)] {
             let mut e = Engine::new(
                 model(c),
                 EngineConfig {
@@ -151,14 +151,16 @@ fn samples_are_si_and_the_stroke_cycle_runs_from_zero_to_one() {
     assert!((s.outputs.time - s.t_hat / 240.0).abs() < 1e-15);
     assert!(taus.iter().all(|t| (0.0..1.0).contains(t)));
     assert!(s.wingbeat >= 10);
-    assert!((e.step_seconds() - 1.0 / 240.0 / 200.0).abs() < 1e-15);
+    assert!((e.step_seconds() - 1.0 / 240.0 / 150.0).abs() < 1e-15);
 }
 
-/// The engine's specialised RK4 (first stage carried over, shared drive cosines) is the generic
-/// RK4 bit for bit, through a coefficient change and a reset; and its observations are
-/// `lift_and_input_power` and the stroke rate at each step boundary, bit for bit.
+/// The stepper in its plain mode (first stage carried over, shared drive cosines, nothing else)
+/// is the generic RK4 bit for bit, through a coefficient change and a reset; and its observations
+/// are `lift_and_input_power` and the stroke rate at each step boundary, bit for bit. This pins
+/// the carried-over stage and its invalidation; the additions of the engine's mode are checked
+/// against a converged solution below.
 #[test]
-fn the_engine_stepper_is_the_generic_rk4_bit_for_bit() {
+fn the_plain_stepper_is_the_generic_rk4_bit_for_bit() {
     use flapwing::model::dynamics::drive_phase;
     use flapwing::realtime::stepper::WingRk4;
     use flapwing::solver::Rk4;
@@ -167,13 +169,13 @@ fn the_engine_stepper_is_the_generic_rk4_bit_for_bit() {
     let h = 1.0 / f64::from(n);
     let mut m = model(r3());
     let mut generic = Rk4::<6>::new(h);
-    let mut special = WingRk4::new(h);
+    let mut special = WingRk4::plain(h);
     let (mut ya, mut yb) = (m.rest_state(), m.rest_state());
     let mut t = 0.0;
     for step in 0..3000u32 {
         if step == 1000 {
             m.set_coefficients(b3()).unwrap();
-            special.invalidate();
+            special.retune(&m);
         }
         if step == 2000 {
             ya = m.rest_state();
@@ -181,7 +183,7 @@ fn the_engine_stepper_is_the_generic_rk4_bit_for_bit() {
             special.invalidate();
         }
         generic.step(&m, t, &mut ya);
-        let o = special.step(&m, t, &mut yb);
+        let o = special.step(&m, t, &mut yb).end;
         t += h;
         assert_eq!(
             ya.map(f64::to_bits),
@@ -219,4 +221,126 @@ fn the_engine_stepper_is_the_generic_rk4_bit_for_bit() {
     // one more after each invalidation.
     assert_eq!(special.evaluations(), 4 * 3000 + 1 + 2);
     assert_eq!(generic.evaluations(), 4 * 3000);
+}
+
+/// L and PL of the last of 60 wingbeats from rest: the engine at `steps` per wingbeat.
+fn engine_last(c: Coefficients, steps: u32) -> WingbeatSummary {
+    let mut e = Engine::new(
+        model(c),
+        EngineConfig {
+            steps_per_beat: steps,
+            ..Default::default()
+        },
+    );
+    *run(&mut e, 59).last().expect("59 wingbeats")
+}
+
+/// The default step (150 per wingbeat) against a converged solution, for the thesis's cases R3,
+/// R4, A3, B3 and the hardest corner of Table 4.1 measured: L and PL within 1e-4 (measured at
+/// most 4.7e-5; docs/model.md §15). The reference is `simulate` at rtol 1e-10 with its means
+/// over 16384 samples per wingbeat: at the default 512 its trapezoid over the lift switch is
+/// itself off by up to 4e-5.
+#[test]
+fn the_default_step_is_within_1e4_of_a_converged_solution() {
+    let opts = RunOptions {
+        beats: 60,
+        eval_beats: 1,
+        rtol: 1e-10,
+        atol: 1e-13,
+        samples_per_beat: 16384,
+        max_steps: 4_000_000,
+        ..RunOptions::default()
+    };
+    assert_eq!(EngineConfig::default().steps_per_beat, 150);
+    for (name, c) in [
+        ("R3", r3()),
+        ("R4", r4()),
+        ("A3", a3()),
+        ("B3", b3()),
+        ("corner", box_corner()),
+    ] {
+        let reference = analysis::simulate(&model(c), &opts).0;
+        let s = engine_last(c, EngineConfig::default().steps_per_beat);
+        let dl = rel(s.lift_to_weight, reference.lift_to_weight);
+        let dpl = rel(s.power_loading, reference.power_loading_s_per_m);
+        eprintln!("{name}: L {:.6} ({dl:.1e}), PL {:.6} ({dpl:.1e})", s.lift_to_weight, s.power_loading);
+        assert!(dl < 1e-4 && dpl < 1e-4, "{name}: dL {dl:e}, dPL {dpl:e}");
+    }
+}
+
+/// The error falls at least sixfold from 100 to 200 steps per wingbeat (fourth order would be
+/// sixteenfold; measured 13 for R3, 40 for B3), against the engine at 1600.
+#[test]
+fn the_fixed_step_converges() {
+    for c in [r3(), b3()] {
+        let fine = engine_last(c, 1600);
+        let err = |n| {
+            let s = engine_last(c, n);
+            rel(s.lift_to_weight, fine.lift_to_weight).max(rel(s.power_loading, fine.power_loading))
+        };
+        let (e100, e200) = (err(100), err(200));
+        eprintln!("error at 100 steps {e100:.2e}, at 200 {e200:.2e}");
+        assert!(e200 * 6.0 < e100, "{e100:e} -> {e200:e}");
+    }
+}
+
+/// On the steady wingbeat of B3, ω_z changes sign twice per wingbeat and the stepper splits
+/// exactly those two steps; the plain mode never splits.
+#[test]
+fn steps_across_the_lift_switch_are_split_there() {
+    use flapwing::realtime::stepper::WingRk4;
+    let m = model(b3());
+    let h = 1.0 / 150.0;
+    let (mut rk, mut plain) = (WingRk4::new(h, &m), WingRk4::plain(h));
+    let (mut y, mut yp) = (m.rest_state(), m.rest_state());
+    let mut t = 0.0;
+    for _ in 0..40 * 150 {
+        rk.step(&m, t, &mut y);
+        plain.step(&m, t, &mut yp);
+        t += h;
+    }
+    let before = rk.splits();
+    let mut sign_changes = 0;
+    for _ in 0..10 * 150 {
+        let wz = y[5];
+        rk.step(&m, t, &mut y);
+        t += h;
+        if wz * y[5] < 0.0 {
+            sign_changes += 1;
+        }
+    }
+    assert_eq!(sign_changes, 20);
+    assert_eq!(rk.splits() - before, 20);
+    assert_eq!(plain.splits(), 0);
+}
+
+/// Table 4.1's stiffest deviation spring (A3, k̂θ = 5·10⁴) at 100 steps per wingbeat: plain RK4
+/// blows up, the engine's stepper takes two substeps per step and agrees with the default step.
+#[test]
+fn stiff_springs_get_substeps_instead_of_blowing_up() {
+    use flapwing::realtime::stepper::WingRk4;
+    let m = model(a3());
+    let h = 1.0 / 100.0;
+    let (mut rk, mut plain) = (WingRk4::new(h, &m), WingRk4::plain(h));
+    assert_eq!(rk.substeps(), 2);
+    assert_eq!(plain.substeps(), 1);
+    let (mut y, mut yp) = (m.rest_state(), m.rest_state());
+    let mut t = 0.0;
+    let mut plain_failed = false;
+    for _ in 0..20 * 100 {
+        rk.step(&m, t, &mut y);
+        if !plain_failed {
+            plain.step(&m, t, &mut yp);
+            plain_failed = !yp.iter().all(|v| v.is_finite() && v.abs() < 1e3);
+        }
+        t += h;
+    }
+    assert!(plain_failed, "plain RK4 at 100 steps stayed bounded: {yp:?}");
+    assert!(y.iter().all(|v| v.is_finite()));
+    let coarse = engine_last(a3(), 100);
+    let default = engine_last(a3(), EngineConfig::default().steps_per_beat);
+    assert!(rel(coarse.lift_to_weight, default.lift_to_weight) < 1e-4);
+    // A softer command takes the substeps away again.
+    rk.retune(&model(b3()));
+    assert_eq!(rk.substeps(), 1);
 }

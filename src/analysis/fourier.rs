@@ -76,17 +76,69 @@ pub fn fit(t: &[f64], q: &[f64], frequency: f64) -> FourierSeries {
 const BASIS: usize = 2 * HARMONICS + 1;
 type Basis = SVector<f64, BASIS>;
 
-/// The basis at one sample time: 1, sin iωt, cos iωt.
-#[inline]
-fn basis(frequency: f64, ti: f64) -> Basis {
-    let (s, c) = harmonics::<HARMONICS>(frequency * ti);
-    let mut b = Basis::zeros();
-    b[0] = 1.0;
-    for i in 0..HARMONICS {
-        b[1 + 2 * i] = s[i];
-        b[2 + 2 * i] = c[i];
+/// The basis at successive sample times. Where the times are evenly spaced (to 1e-9 of the
+/// spacing, as a fixed-step trajectory's are) the harmonics are rotated from the previous
+/// sample's by the spacing's, recomputed from `sin_cos` every [`ANCHOR_SAMPLES`] samples: the
+/// rotation adds about an ulp per sample, which is the rounding that ω t̂ itself carries at
+/// t̂ ≈ 10 (the real-time tracker's samples: one `sin_cos` per 8 samples instead of one each).
+struct BasisWalk {
+    frequency: f64,
+    prev: Option<(f64, [f64; HARMONICS], [f64; HARMONICS])>,
+    spacing: f64,
+    step: ([f64; HARMONICS], [f64; HARMONICS]),
+    since_anchor: usize,
+}
+
+/// See [`BasisWalk`].
+const ANCHOR_SAMPLES: usize = 8;
+
+impl BasisWalk {
+    fn new(frequency: f64) -> Self {
+        Self {
+            frequency,
+            prev: None,
+            spacing: f64::NAN,
+            step: ([0.0; HARMONICS], [0.0; HARMONICS]),
+            since_anchor: 0,
+        }
     }
-    b
+
+    fn at(&mut self, ti: f64) -> Basis {
+        let (s, c) = match self.prev {
+            Some((tp, sp, cp))
+                if self.since_anchor < ANCHOR_SAMPLES
+                    && ((ti - tp) - self.spacing).abs() <= 1e-9 * self.spacing.abs() =>
+            {
+                self.since_anchor += 1;
+                let (ds, dc) = &self.step;
+                let mut s = [0.0; HARMONICS];
+                let mut c = [0.0; HARMONICS];
+                for k in 0..HARMONICS {
+                    s[k] = sp[k] * dc[k] + cp[k] * ds[k];
+                    c[k] = cp[k] * dc[k] - sp[k] * ds[k];
+                }
+                (s, c)
+            }
+            Some((tp, _, _)) => {
+                let d = ti - tp;
+                if d != self.spacing {
+                    self.spacing = d;
+                    self.step = harmonics::<HARMONICS>(self.frequency * d);
+                }
+                self.since_anchor = 0;
+                harmonics::<HARMONICS>(self.frequency * ti)
+            }
+            None => harmonics::<HARMONICS>(self.frequency * ti),
+        };
+        self.prev = Some((ti, s, c));
+        let mut b = Basis::zeros();
+        b[0] = 1.0;
+        for i in 0..HARMONICS {
+            b[1 + 2 * i] = s[i];
+            b[2 + 2 * i] = c[i];
+        }
+        b
+    }
 }
 
 /// Room for the basis of up to `capacity` samples, so that a fit computes it once (the fit and
@@ -124,14 +176,25 @@ pub fn fit_many_with<const K: usize>(
     let n = q.iter().fold(t.len(), |n, qk| n.min(qk.len()));
     let kept = &mut scratch.basis;
     kept.clear();
+    let mut walk = BasisWalk::new(frequency);
     for (i, &ti) in t[..n].iter().enumerate() {
-        let b = basis(frequency, ti);
+        let b = walk.at(ti);
         if kept.len() < kept.capacity() {
             kept.push(b);
         }
-        ata += b * b.transpose();
+        // The upper triangle of bbᵀ (the matrix is symmetric: mirrored below).
+        for r in 0..BASIS {
+            for col in r..BASIS {
+                ata[(r, col)] += b[r] * b[col];
+            }
+        }
         for (k, qk) in q.iter().enumerate() {
             atb[k] += b * qk[i];
+        }
+    }
+    for r in 0..BASIS {
+        for col in 0..r {
+            ata[(r, col)] = ata[(col, r)];
         }
     }
     let ch = ata.cholesky();
@@ -141,8 +204,12 @@ pub fn fit_many_with<const K: usize>(
             .unwrap_or_else(Basis::zeros)
     });
     let mut ss = [0.0; K];
+    // With every sample's basis kept, reuse it; else walk the samples again from the first (the
+    // same operations, so the same bits as the first pass).
+    let all_kept = kept.len() >= n;
+    let mut walk = BasisWalk::new(frequency);
     for (i, &ti) in t[..n].iter().enumerate() {
-        let b = kept.get(i).copied().unwrap_or_else(|| basis(frequency, ti));
+        let b = if all_kept { kept[i] } else { walk.at(ti) };
         for (k, qk) in q.iter().enumerate() {
             ss[k] += (qk[i] - b.dot(&x[k])).powi(2);
         }
@@ -314,6 +381,34 @@ mod tests {
         0.1 + 0.9 * (TAU * t + 0.3).sin()
             + 0.2 * (2.0 * TAU * t - 1.0).sin()
             + 0.05 * (3.0 * TAU * t + 2.0).sin()
+    }
+
+    #[test]
+    fn the_basis_walk_is_the_direct_basis_to_rounding() {
+        // A fixed-step tracker's samples: evenly spaced up to the rounding of t += h, late in a
+        // run; then an uneven gap (a crossing), which re-anchors.
+        let h = 1.0 / 150.0;
+        let mut t = vec![];
+        let mut x = 1234.0;
+        for n in 0..300 {
+            if n == 170 {
+                x += 0.3 * h;
+            }
+            x += h;
+            t.push(x);
+        }
+        let w = TAU / 1.0003;
+        let mut walk = BasisWalk::new(w);
+        let mut worst: f64 = 0.0;
+        for &ti in &t {
+            let b = walk.at(ti);
+            let (s, c) = harmonics::<HARMONICS>(w * ti);
+            for i in 0..HARMONICS {
+                worst = worst.max((b[1 + 2 * i] - s[i]).abs()).max((b[2 + 2 * i] - c[i]).abs());
+            }
+        }
+        // ω t̂ ≈ 7750 carries ~1e-12 of rounding itself; the walk stays within that.
+        assert!(worst < 1e-11, "{worst:e}");
     }
 
     #[test]

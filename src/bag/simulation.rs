@@ -45,6 +45,8 @@ pub fn write<W: Write + Seek>(
     let per_beat = traj.samples.len().max(16);
     let mut tracker = WingbeatTracker::new(half_weight, per_beat);
     let coefficients = model.coefficients();
+    // (t̂, F_Z, P) of the previous sample: the dense samples' integrals are trapezoids.
+    let mut prev: Option<(f64, f64, f64)> = None;
     for (k, (t_hat, y)) in traj.samples.iter().enumerate() {
         let t = ns(*t_hat);
         let (wingbeat, stroke_cycle) = cycle.at(*t_hat);
@@ -78,12 +80,22 @@ pub fn write<W: Write + Seek>(
             bag.write(id(s), tu, tu, &data)?;
         }
         let (lift, input_power) = model.lift_and_input_power(*t_hat, y);
+        let (lift_integral, power_integral) = match prev {
+            Some((t0, l0, p0)) => (
+                0.5 * (t_hat - t0) * (l0 + lift),
+                0.5 * (t_hat - t0) * (p0 + input_power),
+            ),
+            None => (0.0, 0.0),
+        };
+        prev = Some((*t_hat, lift, input_power));
         let point = Point {
             t_hat: *t_hat,
             state: *y,
             stroke_rate: WingModel::stroke_rate(y),
             lift,
             input_power,
+            lift_integral,
+            power_integral,
         };
         if let Some(w) = tracker.push(point, coefficients) {
             let msg = convert::wingbeat(&w, t, &frames);

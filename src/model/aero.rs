@@ -12,17 +12,7 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::{FRAC_PI_2, PI};
 
-/// Dickinson et al. (1999) translational coefficients, α in degrees inside the trigonometric
-/// arguments. The thesis's labels are swapped (2.46 is C_L, 2.47 is C_D; docs/model.md §3):
-/// C_L = 0.225 + 1.58 sin(2.13α − 7.2°), C_D = 1.92 − 1.55 cos(2.04α − 9.82°).
-pub fn lift_coefficient(alpha: f64) -> f64 {
-    0.225 + 1.58 * (2.13 * alpha - 7.2_f64.to_radians()).sin()
-}
-
-/// See [`lift_coefficient`].
-pub fn drag_coefficient(alpha: f64) -> f64 {
-    1.92 - 1.55 * (2.04 * alpha - 9.82_f64.to_radians()).cos()
-}
+pub use super::dickinson::{drag_coefficient, lift_coefficient};
 
 /// Chordwise centre of pressure as a fraction of the local chord behind the leading edge,
 /// eq. 2.51 with α in radians (in degrees it would leave the chord; docs/model.md §4).
@@ -54,6 +44,35 @@ pub fn angle_of_attack(omega: &Vector3<f64>) -> f64 {
         FRAC_PI_2
     } else {
         (omega.x / w).clamp(-1.0, 1.0).acos()
+    }
+}
+
+/// Which side of the velocity the translational lift is on: sign(ω_z) in (2.41).
+///
+/// The state decides it (regularised by `switch_width`, §7) except inside a fixed step that the
+/// real-time engine has split where ω_z changes sign: there each part keeps the side of the
+/// interval it lies in, so that no stage of an RK4 step straddles the switch (docs/model.md §15).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LiftSide {
+    /// sign(ω_z) of the state, or its regularisation.
+    #[default]
+    FromState,
+    /// As if ω_z > 0.
+    Positive,
+    /// As if ω_z < 0.
+    Negative,
+}
+
+impl LiftSide {
+    /// The side of an interval on which ω_z has the sign of `wz` (`FromState` for 0).
+    pub fn of(wz: f64) -> Self {
+        if wz > 0.0 {
+            Self::Positive
+        } else if wz < 0.0 {
+            Self::Negative
+        } else {
+            Self::FromState
+        }
     }
 }
 
@@ -176,11 +195,22 @@ impl AeroModel {
     }
 
     /// sign(ω_z), exact or regularised; it selects the lift side (2.41: v_x = −r ω_z).
-    fn lift_side(&self, wz: f64, w: f64) -> f64 {
-        let s = if self.switch_width > 0.0 {
-            let x = wz / (self.switch_width * w);
-            // tanh(±20) = ±1 to double precision: skip the call where it is saturated.
-            if x.abs() > 20.0 { x.signum() } else { x.tanh() }
+    fn lift_side(&self, wz: f64, w: f64, side: LiftSide) -> f64 {
+        let s = if side == LiftSide::Positive {
+            1.0
+        } else if side == LiftSide::Negative {
+            -1.0
+        } else if self.switch_width > 0.0 {
+            // tanh(±20) = ±1 to double precision: skip the division and the call where it is
+            // saturated (x > 20 ⇔ |ω_z| > 20 δ W).
+            let band = 20.0 * self.switch_width * w;
+            if wz > band {
+                1.0
+            } else if wz < -band {
+                -1.0
+            } else {
+                (wz / (self.switch_width * w)).tanh()
+            }
         } else if wz > 0.0 {
             1.0
         } else if wz < 0.0 {
@@ -203,6 +233,12 @@ impl AeroModel {
     /// |ω_y| sign ω_y = ω_y); M_rd = −|ω_y|ω_y (0, ⅛C_rd ρ c̄⁴R∫ĉ⁴, ⅙C_rd ρ c̄³R²∫ĉ³r̂) (A.5, A.7).
     #[inline]
     pub fn loads(&self, omega: &Vector3<f64>) -> AeroLoads {
+        self.loads_on(omega, LiftSide::FromState)
+    }
+
+    /// [`Self::loads`] with the lift side given (see [`LiftSide`]).
+    #[inline]
+    pub fn loads_on(&self, omega: &Vector3<f64>, side: LiftSide) -> AeroLoads {
         let (wx, wy, wz) = (omega.x, omega.y, omega.z);
         let rd = -wy.abs() * wy;
         let moment_rd = Vector3::new(0.0, self.k_rd_y * rd, self.k_rd_z * rd);
@@ -215,10 +251,9 @@ impl AeroModel {
             };
         }
         let w = w2.sqrt();
-        let alpha = (wx / w).clamp(-1.0, 1.0).acos();
-        let cl = lift_coefficient(alpha);
-        let cd = drag_coefficient(alpha);
-        let s = self.lift_side(wz, w);
+        // α = arccos(ω_x / W) and Dickinson's C_L(α), C_D(α), without acos, sin or cos.
+        let (alpha, cl, cd) = super::dickinson::table().at(wx, wz, w);
+        let s = self.lift_side(wz, w, side);
         // W² f = W (C_D ω_z + s C_L ω_x, 0, −C_D ω_x + s C_L ω_z)
         let fx = w * (cd * wz + s * cl * wx);
         let fz = w * (-cd * wx + s * cl * wz);

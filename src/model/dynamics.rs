@@ -5,7 +5,7 @@
 //! Internal units: time t̂ = f t (one wingbeat of the drive = 1), angles in rad, ω̂ = ω / f, torques
 //! divided by I_xx f². Everything leaving through [`WingModel::outputs`] is SI.
 
-use super::aero::{AeroLoads, AeroModel};
+use super::aero::{AeroLoads, AeroModel, LiftSide};
 use super::coefficients::Coefficients;
 use super::kinematics::{self, EulerAngles, JointAxes, Trig};
 use super::{ModelError, WingParameters};
@@ -186,9 +186,9 @@ impl WingModel {
         r_g.cross(&(-self.wing_weight * axes.stroke))
     }
 
-    fn aero_loads_si(&self, omega_si: &Vector3<f64>) -> AeroLoads {
+    fn aero_loads_si(&self, omega_si: &Vector3<f64>, side: LiftSide) -> AeroLoads {
         if self.params.options.aerodynamics {
-            self.aero.loads(omega_si)
+            self.aero.loads_on(omega_si, side)
         } else {
             AeroLoads::default()
         }
@@ -208,12 +208,31 @@ impl WingModel {
     /// The state derivative for `drive` = cos(2π t̂), with the pieces it was built from: the
     /// sines and cosines of θ, ψ, the joint axes and the aerodynamic loads (SI).
     #[inline]
-    fn evaluate(&self, drive: f64, y: &State, dy: &mut State) -> (JointAxes, AeroLoads) {
-        let trig = Trig::new(y[1], y[2]);
+    fn evaluate(
+        &self,
+        drive: f64,
+        y: &State,
+        dy: &mut State,
+        side: LiftSide,
+    ) -> (JointAxes, AeroLoads) {
+        self.evaluate_trig(drive, y, &Trig::new(y[1], y[2]), dy, side)
+    }
+
+    /// [`Self::evaluate`] with the sines and cosines of θ = y[1], ψ = y[2] given.
+    #[inline]
+    fn evaluate_trig(
+        &self,
+        drive: f64,
+        y: &State,
+        trig: &Trig,
+        dy: &mut State,
+        side: LiftSide,
+    ) -> (JointAxes, AeroLoads) {
+        let trig = *trig;
         let axes = JointAxes::from_trig(&trig);
         let f = self.frequency();
         let w = Vector3::new(y[3], y[4], y[5]);
-        let loads = self.aero_loads_si(&(w * f));
+        let loads = self.aero_loads_si(&(w * f), side);
         let m = (loads.moment() + self.gravity_torque_si(&axes)) * self.torque_scale
             + self.spring_torque(y, &axes)
             + self.input_torque_at(drive, &axes);
@@ -223,19 +242,27 @@ impl WingModel {
         (axes, loads)
     }
 
-    /// The state derivative at (t̂, y) for `drive` = cos(2π t̂) (see [`drive_phase`]), so that a
-    /// fixed-step integrator can share one cosine between the stages at the same time.
-    #[inline]
-    pub fn rhs_at_drive(&self, drive: f64, y: &State, dy: &mut State) {
-        self.evaluate(drive, y, dy);
-    }
-
     /// The state derivative and (F_Z in N, input power 2.92 in W) at (t̂, y) in one evaluation,
     /// `drive` = cos(2π t̂); the derivative is [`OdeSystem::rhs`]'s. The stroke rate φ̇ is
     /// `dy[0]` (internal units).
     #[inline]
     pub fn rhs_lift_and_input_power(&self, drive: f64, y: &State, dy: &mut State) -> (f64, f64) {
-        let (axes, aero) = self.evaluate(drive, y, dy);
+        self.rhs_observed(drive, y, &Trig::new(y[1], y[2]), dy, LiftSide::FromState)
+    }
+
+    /// [`Self::rhs_lift_and_input_power`] with `trig` = the sines and cosines of θ = y[1] and
+    /// ψ = y[2] (from [`Trig::new`] or [`Trig::advanced`]) and the lift on `side` (see
+    /// [`LiftSide`]): the real-time stepper's evaluation.
+    #[inline]
+    pub fn rhs_observed(
+        &self,
+        drive: f64,
+        y: &State,
+        trig: &Trig,
+        dy: &mut State,
+        side: LiftSide,
+    ) -> (f64, f64) {
+        let (axes, aero) = self.evaluate_trig(drive, y, trig, dy, side);
         let (lift, torque) = self.lift_and_torque_at(drive, &axes, &aero);
         (lift, torque * (dy[0] * self.frequency()))
     }
@@ -267,7 +294,7 @@ impl WingModel {
         let axes = JointAxes::from_trig(&trig);
         let w_hat = Vector3::new(y[3], y[4], y[5]);
         let omega = w_hat * f;
-        let aero = self.aero_loads_si(&omega);
+        let aero = self.aero_loads_si(&omega, LiftSide::FromState);
         let angles = EulerAngles {
             phi: y[0],
             theta: y[1],
@@ -315,6 +342,18 @@ impl WingModel {
         }
     }
 
+    /// The highest natural frequency of the springs, rad per unit t̂: max over the three joints
+    /// of √(k̂ / Ĵ), Ĵ the inertia about that joint's axis at rest with the other two free
+    /// (1 / (J⁻¹)ᵢᵢ: e_x for θ, e_y for ψ, e_z for φ). A fixed-step integrator keeps its step
+    /// well below 1 / this (docs/model.md §15).
+    pub fn stiffest_mode(&self) -> f64 {
+        let c = &self.params.coefficients;
+        let inv = &self.jyz_inv;
+        // J = diag(1, [yz block]): (J⁻¹)_xx = 1, (J⁻¹)_yy = inv[0][0], (J⁻¹)_zz = inv[1][1].
+        let w2 = [c.k_theta * 1.0, c.k_psi * inv[0][0], c.k_phi * inv[1][1]];
+        w2.iter().fold(0.0_f64, |a, &b| a.max(b)).sqrt()
+    }
+
     /// Stroke rate φ̇ in internal units (rad per unit t̂), from the state alone.
     pub fn stroke_rate(y: &State) -> f64 {
         let (sp, cp) = y[2].sin_cos();
@@ -325,7 +364,7 @@ impl WingModel {
 impl OdeSystem<STATE_LEN> for WingModel {
     #[inline]
     fn rhs(&self, t_hat: f64, y: &State, dy: &mut State) {
-        self.evaluate(drive_phase(t_hat), y, dy);
+        self.evaluate(drive_phase(t_hat), y, dy, LiftSide::FromState);
     }
 }
 

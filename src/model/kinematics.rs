@@ -99,6 +99,66 @@ impl Trig {
         let (sp, cp) = psi.sin_cos();
         Self { st, ct, sp, cp }
     }
+
+    /// The sines and cosines at (θ + dθ, ψ + dψ) from these at (θ, ψ), by the angle-sum formulas
+    /// with sin d and cos d − 1 from their Taylor series (exact to rounding for |d| ≤
+    /// [`SMALL_ANGLE`]); `theta`, `psi` are the new angles, used as they are beyond that. An
+    /// integrator's stages move the angles by much less than that from the step's start.
+    #[inline]
+    pub fn advanced(&self, d_theta: f64, d_psi: f64, theta: f64, psi: f64) -> Self {
+        let (st, ct) = match small_sin_cosm1(d_theta) {
+            Some((s, cm1)) => (
+                self.st + (self.st * cm1 + self.ct * s),
+                self.ct + (self.ct * cm1 - self.st * s),
+            ),
+            None => theta.sin_cos(),
+        };
+        let (sp, cp) = match small_sin_cosm1(d_psi) {
+            Some((s, cm1)) => (
+                self.sp + (self.sp * cm1 + self.cp * s),
+                self.cp + (self.cp * cm1 - self.sp * s),
+            ),
+            None => psi.sin_cos(),
+        };
+        Self { st, ct, sp, cp }
+    }
+}
+
+/// The largest angle step [`Trig::advanced`] takes by series, rad.
+pub const SMALL_ANGLE: f64 = 0.5;
+
+/// (sin d, cos d − 1) for |d| ≤ [`SMALL_ANGLE`]: Taylor series to d¹³ and d¹⁴, whose next terms
+/// are below 3e-17 and 1e-18 there (half an ulp of sin d and of 1 − cos d).
+#[inline]
+pub fn small_sin_cosm1(d: f64) -> Option<(f64, f64)> {
+    if !(d.abs() <= SMALL_ANGLE) {
+        return None;
+    }
+    const S: [f64; 7] = [
+        1.0,
+        -1.0 / 6.0,
+        1.0 / 120.0,
+        -1.0 / 5040.0,
+        1.0 / 362_880.0,
+        -1.0 / 39_916_800.0,
+        1.0 / 6_227_020_800.0,
+    ];
+    const C: [f64; 7] = [
+        -1.0 / 2.0,
+        1.0 / 24.0,
+        -1.0 / 720.0,
+        1.0 / 40_320.0,
+        -1.0 / 3_628_800.0,
+        1.0 / 479_001_600.0,
+        -1.0 / 87_178_291_200.0,
+    ];
+    let z = d * d;
+    // Estrin's scheme: a shorter dependency chain than Horner's (this runs at every stage).
+    let z2 = z * z;
+    let z4 = z2 * z2;
+    let s = (S[0] + S[1] * z) + z2 * (S[2] + S[3] * z) + z4 * ((S[4] + S[5] * z) + z2 * S[6]);
+    let c = (C[0] + C[1] * z) + z2 * (C[2] + C[3] * z) + z4 * ((C[4] + C[5] * z) + z2 * C[6]);
+    Some((d * s, z * c))
 }
 
 /// Wing-frame angular velocity from the Euler-angle rates, eqs. 2.7-2.9.
@@ -129,5 +189,47 @@ pub fn rates_from_omega_trig(t: &Trig, omega: &Vector3<f64>) -> EulerAngles {
         phi,
         theta: omega.x * cp + omega.z * sp,
         psi: omega.y - phi * st,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn advanced_trig_is_libm_to_a_few_ulps() {
+        let mut worst: f64 = 0.0;
+        for i in 0..2000 {
+            let theta = -1.4 + 2.8 * (i as f64 / 2000.0);
+            let psi = 3.0 * ((i * 7919 % 2000) as f64 / 2000.0 - 0.5);
+            let from = Trig::new(theta, psi);
+            for k in 0..=40 {
+                let d = SMALL_ANGLE * (k as f64 / 20.0 - 1.0);
+                let (dt, dp) = (d, -0.7 * d);
+                let got = from.advanced(dt, dp, theta + dt, psi + dp);
+                let want = Trig::new(theta + dt, psi + dp);
+                for (g, w) in [
+                    (got.st, want.st),
+                    (got.ct, want.ct),
+                    (got.sp, want.sp),
+                    (got.cp, want.cp),
+                ] {
+                    worst = worst.max((g - w).abs());
+                }
+            }
+        }
+        assert!(worst < 1e-15, "{worst:e}");
+    }
+
+    #[test]
+    fn beyond_the_small_angle_libm_is_used() {
+        let from = Trig::new(0.2, -0.3);
+        let got = from.advanced(0.9, -1.2, 1.1, -1.5);
+        assert_eq!(got, Trig::new(1.1, -1.5));
+        assert!(small_sin_cosm1(SMALL_ANGLE * 1.01).is_none());
+        assert!(small_sin_cosm1(f64::NAN).is_none());
+        let (s, cm1) = small_sin_cosm1(0.3).expect("series");
+        assert!((s - 0.3_f64.sin()).abs() < 1e-16);
+        assert!((cm1 - (0.3_f64.cos() - 1.0)).abs() < 1e-16);
     }
 }

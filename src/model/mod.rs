@@ -8,6 +8,7 @@
 
 pub mod aero;
 pub mod coefficients;
+pub mod dickinson;
 pub mod dynamics;
 pub mod kinematics;
 pub mod morphology;

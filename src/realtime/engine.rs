@@ -1,9 +1,10 @@
 //! The wing at a fixed step: the core of the real-time node. One [`Engine::step`] advances the
-//! model by one RK4 step of 1/`steps_per_beat` of a drive period; coefficients change only
+//! model by one step of 1/`steps_per_beat` of a drive period ([`WingRk4`]: RK4, split at the lift
+//! switch, substeps for stiff springs); coefficients change only
 //! between steps ([`Engine::apply`]); a diverged state is brought back to rest. No allocation,
 //! no locking, no I/O, no clock: the node paces it and moves its outputs off the thread.
 
-use super::stepper::{Observation, WingRk4};
+use super::stepper::{StepReport, WingRk4};
 use super::wingbeat::{Point, WingbeatSummary, WingbeatTracker};
 use crate::model::{
     CoefficientBounds, CoefficientError, Coefficients, State, WingModel, WingOutputs,
@@ -14,8 +15,8 @@ use serde::{Deserialize, Serialize};
 /// Configuration of the fixed-step engine.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct EngineConfig {
-    /// Integration steps per drive period (default 200: L and PL within 1e-4 of the adaptive
-    /// solver's for the regular cases; docs/model.md §15).
+    /// Integration steps per drive period (default 150: L and PL within 5e-5 of a converged
+    /// solution for the thesis's cases and across Table 4.1's box; docs/model.md §15).
     pub steps_per_beat: u32,
     /// |φ|, |ψ| beyond this (rad) count as divergence; |θ| is always limited below π/2.
     pub angle_limit: f64,
@@ -26,7 +27,7 @@ pub struct EngineConfig {
 impl Default for EngineConfig {
     fn default() -> Self {
         Self {
-            steps_per_beat: 200,
+            steps_per_beat: 150,
             angle_limit: std::f64::consts::PI,
             bounds: CoefficientBounds::default(),
         }
@@ -83,9 +84,9 @@ impl Engine {
         let half_weight = 0.5 * p.insect.insect_mass * p.insect.gravity;
         Self {
             y: model.rest_state(),
+            rk: WingRk4::new(1.0 / f64::from(n), &model),
             model,
             config,
-            rk: WingRk4::new(1.0 / f64::from(n)),
             t_hat: 0.0,
             step: 0,
             tracker: WingbeatTracker::new(half_weight, n as usize),
@@ -125,6 +126,14 @@ impl Engine {
     pub fn evaluations(&self) -> u64 {
         self.rk.evaluations()
     }
+    /// Substeps split at the lift switch so far.
+    pub fn switch_splits(&self) -> u64 {
+        self.rk.splits()
+    }
+    /// Substeps per step for the springs in force.
+    pub fn substeps(&self) -> u32 {
+        self.rk.substeps()
+    }
 
     /// Validates `c` against the configured bounds and puts it in force from the next step on.
     /// Returns the index of the first step that uses it. A rejected command changes nothing.
@@ -137,7 +146,7 @@ impl Engine {
                 value: f64::NAN,
             },
         })?;
-        self.rk.invalidate();
+        self.rk.retune(&self.model);
         Ok(self.step)
     }
 
@@ -146,7 +155,7 @@ impl Engine {
     pub fn replace_model(&mut self, model: WingModel) -> Result<u64, CoefficientError> {
         model.coefficients().validate_within(&self.config.bounds)?;
         self.model = model;
-        self.rk.invalidate();
+        self.rk.retune(&self.model);
         Ok(self.step)
     }
 
@@ -162,13 +171,15 @@ impl Engine {
         self.wingbeats = 0;
     }
 
-    fn point(&self, o: Observation) -> Point {
+    fn point(&self, r: StepReport) -> Point {
         Point {
             t_hat: self.t_hat,
             state: self.y,
-            stroke_rate: o.stroke_rate,
-            lift: o.lift,
-            input_power: o.input_power,
+            stroke_rate: r.end.stroke_rate,
+            lift: r.end.lift,
+            input_power: r.end.input_power,
+            lift_integral: r.lift_integral,
+            power_integral: r.power_integral,
         }
     }
 
@@ -194,8 +205,13 @@ impl Engine {
     /// One fixed step.
     pub fn step(&mut self) -> StepEvent {
         if self.step == 0 && self.t_hat == 0.0 {
-            let o = self.rk.observe(&self.model, self.t_hat, &self.y);
-            self.tracker.push(self.point(o), self.coefficients());
+            let end = self.rk.observe(&self.model, self.t_hat, &self.y);
+            let start = StepReport {
+                end,
+                lift_integral: 0.0,
+                power_integral: 0.0,
+            };
+            self.tracker.push(self.point(start), self.coefficients());
         }
         let o = self.rk.step(&self.model, self.t_hat, &mut self.y);
         self.step += 1;

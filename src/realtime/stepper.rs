@@ -1,18 +1,71 @@
-//! Classical RK4 specialised to the wing, for the real-time engine: the same arithmetic as the
-//! generic [`crate::solver::Rk4`] on [`WingModel`] (bit for bit: `tests/realtime.rs`), with the
-//! work the engine would otherwise repeat taken out.
+//! The fixed step of the real-time engine: classical RK4 on the wing, made accurate at a coarse
+//! step where the right-hand side is not smooth, and cheap where the engine would repeat work.
 //!
-//! - The engine needs F_Z, the input power and φ̇ at every step boundary (wingbeat means).
-//!   They come from the same evaluation as the derivative there, which is kept and is the next
-//!   step's first stage k₁. Per step: four evaluations instead of four plus one.
-//! - The drive cos(2π t̂) is computed once per distinct stage time: k₂ and k₃ share t̂ + h/2,
-//!   k₄ and the next k₁ share t̂ + h. Two cosines per step instead of five.
+//! - **The lift switch.** Where ω_z changes sign the lift flips side (2.41; docs/model.md §7):
+//!   the right-hand side jumps, and an RK4 step across the jump is only first-order accurate.
+//!   A step whose ends have opposite signs of ω_z is split where ω_z = 0 (located on the cubic
+//!   Hermite interpolant of the step's ends and slopes) and redone as two RK4 steps, each with
+//!   the lift on its own side throughout ([`LiftSide`]).
+//! - **Stiff springs.** A step is divided into equal substeps so that h·ω_n stays below
+//!   [`MAX_STEP_TIMES_MODE`] for the stiffest spring mode ω_n ([`WingModel::stiffest_mode`]):
+//!   Table 4.1's category-A deviation springs would otherwise make RK4 unstable at coarse steps.
+//! - **The wingbeat means.** ∫F_Z dt and ∫P dt over the step are integrated with the step's own
+//!   RK4 weights (F_Z and P at every stage), as two more components of the state would be:
+//!   fourth order, where the trapezoid at the step's ends is second order.
+//! - **Shared work.** The evaluation at the step's end, which the tracker needs for F_Z, P and
+//!   φ̇, is kept as the next step's first stage. The stages' sines and cosines of θ and ψ are
+//!   advanced from the step start's by series ([`Trig::advanced`]), and so are the boundaries'
+//!   (re-anchored from libm every [`ANCHOR_EVERY`]); the drive's phase is rotated likewise.
 //!
-//! The kept k₁ belongs to the model it was computed with: [`WingRk4::invalidate`] drops it when
-//! the coefficients or the state change between steps.
+//! [`WingRk4::plain`] turns all of that off but the kept first stage: that is exactly the generic
+//! [`crate::solver::Rk4`], bit for bit (`tests/realtime.rs`), kept as the reference the
+//! additions are measured against (`examples/engine_accuracy.rs`, `benches/engine.rs`).
+//!
+//! The kept first stage belongs to the model it was computed with: [`WingRk4::retune`] (new
+//! coefficients or model) and [`WingRk4::invalidate`] (new state) drop it.
 
+use crate::model::aero::LiftSide;
 use crate::model::dynamics::drive_phase;
+use crate::model::kinematics::Trig;
 use crate::model::{State, WingModel};
+
+/// The substep keeps h·ω_n at or below this for the stiffest spring mode. RK4's stability
+/// interval on the imaginary axis ends at 2.83; category A (k̂θ = 5·10⁴) is unstable at 100
+/// steps per wingbeat (h·ω_n = 2.2) and accurate at 150 (1.5). Measured: docs/model.md §15.
+pub const MAX_STEP_TIMES_MODE: f64 = 1.5;
+
+/// A boundary's sines and cosines of θ, ψ come from libm at least this often (the others are
+/// advanced from the previous boundary's by series, each adding at most an ulp or two).
+pub const ANCHOR_EVERY: u32 = 16;
+
+/// The drive's phase at a boundary: cos 2πt̂ (the drive, [`drive_phase`]) and sin 2πt̂ (to
+/// rotate it to the stages' times).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Phase {
+    cos: f64,
+    sin: f64,
+}
+
+impl Phase {
+    fn at(t: f64) -> Self {
+        let (sin, cos) = (std::f64::consts::TAU * t).sin_cos();
+        Self { cos, sin }
+    }
+
+    /// The phase `by` = (cos 2πΔ, sin 2πΔ) later.
+    fn rotated(&self, by: (f64, f64)) -> Self {
+        Self {
+            cos: self.cos * by.0 - self.sin * by.1,
+            sin: self.sin * by.0 + self.cos * by.1,
+        }
+    }
+}
+
+/// (cos 2πΔ, sin 2πΔ).
+fn turn(delta: f64) -> (f64, f64) {
+    let (s, c) = (std::f64::consts::TAU * delta).sin_cos();
+    (c, s)
+}
 
 /// What the wingbeat tracker needs at a step boundary, SI.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -21,29 +74,81 @@ pub struct Observation {
     pub lift: f64,
     /// Input power (2.92), W.
     pub input_power: f64,
-    /// φ̇ in internal units (only its sign is used).
+    /// φ̇, rad per unit t̂ (its sign finds the stroke minima, its value places them).
     pub stroke_rate: f64,
+}
+
+/// One completed step: the observation at its end and the integrals over it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepReport {
+    pub end: Observation,
+    /// ∫F_Z dt̂ over the step, N (times non-dimensional time).
+    pub lift_integral: f64,
+    /// ∫P dt̂ over the step, W (times non-dimensional time).
+    pub power_integral: f64,
 }
 
 #[derive(Debug, Clone, Copy)]
 struct Boundary {
     k1: State,
     observation: Observation,
+    /// sin, cos of θ and ψ there: the stages' are advanced from them.
+    trig: Trig,
+    phase: Phase,
 }
 
-/// Fixed-step RK4 for the wing with the first stage carried over from the last step.
+/// The result of one RK4 step before its end is evaluated.
+struct Advanced {
+    y: State,
+    /// The drive's phase at the step's end.
+    end_phase: Phase,
+    lift_integral: f64,
+    power_integral: f64,
+}
+
+/// Fixed-step RK4 for the wing (see the module documentation).
 #[derive(Debug, Clone, Copy)]
 pub struct WingRk4 {
     h: f64,
+    substeps: u32,
+    /// [`Self::plain`]: no split, no substeps, libm at every stage (the generic `Rk4`).
+    plain: bool,
+    /// Boundaries whose sines and cosines were advanced since the last from libm.
+    advanced: u32,
+    /// The step the cached turns are for, and (cos, sin) of π·it and of 2π·it.
+    turns: (f64, (f64, f64), (f64, f64)),
     evaluations: u64,
+    splits: u64,
     kept: Option<Boundary>,
 }
 
 impl WingRk4 {
-    pub fn new(h: f64) -> Self {
+    /// The engine's stepper for `model` at step `h` (non-dimensional time).
+    pub fn new(h: f64, model: &WingModel) -> Self {
+        let mut s = Self {
+            h,
+            substeps: 1,
+            plain: false,
+            advanced: 0,
+            turns: (0.0, (1.0, 0.0), (1.0, 0.0)),
+            evaluations: 0,
+            splits: 0,
+            kept: None,
+        };
+        s.retune(model);
+        s
+    }
+
+    /// Plain classical RK4: no split at the lift switch, one substep (the generic `Rk4`).
+    pub fn plain(h: f64) -> Self {
         Self {
             h,
+            substeps: 1,
+            plain: true,
+            advanced: 0,
+            turns: (0.0, (1.0, 0.0), (1.0, 0.0)),
             evaluations: 0,
+            splits: 0,
             kept: None,
         }
     }
@@ -53,22 +158,79 @@ impl WingRk4 {
         self.h
     }
 
+    /// Substeps per step for the model in force.
+    pub fn substeps(&self) -> u32 {
+        self.substeps
+    }
+
+    /// The drive's rotation over half a step `h` and over the whole step.
+    fn turns(&mut self, h: f64) -> ((f64, f64), (f64, f64)) {
+        if h != self.turns.0 {
+            self.turns = (h, turn(0.5 * h), turn(h));
+        }
+        (self.turns.1, self.turns.2)
+    }
+
     /// Right-hand-side evaluations so far (observations included).
     pub fn evaluations(&self) -> u64 {
         self.evaluations
     }
 
-    /// Forgets the kept first stage (the model or the state changed).
+    /// Substeps split at the lift switch so far.
+    pub fn splits(&self) -> u64 {
+        self.splits
+    }
+
+    /// Forgets the kept first stage (the state changed).
     pub fn invalidate(&mut self) {
         self.kept = None;
     }
 
-    fn boundary(&mut self, model: &WingModel, drive: f64, y: &State) -> Boundary {
+    /// Adapts the substeps to `model`'s springs and forgets the kept first stage (the
+    /// coefficients or the model changed).
+    pub fn retune(&mut self, model: &WingModel) {
+        self.kept = None;
+        if !self.plain {
+            self.substeps = substeps_for(self.h, model.stiffest_mode());
+        }
+    }
+
+    /// The sines and cosines at `y`, a boundary reached from `from` (where they were `trig`):
+    /// advanced by series, from libm every [`ANCHOR_EVERY`] boundaries so that rounding cannot
+    /// accumulate (and always in the plain mode).
+    /// The drive's phase is advanced and re-anchored with them: `phase` is the rotated one at
+    /// time `t`.
+    fn boundary_trig(
+        &mut self,
+        trig: &Trig,
+        from: &State,
+        y: &State,
+        t: f64,
+        phase: Phase,
+    ) -> (Trig, Phase) {
+        if self.plain || self.advanced >= ANCHOR_EVERY {
+            self.advanced = 0;
+            return (Trig::new(y[1], y[2]), Phase::at(t));
+        }
+        self.advanced += 1;
+        (trig.advanced(y[1] - from[1], y[2] - from[2], y[1], y[2]), phase)
+    }
+
+    fn evaluate(
+        &mut self,
+        model: &WingModel,
+        phase: Phase,
+        y: &State,
+        trig: Trig,
+        side: LiftSide,
+    ) -> Boundary {
         let mut k1 = [0.0; 6];
-        let (lift, input_power) = model.rhs_lift_and_input_power(drive, y, &mut k1);
+        let (lift, input_power) = model.rhs_observed(phase.cos, y, &trig, &mut k1, side);
         self.evaluations += 1;
         Boundary {
             k1,
+            trig,
+            phase,
             observation: Observation {
                 lift,
                 input_power,
@@ -81,7 +243,9 @@ impl WingRk4 {
         match self.kept {
             Some(b) => b,
             None => {
-                let b = self.boundary(model, drive_phase(t), y);
+                self.advanced = 0;
+                let trig = Trig::new(y[1], y[2]);
+                let b = self.evaluate(model, Phase::at(t), y, trig, LiftSide::FromState);
                 self.kept = Some(b);
                 b
             }
@@ -93,10 +257,18 @@ impl WingRk4 {
         self.kept_or_new(model, t, y).observation
     }
 
-    /// Advances `y` from `t` to `t + h` in place and returns the observation there.
-    pub fn step(&mut self, model: &WingModel, t: f64, y: &mut State) -> Observation {
-        let h = self.h;
-        let k1 = self.kept_or_new(model, t, y).k1;
+    /// One classical RK4 step of size `h` from (t, y) whose first stage is `b`; the later
+    /// stages put the lift on `side`.
+    fn rk4(
+        &mut self,
+        model: &WingModel,
+        t: f64,
+        y: &State,
+        h: f64,
+        b: &Boundary,
+        side: LiftSide,
+    ) -> Advanced {
+        let k1 = &b.k1;
         let mut k2 = [0.0; 6];
         let mut k3 = [0.0; 6];
         let mut k4 = [0.0; 6];
@@ -104,23 +276,186 @@ impl WingRk4 {
         for i in 0..6 {
             yt[i] = y[i] + 0.5 * h * k1[i];
         }
-        let mid = drive_phase(t + 0.5 * h);
-        model.rhs_at_drive(mid, &yt, &mut k2);
+        let fast = !self.plain;
+        let stage_trig = |yt: &State| match fast {
+            true => b.trig.advanced(yt[1] - y[1], yt[2] - y[2], yt[1], yt[2]),
+            false => Trig::new(yt[1], yt[2]),
+        };
+        // The stages' drive: rotated from the boundary's phase, or in the plain mode exactly as
+        // `Rk4` computes it (its boundaries take the phase from libm: `boundary_trig`).
+        let (mid, end_drive, end_phase) = if fast {
+            let (half, full) = self.turns(h);
+            let (m, e) = (b.phase.rotated(half), b.phase.rotated(full));
+            (m.cos, e.cos, e)
+        } else {
+            (drive_phase(t + 0.5 * h), drive_phase(t + h), b.phase)
+        };
+        let (l2, p2) = model.rhs_observed(mid, &yt, &stage_trig(&yt), &mut k2, side);
         for i in 0..6 {
             yt[i] = y[i] + 0.5 * h * k2[i];
         }
-        model.rhs_at_drive(mid, &yt, &mut k3);
+        let (l3, p3) = model.rhs_observed(mid, &yt, &stage_trig(&yt), &mut k3, side);
         for i in 0..6 {
             yt[i] = y[i] + h * k3[i];
         }
-        let end = drive_phase(t + h);
-        model.rhs_at_drive(end, &yt, &mut k4);
+        let (l4, p4) = model.rhs_observed(end_drive, &yt, &stage_trig(&yt), &mut k4, side);
+        let mut out = *y;
         for i in 0..6 {
-            y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            out[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
         }
         self.evaluations += 3;
-        let b = self.boundary(model, end, y);
+        let o = &b.observation;
+        Advanced {
+            y: out,
+            end_phase,
+            lift_integral: h / 6.0 * (o.lift + 2.0 * l2 + 2.0 * l3 + l4),
+            power_integral: h / 6.0 * (o.input_power + 2.0 * p2 + 2.0 * p3 + p4),
+        }
+    }
+
+    /// One substep from (t, y) with first stage `b`, split at the lift switch if it crosses
+    /// one; returns the end state, its evaluation and the integrals.
+    fn substep(
+        &mut self,
+        model: &WingModel,
+        t: f64,
+        y: &State,
+        h: f64,
+        b: &Boundary,
+    ) -> (Advanced, Boundary) {
+        let a = self.rk4(model, t, y, h, b, LiftSide::FromState);
+        let (trig, phase) = self.boundary_trig(&b.trig, y, &a.y, t + h, a.end_phase);
+        let end = self.evaluate(model, phase, &a.y, trig, LiftSide::FromState);
+        if self.plain || !(y[5] * a.y[5] < 0.0) {
+            return (a, end);
+        }
+        let Some(s) = hermite_root(y[5], h * b.k1[5], a.y[5], h * end.k1[5]) else {
+            return (a, end);
+        };
+        let (before, after) = (LiftSide::of(y[5]), LiftSide::of(a.y[5]));
+        let h1 = s * h;
+        let first = self.rk4(model, t, y, h1, b, before);
+        let te = t + h1;
+        let (trig, phase) = self.boundary_trig(&b.trig, y, &first.y, te, first.end_phase);
+        let at_switch = self.evaluate(model, phase, &first.y, trig, after);
+        let second = self.rk4(model, te, &first.y, h - h1, &at_switch, after);
+        if !second.y.iter().all(|v| v.is_finite()) {
+            return (a, end);
+        }
+        self.splits += 1;
+        let (trig, phase) =
+            self.boundary_trig(&at_switch.trig, &first.y, &second.y, t + h, second.end_phase);
+        let end = self.evaluate(model, phase, &second.y, trig, LiftSide::FromState);
+        let joined = Advanced {
+            y: second.y,
+            end_phase: second.end_phase,
+            lift_integral: first.lift_integral + second.lift_integral,
+            power_integral: first.power_integral + second.power_integral,
+        };
+        (joined, end)
+    }
+
+    /// Advances `y` from `t` to `t + h` in place.
+    pub fn step(&mut self, model: &WingModel, t: f64, y: &mut State) -> StepReport {
+        let mut b = self.kept_or_new(model, t, y);
+        let n = self.substeps.max(1);
+        let hs = self.h / f64::from(n);
+        let (mut lift, mut power) = (0.0, 0.0);
+        for j in 0..n {
+            let ts = t + f64::from(j) * hs;
+            let (a, end) = self.substep(model, ts, y, hs, &b);
+            *y = a.y;
+            lift += a.lift_integral;
+            power += a.power_integral;
+            b = end;
+        }
         self.kept = Some(b);
-        b.observation
+        StepReport {
+            end: b.observation,
+            lift_integral: lift,
+            power_integral: power,
+        }
+    }
+}
+
+/// Substeps per step of `h` for a spring mode of `mode` rad per unit t̂.
+pub fn substeps_for(h: f64, mode: f64) -> u32 {
+    let n = (h * mode / MAX_STEP_TIMES_MODE).ceil();
+    if n.is_finite() && n >= 1.0 {
+        n.min(1024.0) as u32
+    } else {
+        1
+    }
+}
+
+/// The root in (0, 1) of the cubic Hermite interpolant with values `y0`, `y1` (of opposite
+/// signs) and slopes `d0`, `d1` (per unit of the interval), by the Illinois variant of regula
+/// falsi; None if it does not settle strictly inside.
+pub fn hermite_root(y0: f64, d0: f64, y1: f64, d1: f64) -> Option<f64> {
+    let p = |s: f64| {
+        let s2 = s * s;
+        let s3 = s2 * s;
+        (2.0 * s3 - 3.0 * s2 + 1.0) * y0
+            + (s3 - 2.0 * s2 + s) * d0
+            + (-2.0 * s3 + 3.0 * s2) * y1
+            + (s3 - s2) * d1
+    };
+    let (mut a, mut b) = (0.0_f64, 1.0_f64);
+    let (mut fa, mut fb) = (y0, y1);
+    if !(fa * fb < 0.0) {
+        return None;
+    }
+    let scale = y0.abs() + y1.abs();
+    for _ in 0..100 {
+        let s = (a * fb - b * fa) / (fb - fa);
+        let fs = p(s);
+        if !fs.is_finite() {
+            return None;
+        }
+        if fs * fb < 0.0 {
+            a = b;
+            fa = fb;
+            b = s;
+            fb = fs;
+        } else {
+            b = s;
+            fb = fs;
+            fa *= 0.5;
+        }
+        if (b - a).abs() < 1e-13 || fs.abs() <= 1e-15 * scale {
+            break;
+        }
+    }
+    let s = b;
+    (s > 1e-9 && s < 1.0 - 1e-9).then_some(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hermite_root_finds_the_root_of_the_cubic() {
+        // p(s) = (s − 0.3)(s + 1)(s − 2): p(0) = 0.6, p(1) = −1.4, p'(0) = −1.3, p'(1) = −2.3
+        // (the slopes per unit of the interval). Its only root in (0, 1) is 0.3.
+        let p = |s: f64| (s - 0.3) * (s + 1.0) * (s - 2.0);
+        let dp = |s: f64| 3.0 * s * s - 2.6 * s - 1.7;
+        let s = hermite_root(p(0.0), dp(0.0), p(1.0), dp(1.0)).expect("a root");
+        assert!((s - 0.3).abs() < 1e-12, "{s}");
+        // No sign change, or non-finite data: no root.
+        assert_eq!(hermite_root(1.0, 0.0, 2.0, 0.0), None);
+        assert_eq!(hermite_root(f64::NAN, 0.0, -1.0, 0.0), None);
+        assert_eq!(hermite_root(0.0, 1.0, -1.0, 0.0), None);
+    }
+
+    #[test]
+    fn substeps_keep_the_step_times_the_mode_at_the_limit() {
+        assert_eq!(substeps_for(0.01, 100.0), 1);
+        assert_eq!(substeps_for(0.01, 150.0), 1);
+        assert_eq!(substeps_for(0.01, 151.0), 2);
+        assert_eq!(substeps_for(0.01, 1e4), 67);
+        assert_eq!(substeps_for(0.01, f64::NAN), 1);
+        assert_eq!(substeps_for(0.01, f64::INFINITY), 1);
+        assert_eq!(substeps_for(0.01, 1e12), 1024);
     }
 }

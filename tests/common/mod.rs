@@ -59,6 +59,37 @@ pub fn b3() -> flapwing::model::Coefficients {
     }
 }
 
+/// Case R4 of Table 3.1.
+pub fn r4() -> flapwing::model::Coefficients {
+    flapwing::model::Coefficients {
+        k_phi: 33.92,
+        k_theta: 1800.0,
+        k_psi: 4.0,
+        m_max: 21.0,
+    }
+}
+
+/// Case A3 of Table 4.2 (category A: k̂θ at Table 4.1's upper bound).
+pub fn a3() -> flapwing::model::Coefficients {
+    flapwing::model::Coefficients {
+        k_phi: 113.68,
+        k_theta: 50000.0,
+        k_psi: 21.5,
+        m_max: 21.0,
+    }
+}
+
+/// The hardest point of Table 4.1's box for the fixed step among those measured
+/// (`examples/engine_accuracy.rs`): a weak rotation spring with a stiff deviation spring.
+pub fn box_corner() -> flapwing::model::Coefficients {
+    flapwing::model::Coefficients {
+        k_phi: 150.0,
+        k_theta: 5000.0,
+        k_psi: 5.0,
+        m_max: 21.0,
+    }
+}
+
 /// The default wing with coefficients `c`.
 pub fn model(c: flapwing::model::Coefficients) -> flapwing::model::WingModel {
     flapwing::model::WingModel::new(flapwing::model::WingParameters {

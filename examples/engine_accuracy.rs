@@ -1,0 +1,129 @@
+//! The fixed-step engine against converged solutions: for each case and step count, the relative
+//! difference of L and PL on the last of 60 wingbeats from rest, against `simulate` at rtol
+//! 1e-10 with 16384 samples per wingbeat (dL, dPL) and against the engine itself at 1600 steps
+//! per wingbeat; and the right-hand-side evaluations per wingbeat. The figures of
+//! docs/model.md §15.
+//!
+//! `cargo run --release --example engine_accuracy -- [--cases R3,B3] [STEPS ...]`
+
+use flapwing::analysis::{self, RunOptions};
+use flapwing::model::{Coefficients, WingModel, WingParameters};
+use flapwing::realtime::{Engine, EngineConfig, StepEvent, WingbeatSummary};
+
+fn model(c: Coefficients) -> WingModel {
+    let mut p = WingParameters::default();
+    p.coefficients = c;
+    WingModel::new(p).expect("model")
+}
+
+fn case(k_phi: f64, k_theta: f64, k_psi: f64, m_max: f64) -> Coefficients {
+    Coefficients {
+        k_phi,
+        k_theta,
+        k_psi,
+        m_max,
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mut only: Option<String> = None;
+    let mut steps = Vec::new();
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        if a == "--cases" {
+            only = it.next().cloned();
+        } else if let Ok(n) = a.parse::<u32>() {
+            steps.push(n);
+        } else {
+            eprintln!("usage: engine_accuracy [--cases NAME,NAME] [STEPS ...]");
+            std::process::exit(2);
+        }
+    }
+    if steps.is_empty() {
+        steps = vec![100, 120, 150, 200];
+    }
+    // R2 is erratic (region 2 of Fig. 3.3): its wingbeats do not converge, at any step.
+    let cases = [
+        ("R2 erratic", case(33.92, 210.0, 14.0, 21.0)),
+        ("R3", case(33.92, 1410.0, 8.0, 21.0)),
+        ("R4", case(33.92, 1800.0, 4.0, 21.0)),
+        ("A3", case(113.68, 50000.0, 21.5, 21.0)),
+        ("B3", case(120.24, 1388.6, 11.31, 21.0)),
+        ("B3 M15", case(120.24, 1388.6, 11.31, 15.0)),
+        ("B3 M30", case(120.24, 1388.6, 11.31, 30.0)),
+        // Across Table 4.1's box.
+        ("k 20/7000/50", case(20.0, 7000.0, 50.0, 21.0)),
+        ("k 200/3000/30", case(200.0, 3000.0, 30.0, 21.0)),
+        ("k 60/500/20", case(60.0, 500.0, 20.0, 21.0)),
+        ("k 150/5000/5", case(150.0, 5000.0, 5.0, 21.0)),
+    ];
+    let beats: u32 = 60;
+    let opts = RunOptions {
+        beats,
+        eval_beats: 1,
+        rtol: 1e-10,
+        atol: 1e-13,
+        max_steps: 4_000_000,
+        // simulate's means by the trapezoid over its samples: at the default 512 per wingbeat
+        // the lift switch costs up to 4e-5 (docs/model.md §15); 16384 make that negligible.
+        samples_per_beat: 16384,
+        ..RunOptions::default()
+    };
+    println!(
+        "case          steps  L (ref)   dL        dPL       dL(1600)  dPL(1600) evaluations/beat"
+    );
+    for (name, c) in cases {
+        if let Some(o) = &only {
+            if !o.split(',').any(|x| x == name) {
+                continue;
+            }
+        }
+        let reference = analysis::simulate(&model(c), &opts).0;
+        let Some((fine, _)) = last_wingbeat(c, 1600, beats) else {
+            println!("{name:13}  diverged at 1600 steps");
+            continue;
+        };
+        for &n in &steps {
+            let last = last_wingbeat(c, n, beats);
+            let rel = |a: f64, b: f64| ((a - b) / b).abs();
+            match last {
+                Some((s, evaluations)) => println!(
+                    "{name:13} {n:5}  {:.5}  {:.2e}  {:.2e}  {:.2e}  {:.2e}  {evaluations:.0}",
+                    reference.lift_to_weight,
+                    rel(s.lift_to_weight, reference.lift_to_weight),
+                    rel(s.power_loading, reference.power_loading_s_per_m),
+                    rel(s.lift_to_weight, fine.lift_to_weight),
+                    rel(s.power_loading, fine.power_loading),
+                ),
+                None => println!("{name:13} {n:5}  diverged"),
+            }
+        }
+    }
+}
+
+/// The engine's last of `beats` - 1 wingbeats at `n` steps per wingbeat, and its evaluations per
+/// drive period; None if it diverged.
+fn last_wingbeat(c: Coefficients, n: u32, beats: u32) -> Option<(WingbeatSummary, f64)> {
+    let mut e = Engine::new(
+        model(c),
+        EngineConfig {
+            steps_per_beat: n,
+            ..Default::default()
+        },
+    );
+    let mut count = 0;
+    for _ in 0..(n as usize * (beats as usize + 2)) {
+        match e.step() {
+            StepEvent::Wingbeat(s) => {
+                count += 1;
+                if count == beats - 1 {
+                    return Some((s, e.evaluations() as f64 / e.t_hat()));
+                }
+            }
+            StepEvent::Diverged { .. } => return None,
+            StepEvent::Nothing => {}
+        }
+    }
+    None
+}
