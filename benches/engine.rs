@@ -3,8 +3,8 @@
 //! run: the generic `solver::Rk4` at the old default of 200 steps per wingbeat plus a separate
 //! step-boundary evaluation for the wingbeat tracker (`lift_and_input_power`, `stroke_rate`).
 //! Then `WingRk4::plain` at 200 (the first stage kept, nothing else), `WingRk4` at the default
-//! 150 (split at the lift switch, substeps, stage quadrature, series trigonometry), and the whole
-//! `Engine::step` at 150 (with the divergence check, the wingbeat tracker and its Fourier fits).
+//! 120 (split at the lift switch, substeps, stage quadrature, series trigonometry), and the whole
+//! `Engine::step` at 120 (with the divergence check, the wingbeat tracker and its Fourier fits).
 //! Wingbeats per second = elements per second in criterion's report; RTF = that / 240 Hz.
 //!
 //! `cargo bench --bench engine`
@@ -18,8 +18,8 @@ use std::hint::black_box;
 
 /// The old default: plain RK4 at 200 steps per wingbeat.
 const OLD_STEPS: u32 = 200;
-/// The default now (`EngineConfig::default()`): the engine's stepper at 150.
-const STEPS: u32 = 150;
+/// The default now (`EngineConfig::default()`): the engine's stepper at 120.
+const STEPS: u32 = 120;
 fn b3() -> WingModel {
     let c = Coefficients {
         k_phi: 120.24,
@@ -75,7 +75,7 @@ fn engine_step(c: &mut Criterion) {
             }
         })
     });
-    g.bench_function("WingRk4 at 150 (the engine's stepper)", |b| {
+    g.bench_function("WingRk4 at 120 (the engine's stepper)", |b| {
         let h = 1.0 / f64::from(STEPS);
         let (mut t, mut y) = steady(&m, STEPS);
         let mut rk = WingRk4::new(h, &m);
@@ -86,7 +86,7 @@ fn engine_step(c: &mut Criterion) {
             }
         })
     });
-    g.bench_function("Engine::step at 150 (with the wingbeat tracker)", |b| {
+    g.bench_function("Engine::step at 120 (with the wingbeat tracker)", |b| {
         let mut e = Engine::new(m, EngineConfig::default());
         assert_eq!(e.config().steps_per_beat, STEPS);
         for _ in 0..40 * STEPS {

@@ -28,15 +28,18 @@ fn case(k_phi: f64, k_theta: f64, k_psi: f64, m_max: f64) -> Coefficients {
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let mut only: Option<String> = None;
+    let mut random = 0usize;
     let mut steps = Vec::new();
     let mut it = args.iter();
     while let Some(a) = it.next() {
         if a == "--cases" {
             only = it.next().cloned();
+        } else if a == "--random" {
+            random = it.next().and_then(|n| n.parse().ok()).unwrap_or(10);
         } else if let Ok(n) = a.parse::<u32>() {
             steps.push(n);
         } else {
-            eprintln!("usage: engine_accuracy [--cases NAME,NAME] [STEPS ...]");
+            eprintln!("usage: engine_accuracy [--cases NAME,NAME] [--random N] [STEPS ...]");
             std::process::exit(2);
         }
     }
@@ -44,7 +47,7 @@ fn main() {
         steps = vec![100, 120, 150, 200];
     }
     // R2 is erratic (region 2 of Fig. 3.3): its wingbeats do not converge, at any step.
-    let cases = [
+    let mut cases = vec![
         ("R2 erratic", case(33.92, 210.0, 14.0, 21.0)),
         ("R3", case(33.92, 1410.0, 8.0, 21.0)),
         ("R4", case(33.92, 1800.0, 4.0, 21.0)),
@@ -58,6 +61,18 @@ fn main() {
         ("k 60/500/20", case(60.0, 500.0, 20.0, 21.0)),
         ("k 150/5000/5", case(150.0, 5000.0, 5.0, 21.0)),
     ];
+    // `--random N`: N more points drawn uniformly from Table 4.1's category-B box (M̂ = 21), the
+    // same ones on every run. Erratic ones show as a large difference at every step count.
+    let mut seed: u64 = 0x2545_f491_4f6c_dd1d;
+    let mut uniform = |a: f64, b: f64| {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        a + (b - a) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
+    };
+    let names: Vec<String> = (0..random).map(|i| format!("random {i}")).collect();
+    for name in &names {
+        let c = case(uniform(20.0, 200.0), uniform(30.0, 7000.0), uniform(2.0, 50.0), 21.0);
+        cases.push((name.as_str(), c));
+    }
     let beats: u32 = 60;
     let opts = RunOptions {
         beats,
@@ -89,12 +104,15 @@ fn main() {
             let rel = |a: f64, b: f64| ((a - b) / b).abs();
             match last {
                 Some((s, evaluations)) => println!(
-                    "{name:13} {n:5}  {:.5}  {:.2e}  {:.2e}  {:.2e}  {:.2e}  {evaluations:.0}",
+                    "{name:13} {n:5}  {:.5}  {:.2e}  {:.2e}  {:.2e}  {:.2e}  {evaluations:.0}  (k {:.1} {:.0} {:.2})",
                     reference.lift_to_weight,
                     rel(s.lift_to_weight, reference.lift_to_weight),
                     rel(s.power_loading, reference.power_loading_s_per_m),
                     rel(s.lift_to_weight, fine.lift_to_weight),
                     rel(s.power_loading, fine.power_loading),
+                    c.k_phi,
+                    c.k_theta,
+                    c.k_psi,
                 ),
                 None => println!("{name:13} {n:5}  diverged"),
             }

@@ -31,7 +31,7 @@ fn rel(a: f64, b: f64) -> f64 {
 fn wingbeat_summaries_converge_to_simulate() {
     for c in [r3(), b3()] {
         let reference = analysis::simulate(&model(c), &RunOptions::default()).0;
-        for (steps, tol) in [(100, 1e-3), (150, 1e-4), (400, 1e-4)] {
+        for (steps, tol) in [(100, 1e-3), (120, 1e-4), (400, 1e-4)] {
             let mut e = Engine::new(
                 model(c),
                 EngineConfig {
@@ -151,7 +151,7 @@ fn samples_are_si_and_the_stroke_cycle_runs_from_zero_to_one() {
     assert!((s.outputs.time - s.t_hat / 240.0).abs() < 1e-15);
     assert!(taus.iter().all(|t| (0.0..1.0).contains(t)));
     assert!(s.wingbeat >= 10);
-    assert!((e.step_seconds() - 1.0 / 240.0 / 150.0).abs() < 1e-15);
+    assert!((e.step_seconds() - 1.0 / 240.0 / 120.0).abs() < 1e-15);
 }
 
 /// The stepper in its plain mode (first stage carried over, shared drive cosines, nothing else)
@@ -235,9 +235,9 @@ fn engine_last(c: Coefficients, steps: u32) -> WingbeatSummary {
     *run(&mut e, 59).last().expect("59 wingbeats")
 }
 
-/// The default step (150 per wingbeat) against a converged solution, for the thesis's cases R3,
-/// R4, A3, B3 and the hardest corner of Table 4.1 measured: L and PL within 1e-4 (measured at
-/// most 4.7e-5; docs/model.md §15). The reference is `simulate` at rtol 1e-10 with its means
+/// The default step (120 per wingbeat) against a converged solution, for the thesis's cases R3,
+/// R4, A3, B3, the corner of Table 4.1 that needs the substeps most, and two random points of its
+/// box: L and PL within 1e-4 (measured at most 6e-5; docs/model.md §15). The reference is `simulate` at rtol 1e-10 with its means
 /// over 16384 samples per wingbeat: at the default 512 its trapezoid over the lift switch is
 /// itself off by up to 4e-5.
 #[test]
@@ -251,13 +251,21 @@ fn the_default_step_is_within_1e4_of_a_converged_solution() {
         max_steps: 4_000_000,
         ..RunOptions::default()
     };
-    assert_eq!(EngineConfig::default().steps_per_beat, 150);
+    assert_eq!(EngineConfig::default().steps_per_beat, 120);
+    let point = |k_phi, k_theta, k_psi| Coefficients {
+        k_phi,
+        k_theta,
+        k_psi,
+        m_max: 21.0,
+    };
     for (name, c) in [
         ("R3", r3()),
         ("R4", r4()),
         ("A3", a3()),
         ("B3", b3()),
         ("corner", box_corner()),
+        ("random 7", point(145.5, 2925.0, 12.55)),
+        ("random 13", point(116.0, 5467.0, 10.1)),
     ] {
         let reference = analysis::simulate(&model(c), &opts).0;
         let s = engine_last(c, EngineConfig::default().steps_per_beat);
@@ -268,11 +276,23 @@ fn the_default_step_is_within_1e4_of_a_converged_solution() {
     }
 }
 
-/// The error falls at least sixfold from 100 to 200 steps per wingbeat (fourth order would be
-/// sixteenfold; measured 13 for R3, 40 for B3), against the engine at 1600.
+/// The error falls at least fourfold from 100 to 200 steps per wingbeat, against the engine at
+/// 1600, for cases whose springs need no substeps at 100 (which would hide the step's own
+/// order; fourth order would be sixteenfold, the split switch and the fluctuation of the error
+/// with the grid's phase keep it lower).
 #[test]
 fn the_fixed_step_converges() {
-    for c in [r3(), b3()] {
+    let soft = |k_phi, k_theta, k_psi| Coefficients {
+        k_phi,
+        k_theta,
+        k_psi,
+        m_max: 21.0,
+    };
+    for c in [soft(60.0, 500.0, 20.0), soft(120.24, 1000.0, 11.31)] {
+        assert_eq!(
+            flapwing::realtime::stepper::substeps_for(0.01, model(c).stiffest_mode()),
+            1
+        );
         let fine = engine_last(c, 1600);
         let err = |n| {
             let s = engine_last(c, n);
@@ -280,7 +300,7 @@ fn the_fixed_step_converges() {
         };
         let (e100, e200) = (err(100), err(200));
         eprintln!("error at 100 steps {e100:.2e}, at 200 {e200:.2e}");
-        assert!(e200 * 6.0 < e100, "{e100:e} -> {e200:e}");
+        assert!(e200 * 4.0 < e100, "{e100:e} -> {e200:e}");
     }
 }
 
@@ -290,18 +310,19 @@ fn the_fixed_step_converges() {
 fn steps_across_the_lift_switch_are_split_there() {
     use flapwing::realtime::stepper::WingRk4;
     let m = model(b3());
-    let h = 1.0 / 150.0;
+    let h = 1.0 / 120.0;
     let (mut rk, mut plain) = (WingRk4::new(h, &m), WingRk4::plain(h));
+    assert_eq!(rk.substeps(), 1);
     let (mut y, mut yp) = (m.rest_state(), m.rest_state());
     let mut t = 0.0;
-    for _ in 0..40 * 150 {
+    for _ in 0..40 * 120 {
         rk.step(&m, t, &mut y);
         plain.step(&m, t, &mut yp);
         t += h;
     }
     let before = rk.splits();
     let mut sign_changes = 0;
-    for _ in 0..10 * 150 {
+    for _ in 0..10 * 120 {
         let wz = y[5];
         rk.step(&m, t, &mut y);
         t += h;
@@ -315,14 +336,16 @@ fn steps_across_the_lift_switch_are_split_there() {
 }
 
 /// Table 4.1's stiffest deviation spring (A3, k̂θ = 5·10⁴) at 100 steps per wingbeat: plain RK4
-/// blows up, the engine's stepper takes two substeps per step and agrees with the default step.
+/// blows up, the engine's stepper takes substeps (h·ω_n ≤ 0.35: seven) and agrees with the
+/// default step; and a stiff but excited deviation spring (R4 at 100 steps) is within 1e-5 with
+/// its substeps where plain RK4 is 4e-4 off.
 #[test]
 fn stiff_springs_get_substeps_instead_of_blowing_up() {
     use flapwing::realtime::stepper::WingRk4;
     let m = model(a3());
     let h = 1.0 / 100.0;
     let (mut rk, mut plain) = (WingRk4::new(h, &m), WingRk4::plain(h));
-    assert_eq!(rk.substeps(), 2);
+    assert_eq!(rk.substeps(), 7);
     assert_eq!(plain.substeps(), 1);
     let (mut y, mut yp) = (m.rest_state(), m.rest_state());
     let mut t = 0.0;
@@ -341,6 +364,15 @@ fn stiff_springs_get_substeps_instead_of_blowing_up() {
     let default = engine_last(a3(), EngineConfig::default().steps_per_beat);
     assert!(rel(coarse.lift_to_weight, default.lift_to_weight) < 1e-4);
     // A softer command takes the substeps away again.
-    rk.retune(&model(b3()));
+    let soft = Coefficients {
+        k_theta: 500.0,
+        ..b3()
+    };
+    rk.retune(&model(soft));
     assert_eq!(rk.substeps(), 1);
+    // R4 (k̂θ = 1800) at 100 steps: h·ω_n = 0.42, two substeps.
+    let fine = engine_last(r4(), 1600);
+    let coarse = engine_last(r4(), 100);
+    assert!(rel(coarse.lift_to_weight, fine.lift_to_weight) < 1e-5);
+    assert!(rel(coarse.power_loading, fine.power_loading) < 2e-5);
 }

@@ -141,47 +141,20 @@ impl BasisWalk {
     }
 }
 
-/// Room for the basis of up to `capacity` samples, so that a fit computes it once (the fit and
-/// its residual both need it) and never allocates: the real-time wingbeat tracker keeps one.
-#[derive(Debug, Clone)]
-pub struct FitScratch {
-    basis: Vec<Basis>,
-}
-
-impl FitScratch {
-    pub fn with_capacity(capacity: usize) -> Self {
-        Self {
-            basis: Vec::with_capacity(capacity),
-        }
-    }
-}
-
-/// [`fit`] of several signals sampled at the same times: the basis and the normal matrix are
-/// built once (each result is bit for bit what [`fit`] gives for that signal alone).
+/// [`fit`] of several signals sampled at the same times, in one pass over the samples: the basis
+/// and the normal matrix are built once (each result is bit for bit what [`fit`] gives for that
+/// signal alone), and nothing is allocated (the real-time wingbeat tracker calls it). The
+/// residual comes from the accumulated sums, Σ(q − Ax)² = Σq² − 2 xᵀAᵀq + xᵀAᵀAx: its rounding
+/// is about 1e-16 Σq², so `residual_rms` is good to about 1e-8 of the signal's RMS (a second
+/// pass would give it to rounding, at a third of the fit's cost).
 pub fn fit_many<const K: usize>(t: &[f64], q: [&[f64]; K], frequency: f64) -> [FourierSeries; K] {
-    fit_many_with(&mut FitScratch::with_capacity(0), t, q, frequency)
-}
-
-/// [`fit_many`] keeping the basis in `scratch` between the fit and the residual (bit for bit the
-/// same results). Samples beyond the scratch's capacity have their basis computed twice instead,
-/// so this never allocates.
-pub fn fit_many_with<const K: usize>(
-    scratch: &mut FitScratch,
-    t: &[f64],
-    q: [&[f64]; K],
-    frequency: f64,
-) -> [FourierSeries; K] {
     let mut ata = SMatrix::<f64, BASIS, BASIS>::zeros();
     let mut atb = [Basis::zeros(); K];
+    let mut qq = [0.0; K];
     let n = q.iter().fold(t.len(), |n, qk| n.min(qk.len()));
-    let kept = &mut scratch.basis;
-    kept.clear();
     let mut walk = BasisWalk::new(frequency);
     for (i, &ti) in t[..n].iter().enumerate() {
         let b = walk.at(ti);
-        if kept.len() < kept.capacity() {
-            kept.push(b);
-        }
         // The upper triangle of bbᵀ (the matrix is symmetric: mirrored below).
         for r in 0..BASIS {
             for col in r..BASIS {
@@ -190,6 +163,7 @@ pub fn fit_many_with<const K: usize>(
         }
         for (k, qk) in q.iter().enumerate() {
             atb[k] += b * qk[i];
+            qq[k] += qk[i] * qk[i];
         }
     }
     for r in 0..BASIS {
@@ -203,28 +177,14 @@ pub fn fit_many_with<const K: usize>(
             .map(|ch| ch.solve(&atb[k]))
             .unwrap_or_else(Basis::zeros)
     });
-    let mut ss = [0.0; K];
-    // With every sample's basis kept, reuse it; else walk the samples again from the first (the
-    // same operations, so the same bits as the first pass).
-    let all_kept = kept.len() >= n;
-    let mut walk = BasisWalk::new(frequency);
-    for (i, &ti) in t[..n].iter().enumerate() {
-        let b = if all_kept { kept[i] } else { walk.at(ti) };
-        for (k, qk) in q.iter().enumerate() {
-            ss[k] += (qk[i] - b.dot(&x[k])).powi(2);
-        }
-    }
     std::array::from_fn(|k| {
         let mut sc = [(0.0, 0.0); HARMONICS];
         for (i, v) in sc.iter_mut().enumerate() {
             *v = (x[k][1 + 2 * i], x[k][2 + 2 * i]);
         }
         let mut out = FourierSeries::from_coefficients(frequency, x[k][0], sc);
-        out.residual_rms = if t.is_empty() {
-            0.0
-        } else {
-            (ss[k] / t.len() as f64).sqrt()
-        };
+        let ss = qq[k] - 2.0 * x[k].dot(&atb[k]) + x[k].dot(&(ata * x[k]));
+        out.residual_rms = if n == 0 { 0.0 } else { (ss.max(0.0) / n as f64).sqrt() };
         out
     })
 }
@@ -425,17 +385,16 @@ mod tests {
             assert_eq!(m.a0.to_bits(), one.a0.to_bits());
             assert_eq!(m.residual_rms.to_bits(), one.residual_rms.to_bits());
         }
-        for capacity in [0, 50, 1000] {
-            let mut scratch = FitScratch::with_capacity(capacity);
-            let kept = fit_many_with(&mut scratch, &t, [&a, &b, &c], w);
-            assert_eq!(
-                format!("{kept:?}"),
-                format!("{many:?}"),
-                "capacity {capacity}"
-            );
-        }
         let [s] = fit_many(&t, [&a], w);
         assert!((s.amplitude[0] - 0.9).abs() < 0.05, "{s:?}");
+        // The residual from the sums is the direct one (signal minus the fitted series).
+        for (m, q) in many.iter().zip([&a, &b, &c]) {
+            let direct = (t.iter().zip(q.iter()).map(|(&ti, &qi)| (qi - m.eval(ti)).powi(2)).sum::<f64>()
+                / t.len() as f64)
+                .sqrt();
+            assert!(direct > 1e-3, "a signal the series cannot fit exactly");
+            assert!((m.residual_rms - direct).abs() < 1e-8 * (1.0 + direct), "{} vs {direct}", m.residual_rms);
+        }
     }
 
     #[test]

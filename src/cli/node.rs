@@ -29,8 +29,8 @@ pub struct Args {
     /// Real-time factor: simulated seconds per wall second (1.0, 0.01, ...) or `max`.
     #[arg(long, default_value = "1.0", value_parser = Rate::parse, allow_hyphen_values = true)]
     rate: Rate,
-    /// Integration steps per drive period [default: 150, L and PL within 5e-5 of a converged
-    /// solution; 100 is faster free-running but up to 4e-4 off for weak rotation springs].
+    /// Integration steps per drive period [default: 120, L and PL within 6e-5 of a converged
+    /// solution; stiff deviation springs get substeps on top].
     #[arg(long, value_name = "N")]
     steps_per_beat: Option<u32>,
     /// Wall-clock publish rate of state/aero/power and /tf, Hz.

@@ -252,7 +252,7 @@ impl AeroModel {
         }
         let w = w2.sqrt();
         // α = arccos(ω_x / W) and Dickinson's C_L(α), C_D(α), without acos, sin or cos.
-        let (alpha, cl, cd) = super::dickinson::table().at(wx, wz, w);
+        let (alpha, cl, cd) = super::dickinson::table().at(wx, wz);
         let s = self.lift_side(wz, w, side);
         // W² f = W (C_D ω_z + s C_L ω_x, 0, −C_D ω_x + s C_L ω_z)
         let fx = w * (cd * wz + s * cl * wx);

@@ -5,18 +5,20 @@
 //! third of the integrator's time. [`AngleTable`] evaluates the same three functions from the
 //! velocity direction without a transcendental call:
 //!
-//! - x = |ω_z| / (W + |ω_x|), W = √(ω_x² + ω_z²), is tan(β/2) with β = min(α, π − α) ∈ [0, π/2]
-//!   (half-angle formula; α = arccos(ω_x / W), 2.36-2.37), so α = β for ω_x ≥ 0 and π − β
-//!   otherwise;
-//! - β(x) = 2 atan x and the coefficients at α = β and α = π − β are analytic on [0, 1] (the
-//!   nearest singularities of atan are at ±i), so a piecewise polynomial reproduces them to the
-//!   last bits: 32 pieces of degree 7, built once by Chebyshev interpolation from the formulas.
+//! - x = min(|ω_x|, |ω_z|) / max(|ω_x|, |ω_z|) ∈ [0, 1] is tan γ, with γ = β for |ω_z| ≤ |ω_x|
+//!   and γ = π/2 − β otherwise, β = min(α, π − α) ∈ [0, π/2] (α = arccos(ω_x / W), 2.36-2.37);
+//!   α = β for ω_x ≥ 0 and π − β otherwise. No square root stands before the look-up (W is
+//!   only needed after it), which keeps the evaluation's critical path short;
+//! - atan x and the coefficients at the four angles α(x) (two octants, two signs of ω_x) are
+//!   analytic on [0, 1] (the nearest singularities of atan are at ±i), so a piecewise polynomial
+//!   reproduces them to the last bits: 32 pieces of degree 7, built once by Chebyshev
+//!   interpolation from the formulas.
 //!
 //! The tests bound the difference on dense grids: within 5e-15, the rounding noise of the formulas
 //! themselves, where acos is well conditioned, and better than acos(ω_x / W) near α = 0 and π,
 //! where that loses half the digits (docs/model.md §3).
 
-use std::f64::consts::PI;
+use std::f64::consts::{FRAC_PI_2, PI};
 use std::sync::LazyLock;
 
 /// C_L = 0.225 + 1.58 sin(2.13α − 7.2°) (2.46; α in degrees inside the argument as printed, here
@@ -33,10 +35,42 @@ pub fn drag_coefficient(alpha: f64) -> f64 {
 const PIECES: usize = 32;
 const DEGREE: usize = 7;
 const TERMS: usize = DEGREE + 1;
-/// β, then (C_L, C_D) at α = β, then (C_L, C_D) at α = π − β.
-const FUNCTIONS: usize = 5;
+/// γ = atan x, then (C_L, C_D) at the four α of [`Octant`].
+const FUNCTIONS: usize = 9;
 
-/// α, C_L(α), C_D(α) from the wing-frame ω_x and ω_z, by piecewise polynomials in tan(β/2).
+/// Where (ω_x, ω_z) points: the octant fixes α from γ = atan x.
+#[derive(Clone, Copy)]
+enum Octant {
+    /// |ω_z| ≤ |ω_x|, ω_x ≥ 0: α = γ.
+    NearZero = 0,
+    /// |ω_z| > |ω_x|, ω_x ≥ 0: α = π/2 − γ.
+    BelowRight = 1,
+    /// |ω_z| > |ω_x|, ω_x < 0: α = π/2 + γ.
+    AboveRight = 2,
+    /// |ω_z| ≤ |ω_x|, ω_x < 0: α = π − γ.
+    NearPi = 3,
+}
+
+impl Octant {
+    const ALL: [Octant; 4] = [
+        Octant::NearZero,
+        Octant::BelowRight,
+        Octant::AboveRight,
+        Octant::NearPi,
+    ];
+
+    fn alpha(self, gamma: f64) -> f64 {
+        match self {
+            Octant::NearZero => gamma,
+            Octant::BelowRight => FRAC_PI_2 - gamma,
+            Octant::AboveRight => FRAC_PI_2 + gamma,
+            Octant::NearPi => PI - gamma,
+        }
+    }
+}
+
+/// α, C_L(α), C_D(α) from the wing-frame ω_x and ω_z, by piecewise polynomials in the tangent
+/// of their smaller angle with an axis.
 #[derive(Debug, Clone)]
 pub struct AngleTable {
     /// Monomial coefficients in s ∈ [−1, 1] (the piece mapped), lowest first.
@@ -52,15 +86,14 @@ pub fn table() -> &'static AngleTable {
 
 impl AngleTable {
     fn exact(x: f64) -> [f64; FUNCTIONS] {
-        let beta = 2.0 * x.atan();
-        let a = PI - beta;
-        [
-            beta,
-            lift_coefficient(beta),
-            drag_coefficient(beta),
-            lift_coefficient(a),
-            drag_coefficient(a),
-        ]
+        let gamma = x.atan();
+        let mut out = [gamma; FUNCTIONS];
+        for o in Octant::ALL {
+            let a = o.alpha(gamma);
+            out[1 + 2 * o as usize] = lift_coefficient(a);
+            out[2 + 2 * o as usize] = drag_coefficient(a);
+        }
+        out
     }
 
     fn build() -> Self {
@@ -87,21 +120,25 @@ impl AngleTable {
         Self { coef }
     }
 
-    /// (α, C_L, C_D) for the wing-frame angular velocity components ω_x, ω_z with
-    /// W = √(ω_x² + ω_z²) > 0 given.
+    /// (α, C_L, C_D) for the wing-frame angular velocity components ω_x, ω_z, not both zero.
     #[inline]
-    pub fn at(&self, wx: f64, wz: f64, w: f64) -> (f64, f64, f64) {
-        let x = wz.abs() / (w + wx.abs());
+    pub fn at(&self, wx: f64, wz: f64) -> (f64, f64, f64) {
+        let (ax, az) = (wx.abs(), wz.abs());
+        let octant = match (az <= ax, wx >= 0.0) {
+            (true, true) => Octant::NearZero,
+            (false, true) => Octant::BelowRight,
+            (false, false) => Octant::AboveRight,
+            (true, false) => Octant::NearPi,
+        };
+        let x = ax.min(az) / ax.max(az);
         let scaled = x * PIECES as f64;
         let i = (scaled as usize).min(PIECES - 1);
         let s = 2.0 * scaled - (2 * i + 1) as f64;
         let p = &self.coef[i];
-        let (fl, fd) = if wx >= 0.0 { (1, 2) } else { (3, 4) };
-        let beta = horner(&p[0], s);
-        let cl = horner(&p[fl], s);
-        let cd = horner(&p[fd], s);
-        let alpha = if wx >= 0.0 { beta } else { PI - beta };
-        (alpha, cl, cd)
+        let gamma = horner(&p[0], s);
+        let cl = horner(&p[1 + 2 * octant as usize], s);
+        let cd = horner(&p[2 + 2 * octant as usize], s);
+        (octant.alpha(gamma), cl, cd)
     }
 }
 
@@ -180,7 +217,7 @@ mod tests {
             let a = std::f64::consts::TAU * k as f64 / n as f64;
             for r in [1e-3, 1.0, 37.0] {
                 let (wx, wz) = (r * a.cos(), r * a.sin());
-                let got = t.at(wx, wz, wx.hypot(wz));
+                let got = t.at(wx, wz);
                 let want = exact(wx, wz);
                 worst[0] = worst[0].max((got.0 - want.0).abs());
                 worst[1] = worst[1].max((got.1 - want.1).abs());
@@ -200,7 +237,7 @@ mod tests {
         for k in 1..100_000 {
             let alpha = 0.05 + (PI - 0.1) * k as f64 / 100_000.0;
             let (wx, wz) = (alpha.cos(), alpha.sin());
-            let (a, cl, cd) = t.at(wx, wz, 1.0);
+            let (a, cl, cd) = t.at(wx, wz);
             worst = worst
                 .max((a - alpha).abs())
                 .max((cl - lift_coefficient(alpha)).abs())
@@ -214,14 +251,14 @@ mod tests {
     #[test]
     fn the_table_agrees_with_the_formulas_at_the_ends() {
         let t = table();
-        let (a, cl, cd) = t.at(1.0, 0.0, 1.0);
+        let (a, cl, cd) = t.at(1.0, 0.0);
         assert!(a.abs() < 5e-15);
         assert!((cl - lift_coefficient(0.0)).abs() < 5e-15);
         assert!((cd - drag_coefficient(0.0)).abs() < 5e-15);
-        let (a, cl, _) = t.at(-1.0, 0.0, 1.0);
+        let (a, cl, _) = t.at(-1.0, 0.0);
         assert!((a - PI).abs() < 5e-15);
         assert!((cl - lift_coefficient(PI)).abs() < 5e-15);
-        let (a, _, cd) = t.at(0.0, 1.0, 1.0);
+        let (a, _, cd) = t.at(0.0, 1.0);
         assert!((a - PI / 2.0).abs() < 5e-15);
         assert!((cd - drag_coefficient(PI / 2.0)).abs() < 5e-15);
     }

@@ -15,8 +15,9 @@ use serde::{Deserialize, Serialize};
 /// Configuration of the fixed-step engine.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct EngineConfig {
-    /// Integration steps per drive period (default 150: L and PL within 5e-5 of a converged
-    /// solution for the thesis's cases and across Table 4.1's box; docs/model.md §15).
+    /// Integration steps per drive period (default 120: L and PL within 6e-5 of a converged
+    /// solution for the thesis's cases and across Table 4.1's box, stiff deviation springs
+    /// getting substeps; docs/model.md §15).
     pub steps_per_beat: u32,
     /// |φ|, |ψ| beyond this (rad) count as divergence; |θ| is always limited below π/2.
     pub angle_limit: f64,
@@ -27,7 +28,7 @@ pub struct EngineConfig {
 impl Default for EngineConfig {
     fn default() -> Self {
         Self {
-            steps_per_beat: 150,
+            steps_per_beat: 120,
             angle_limit: std::f64::consts::PI,
             bounds: CoefficientBounds::default(),
         }

@@ -8,7 +8,8 @@
 //!   the lift on its own side throughout ([`LiftSide`]).
 //! - **Stiff springs.** A step is divided into equal substeps so that h·ω_n stays below
 //!   [`MAX_STEP_TIMES_MODE`] for the stiffest spring mode ω_n ([`WingModel::stiffest_mode`]):
-//!   Table 4.1's category-A deviation springs would otherwise make RK4 unstable at coarse steps.
+//!   a stiff deviation spring's oscillation, excited at every stroke reversal, would otherwise
+//!   set the error, and Table 4.1's category A would make RK4 unstable at coarse steps.
 //! - **The wingbeat means.** ∫F_Z dt and ∫P dt over the step are integrated with the step's own
 //!   RK4 weights (F_Z and P at every stage), as two more components of the state would be:
 //!   fourth order, where the trapezoid at the step's ends is second order.
@@ -29,10 +30,13 @@ use crate::model::dynamics::drive_phase;
 use crate::model::kinematics::Trig;
 use crate::model::{State, WingModel};
 
-/// The substep keeps h·ω_n at or below this for the stiffest spring mode. RK4's stability
-/// interval on the imaginary axis ends at 2.83; category A (k̂θ = 5·10⁴) is unstable at 100
-/// steps per wingbeat (h·ω_n = 2.2) and accurate at 150 (1.5). Measured: docs/model.md §15.
-pub const MAX_STEP_TIMES_MODE: f64 = 1.5;
+/// The substep keeps h·ω_n at or below this for the stiffest spring mode: 18 steps per period
+/// of the fastest natural oscillation. That is for accuracy, not stability (RK4's interval on
+/// the imaginary axis ends at 2.83; category A, k̂θ = 5·10⁴, blows up at 100 steps per wingbeat,
+/// h·ω_n = 2.2): a deviation mode that the stroke reversals excite costs L and PL 3.8e-4 at
+/// h·ω_n = 0.42 (R4 at 100 steps), 1.4e-4 at 0.39, 6e-5 at 0.35 and 7e-6 at 0.21.
+/// Measured: docs/model.md §15.
+pub const MAX_STEP_TIMES_MODE: f64 = 0.35;
 
 /// A boundary's sines and cosines of θ, ψ come from libm at least this often (the others are
 /// advanced from the previous boundary's by series, each adding at most an ulp or two).
@@ -450,10 +454,10 @@ mod tests {
 
     #[test]
     fn substeps_keep_the_step_times_the_mode_at_the_limit() {
-        assert_eq!(substeps_for(0.01, 100.0), 1);
-        assert_eq!(substeps_for(0.01, 150.0), 1);
-        assert_eq!(substeps_for(0.01, 151.0), 2);
-        assert_eq!(substeps_for(0.01, 1e4), 67);
+        assert_eq!(substeps_for(0.01, 30.0), 1);
+        assert_eq!(substeps_for(0.01, 34.9), 1);
+        assert_eq!(substeps_for(0.01, 35.1), 2);
+        assert_eq!(substeps_for(0.01, 1e4), 286);
         assert_eq!(substeps_for(0.01, f64::NAN), 1);
         assert_eq!(substeps_for(0.01, f64::INFINITY), 1);
         assert_eq!(substeps_for(0.01, 1e12), 1024);

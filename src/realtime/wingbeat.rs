@@ -68,8 +68,6 @@ pub struct WingbeatTracker {
     start_state: Option<State>,
     last_delta: f64,
     count: u64,
-    /// The Fourier basis of one wingbeat's samples (allocated once, like the sample buffers).
-    scratch: fourier::FitScratch,
 }
 
 /// Relative change of the state between successive wingbeat starts below which the motion
@@ -97,7 +95,6 @@ impl WingbeatTracker {
             start_state: None,
             last_delta: f64::INFINITY,
             count: 0,
-            scratch: fourier::FitScratch::with_capacity(capacity),
         }
     }
 
@@ -214,15 +211,14 @@ impl WingbeatTracker {
         let mean_lift = self.lift_integral / period;
         let mean_power = self.power_integral / period;
         let w = TAU / period;
-        let [stroke, mut deviation, rotation] = fourier::fit_many_with(
-            &mut self.scratch,
+        let [stroke, mut deviation, rotation] = fourier::fit_many(
             &self.t,
             [&self.q[0], &self.q[1], &self.q[2]],
             w,
         );
         // A figure-of-eight's deviation runs at twice the stroke frequency (§4.4).
         if deviation.amplitude[1] > deviation.amplitude[0] {
-            [deviation] = fourier::fit_many_with(&mut self.scratch, &self.t, [&self.q[1]], 2.0 * w);
+            [deviation] = fourier::fit_many(&self.t, [&self.q[1]], 2.0 * w);
         }
         let periodic = self.last_delta < PERIODIC_TOL;
         let pattern = match (periodic, deviation.frequency > 1.5 * w) {

@@ -515,7 +515,7 @@ mod tests {
     #[test]
     fn loop_applies_controls_and_reports() {
         let (l, mut ctl, mut out, _telemetry, stop) = default_loop(Rate::Factor(1.0));
-        assert_eq!(l.decimation(), 36);
+        assert_eq!(l.decimation(), 29);
         let bad = Coefficients {
             k_theta: -1.0,
             ..Coefficients::default()
