@@ -139,8 +139,23 @@ pub struct LoopConfig {
     pub tick: Duration,
 }
 
-/// Steps between two looks at the clock when free-running (`--rate max`).
+/// At most this many steps between two looks at the clock when free-running (`--rate max`).
 const MAX_BATCH: usize = 32;
+
+/// The free-running batch: the largest length up to [`MAX_BATCH`] that shares no factor with
+/// `steps_per_beat`. Samples are taken at batch ends, so a common factor would leave them at a
+/// few phases of the wingbeat only (32 steps at 120 per wingbeat: 15 of 120); co-prime, they
+/// visit every step's phase.
+fn free_running_batch(steps_per_beat: u32) -> usize {
+    fn gcd(a: usize, b: usize) -> usize {
+        if b == 0 { a } else { gcd(b, a % b) }
+    }
+    let n = steps_per_beat.max(1) as usize;
+    (MAX_BATCH / 2..=MAX_BATCH)
+        .rev()
+        .find(|&b| gcd(b, n) == 1)
+        .unwrap_or(MAX_BATCH - 1)
+}
 
 /// Ring capacities (allocated once, before the loop starts).
 pub const CONTROL_RING: usize = 256;
@@ -171,6 +186,8 @@ pub struct Loop {
     paused: bool,
     decimation: u64,
     decimation_count: u64,
+    /// Steps per free-running batch ([`free_running_batch`]).
+    batch: usize,
     last_publish: Instant,
     sim_seconds: f64,
 }
@@ -213,6 +230,7 @@ impl Loop {
             .map(|r| decimation(r, config.publish_rate))
             .unwrap_or(1);
         let now = Instant::now();
+        let engine_steps_per_beat = engine.config().steps_per_beat;
         let l = Self {
             engine,
             config,
@@ -228,6 +246,7 @@ impl Loop {
             paused: false,
             decimation: decim,
             decimation_count: 0,
+            batch: free_running_batch(engine_steps_per_beat),
             last_publish: now,
             sim_seconds: 0.0,
         };
@@ -430,7 +449,7 @@ impl Loop {
                                 self.telemetry.backpressure.fetch_add(1, Ordering::Relaxed);
                                 break;
                             }
-                            for _ in 0..MAX_BATCH {
+                            for _ in 0..self.batch {
                                 self.step_once(false);
                             }
                             let now = Instant::now();
@@ -503,6 +522,25 @@ mod tests {
         };
         let (l, ctl, out) = Loop::new(engine, config, telemetry.clone(), stop.clone());
         (l, ctl, out, telemetry, stop)
+    }
+
+    #[test]
+    fn free_running_batches_share_no_factor_with_the_wingbeat() {
+        assert_eq!(free_running_batch(120), 31);
+        assert_eq!(free_running_batch(124), 29);
+        assert_eq!(free_running_batch(150), 31);
+        assert_eq!(free_running_batch(200), 31);
+        assert_eq!(free_running_batch(31 * 29 * 23 * 19 * 17), 32);
+        for n in 4..2000u32 {
+            let b = free_running_batch(n);
+            assert!((16..=MAX_BATCH).contains(&b));
+            // Batch ends visit every phase: k b mod n takes all n values.
+            let mut seen = vec![false; n as usize];
+            for k in 0..n as usize {
+                seen[(k * b) % n as usize] = true;
+            }
+            assert!(seen.iter().all(|s| *s), "{n}: {b}");
+        }
     }
 
     #[test]
