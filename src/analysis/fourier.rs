@@ -141,6 +141,83 @@ impl BasisWalk {
     }
 }
 
+/// (t₀, Δt) if the times are evenly spaced to 1e-9 of the spacing (at least 8 of them), with Δt
+/// the mean spacing.
+fn even_spacing(t: &[f64]) -> Option<(f64, f64)> {
+    let n = t.len();
+    if n < 8 {
+        return None;
+    }
+    let dt = (t[n - 1] - t[0]) / (n - 1) as f64;
+    if !(dt.is_finite() && dt > 0.0) {
+        return None;
+    }
+    let tol = 1e-9 * dt;
+    t.windows(2)
+        .all(|w| ((w[1] - w[0]) - dt).abs() <= tol)
+        .then_some((t[0], dt))
+}
+
+/// Σᵢ b(θᵢ) b(θᵢ)ᵀ over θᵢ = a + iδ, i = 0..n, in closed form: every entry is a sum of cos or sin
+/// of m θᵢ (m ≤ 2·HARMONICS) by the product formulas, and Σᵢ e^{imθᵢ} = e^{imc} sin(mnδ/2) /
+/// sin(mδ/2) with c = a + (n − 1)δ/2 (the Dirichlet kernel). None where a sin(mδ/2) nears 0
+/// (δ near a multiple of 2π/m), for the summation to take over.
+fn normal_matrix_even(a: f64, delta: f64, n: usize) -> Option<SMatrix<f64, BASIS, BASIS>> {
+    const M: usize = 2 * HARMONICS;
+    let nf = n as f64;
+    let c = a + 0.5 * (nf - 1.0) * delta;
+    // e^{imc}, e^{imδ/2}, e^{imnδ/2} for m = 1..M by complex powers.
+    let powers = |x: f64| {
+        let (s1, c1) = x.sin_cos();
+        let mut out = [(1.0, 0.0); M + 1];
+        for m in 1..=M {
+            let (re, im) = out[m - 1];
+            out[m] = (re * c1 - im * s1, im * c1 + re * s1);
+        }
+        out
+    };
+    let (ec, eh, en) = (powers(c), powers(0.5 * delta), powers(0.5 * nf * delta));
+    // Σ cos mθ and Σ sin mθ (index m; m = 0 is n, 0).
+    let mut re = [nf; M + 1];
+    let mut im = [0.0; M + 1];
+    for m in 1..=M {
+        let den = eh[m].1;
+        if !(den.abs() > 1e-9) {
+            return None;
+        }
+        let d = en[m].1 / den;
+        re[m] = d * ec[m].0;
+        im[m] = d * ec[m].1;
+    }
+    // Signed sums for a difference k − l of either sign.
+    let sin_sum = |m: isize| if m >= 0 { im[m as usize] } else { -im[(-m) as usize] };
+    let cos_sum = |m: isize| re[m.unsigned_abs()];
+    let mut ata = SMatrix::<f64, BASIS, BASIS>::zeros();
+    ata[(0, 0)] = nf;
+    for k in 1..=HARMONICS {
+        let (sk, ck) = (2 * k - 1, 2 * k);
+        ata[(0, sk)] = im[k];
+        ata[(0, ck)] = re[k];
+        for l in 1..=HARMONICS {
+            let (sl, cl) = (2 * l - 1, 2 * l);
+            let (p, d) = ((k + l) as isize, k as isize - l as isize);
+            ata[(sk, sl)] = 0.5 * (cos_sum(d) - cos_sum(p));
+            ata[(ck, cl)] = 0.5 * (cos_sum(d) + cos_sum(p));
+            ata[(sk, cl)] = 0.5 * (sin_sum(p) + sin_sum(d));
+        }
+    }
+    for r in 1..BASIS {
+        ata[(r, 0)] = ata[(0, r)];
+    }
+    // The c_k s_l entries are the transposes of the s_k c_l ones.
+    for k in 1..=HARMONICS {
+        for l in 1..=HARMONICS {
+            ata[(2 * l, 2 * k - 1)] = ata[(2 * k - 1, 2 * l)];
+        }
+    }
+    Some(ata)
+}
+
 /// [`fit`] of several signals sampled at the same times, in one pass over the samples: the basis
 /// and the normal matrix are built once (each result is bit for bit what [`fit`] gives for that
 /// signal alone), and nothing is allocated (the real-time wingbeat tracker calls it). The
@@ -152,13 +229,19 @@ pub fn fit_many<const K: usize>(t: &[f64], q: [&[f64]; K], frequency: f64) -> [F
     let mut atb = [Basis::zeros(); K];
     let mut qq = [0.0; K];
     let n = q.iter().fold(t.len(), |n, qk| n.min(qk.len()));
+    // Evenly spaced samples (a fixed-step trajectory's) have the normal matrix in closed form.
+    let even = even_spacing(&t[..n]).and_then(|(t0, dt)| {
+        normal_matrix_even(frequency * t0, frequency * dt, n)
+    });
     let mut walk = BasisWalk::new(frequency);
     for (i, &ti) in t[..n].iter().enumerate() {
         let b = walk.at(ti);
-        // The upper triangle of bbᵀ (the matrix is symmetric: mirrored below).
-        for r in 0..BASIS {
-            for col in r..BASIS {
-                ata[(r, col)] += b[r] * b[col];
+        if even.is_none() {
+            // The upper triangle of bbᵀ (the matrix is symmetric: mirrored below).
+            for r in 0..BASIS {
+                for col in r..BASIS {
+                    ata[(r, col)] += b[r] * b[col];
+                }
             }
         }
         for (k, qk) in q.iter().enumerate() {
@@ -166,9 +249,14 @@ pub fn fit_many<const K: usize>(t: &[f64], q: [&[f64]; K], frequency: f64) -> [F
             qq[k] += qk[i] * qk[i];
         }
     }
-    for r in 0..BASIS {
-        for col in 0..r {
-            ata[(r, col)] = ata[(col, r)];
+    match even {
+        Some(m) => ata = m,
+        None => {
+            for r in 0..BASIS {
+                for col in 0..r {
+                    ata[(r, col)] = ata[(col, r)];
+                }
+            }
         }
     }
     let ch = ata.cholesky();
@@ -369,6 +457,34 @@ mod tests {
         }
         // ω t̂ ≈ 7750 carries ~1e-12 of rounding itself; the walk stays within that.
         assert!(worst < 1e-11, "{worst:e}");
+    }
+
+    #[test]
+    fn the_closed_form_normal_matrix_is_the_sum() {
+        for (a, delta, n) in [(0.3, 0.05, 120), (1234.5, TAU / 119.7, 121), (-2.0, 0.4, 9), (7.0, 1.3, 40)] {
+            let m = normal_matrix_even(a, delta, n).expect("closed form");
+            let mut sum = SMatrix::<f64, BASIS, BASIS>::zeros();
+            for i in 0..n {
+                let (s, c) = harmonics::<HARMONICS>(a + i as f64 * delta);
+                let mut b = Basis::zeros();
+                b[0] = 1.0;
+                for k in 0..HARMONICS {
+                    b[1 + 2 * k] = s[k];
+                    b[2 + 2 * k] = c[k];
+                }
+                sum += b * b.transpose();
+            }
+            let err = (m - sum).abs().max();
+            assert!(err < 1e-11 * n as f64, "{a} {delta} {n}: {err:e}\n{m}\n{sum}");
+        }
+        // δ a multiple of 2π/m: the kernel's denominator vanishes; the summation takes over.
+        assert!(normal_matrix_even(0.1, TAU / 3.0, 50).is_none());
+        assert!(even_spacing(&[0.0, 1.0, 2.0]).is_none());
+        let t: Vec<f64> = (0..20).map(|i| 3.0 + 0.1 * i as f64).collect();
+        assert!(even_spacing(&t).is_some());
+        let mut u = t.clone();
+        u[7] += 1e-3;
+        assert!(even_spacing(&u).is_none());
     }
 
     #[test]
