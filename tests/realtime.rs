@@ -338,7 +338,7 @@ fn steps_across_the_lift_switch_are_split_there() {
 /// Table 4.1's stiffest deviation spring (A3, k̂θ = 5·10⁴) at 100 steps per wingbeat: plain RK4
 /// blows up, the engine's stepper takes substeps (h·ω_n ≤ 0.35: seven) and agrees with the
 /// default step; and a stiff but excited deviation spring (R4 at 100 steps) is within 1e-5 with
-/// its substeps where plain RK4 is 4e-4 off.
+/// its substeps (without them the split stepper was 3.8e-4 off: docs/model.md §15).
 #[test]
 fn stiff_springs_get_substeps_instead_of_blowing_up() {
     use flapwing::realtime::stepper::WingRk4;
