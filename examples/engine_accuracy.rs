@@ -65,12 +65,19 @@ fn main() {
     // same ones on every run. Erratic ones show as a large difference at every step count.
     let mut seed: u64 = 0x2545_f491_4f6c_dd1d;
     let mut uniform = |a: f64, b: f64| {
-        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         a + (b - a) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
     };
     let names: Vec<String> = (0..random).map(|i| format!("random {i}")).collect();
     for name in &names {
-        let c = case(uniform(20.0, 200.0), uniform(30.0, 7000.0), uniform(2.0, 50.0), 21.0);
+        let c = case(
+            uniform(20.0, 200.0),
+            uniform(30.0, 7000.0),
+            uniform(2.0, 50.0),
+            21.0,
+        );
         cases.push((name.as_str(), c));
     }
     let beats: u32 = 60;

@@ -324,10 +324,23 @@ fn multiplied_out_rotation_equals_the_product() {
 fn a_given_lift_side_is_the_states_away_from_the_switch() {
     use flapwing::model::aero::LiftSide;
     let a = model(LiftDirection::Physical, 1e-3);
-    for (wx, wz) in [(300.0, 800.0), (-500.0, 200.0), (40.0, -900.0), (-700.0, -30.0)] {
+    for (wx, wz) in [
+        (300.0, 800.0),
+        (-500.0, 200.0),
+        (40.0, -900.0),
+        (-700.0, -30.0),
+    ] {
         let w = Vector3::new(wx, 120.0, wz);
-        let own = if wz > 0.0 { LiftSide::Positive } else { LiftSide::Negative };
-        let other = if wz > 0.0 { LiftSide::Negative } else { LiftSide::Positive };
+        let own = if wz > 0.0 {
+            LiftSide::Positive
+        } else {
+            LiftSide::Negative
+        };
+        let other = if wz > 0.0 {
+            LiftSide::Negative
+        } else {
+            LiftSide::Positive
+        };
         assert_eq!(LiftSide::of(wz), own);
         assert_eq!(a.loads_on(&w, own), a.loads(&w));
         assert_eq!(a.loads_on(&w, LiftSide::FromState), a.loads(&w));

@@ -271,7 +271,10 @@ fn the_default_step_is_within_1e4_of_a_converged_solution() {
         let s = engine_last(c, EngineConfig::default().steps_per_beat);
         let dl = rel(s.lift_to_weight, reference.lift_to_weight);
         let dpl = rel(s.power_loading, reference.power_loading_s_per_m);
-        eprintln!("{name}: L {:.6} ({dl:.1e}), PL {:.6} ({dpl:.1e})", s.lift_to_weight, s.power_loading);
+        eprintln!(
+            "{name}: L {:.6} ({dl:.1e}), PL {:.6} ({dpl:.1e})",
+            s.lift_to_weight, s.power_loading
+        );
         assert!(dl < 1e-4 && dpl < 1e-4, "{name}: dL {dl:e}, dPL {dpl:e}");
     }
 }
@@ -358,7 +361,10 @@ fn stiff_springs_get_substeps_instead_of_blowing_up() {
         }
         t += h;
     }
-    assert!(plain_failed, "plain RK4 at 100 steps stayed bounded: {yp:?}");
+    assert!(
+        plain_failed,
+        "plain RK4 at 100 steps stayed bounded: {yp:?}"
+    );
     assert!(y.iter().all(|v| v.is_finite()));
     let coarse = engine_last(a3(), 100);
     let default = engine_last(a3(), EngineConfig::default().steps_per_beat);

@@ -190,7 +190,13 @@ fn normal_matrix_even(a: f64, delta: f64, n: usize) -> Option<SMatrix<f64, BASIS
         im[m] = d * ec[m].1;
     }
     // Signed sums for a difference k − l of either sign.
-    let sin_sum = |m: isize| if m >= 0 { im[m as usize] } else { -im[(-m) as usize] };
+    let sin_sum = |m: isize| {
+        if m >= 0 {
+            im[m as usize]
+        } else {
+            -im[(-m) as usize]
+        }
+    };
     let cos_sum = |m: isize| re[m.unsigned_abs()];
     let mut ata = SMatrix::<f64, BASIS, BASIS>::zeros();
     ata[(0, 0)] = nf;
@@ -230,9 +236,8 @@ pub fn fit_many<const K: usize>(t: &[f64], q: [&[f64]; K], frequency: f64) -> [F
     let mut qq = [0.0; K];
     let n = q.iter().fold(t.len(), |n, qk| n.min(qk.len()));
     // Evenly spaced samples (a fixed-step trajectory's) have the normal matrix in closed form.
-    let even = even_spacing(&t[..n]).and_then(|(t0, dt)| {
-        normal_matrix_even(frequency * t0, frequency * dt, n)
-    });
+    let even = even_spacing(&t[..n])
+        .and_then(|(t0, dt)| normal_matrix_even(frequency * t0, frequency * dt, n));
     let mut walk = BasisWalk::new(frequency);
     for (i, &ti) in t[..n].iter().enumerate() {
         let b = walk.at(ti);
@@ -272,7 +277,11 @@ pub fn fit_many<const K: usize>(t: &[f64], q: [&[f64]; K], frequency: f64) -> [F
         }
         let mut out = FourierSeries::from_coefficients(frequency, x[k][0], sc);
         let ss = qq[k] - 2.0 * x[k].dot(&atb[k]) + x[k].dot(&(ata * x[k]));
-        out.residual_rms = if n == 0 { 0.0 } else { (ss.max(0.0) / n as f64).sqrt() };
+        out.residual_rms = if n == 0 {
+            0.0
+        } else {
+            (ss.max(0.0) / n as f64).sqrt()
+        };
         out
     })
 }
@@ -452,7 +461,9 @@ mod tests {
             let b = walk.at(ti);
             let (s, c) = harmonics::<HARMONICS>(w * ti);
             for i in 0..HARMONICS {
-                worst = worst.max((b[1 + 2 * i] - s[i]).abs()).max((b[2 + 2 * i] - c[i]).abs());
+                worst = worst
+                    .max((b[1 + 2 * i] - s[i]).abs())
+                    .max((b[2 + 2 * i] - c[i]).abs());
             }
         }
         // ω t̂ ≈ 7750 carries ~1e-12 of rounding itself; the walk stays within that.
@@ -461,7 +472,12 @@ mod tests {
 
     #[test]
     fn the_closed_form_normal_matrix_is_the_sum() {
-        for (a, delta, n) in [(0.3, 0.05, 120), (1234.5, TAU / 119.7, 121), (-2.0, 0.4, 9), (7.0, 1.3, 40)] {
+        for (a, delta, n) in [
+            (0.3, 0.05, 120),
+            (1234.5, TAU / 119.7, 121),
+            (-2.0, 0.4, 9),
+            (7.0, 1.3, 40),
+        ] {
             let m = normal_matrix_even(a, delta, n).expect("closed form");
             let mut sum = SMatrix::<f64, BASIS, BASIS>::zeros();
             for i in 0..n {
@@ -475,7 +491,10 @@ mod tests {
                 sum += b * b.transpose();
             }
             let err = (m - sum).abs().max();
-            assert!(err < 1e-11 * n as f64, "{a} {delta} {n}: {err:e}\n{m}\n{sum}");
+            assert!(
+                err < 1e-11 * n as f64,
+                "{a} {delta} {n}: {err:e}\n{m}\n{sum}"
+            );
         }
         // δ a multiple of 2π/m: the kernel's denominator vanishes; the summation takes over.
         assert!(normal_matrix_even(0.1, TAU / 3.0, 50).is_none());
@@ -505,11 +524,19 @@ mod tests {
         assert!((s.amplitude[0] - 0.9).abs() < 0.05, "{s:?}");
         // The residual from the sums is the direct one (signal minus the fitted series).
         for (m, q) in many.iter().zip([&a, &b, &c]) {
-            let direct = (t.iter().zip(q.iter()).map(|(&ti, &qi)| (qi - m.eval(ti)).powi(2)).sum::<f64>()
+            let direct = (t
+                .iter()
+                .zip(q.iter())
+                .map(|(&ti, &qi)| (qi - m.eval(ti)).powi(2))
+                .sum::<f64>()
                 / t.len() as f64)
                 .sqrt();
             assert!(direct > 1e-3, "a signal the series cannot fit exactly");
-            assert!((m.residual_rms - direct).abs() < 1e-8 * (1.0 + direct), "{} vs {direct}", m.residual_rms);
+            assert!(
+                (m.residual_rms - direct).abs() < 1e-8 * (1.0 + direct),
+                "{} vs {direct}",
+                m.residual_rms
+            );
         }
     }
 

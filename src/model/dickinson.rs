@@ -224,7 +224,10 @@ mod tests {
                 worst[2] = worst[2].max((got.2 - want.2).abs());
             }
         }
-        eprintln!("largest differences: α {:.1e}, C_L {:.1e}, C_D {:.1e}", worst[0], worst[1], worst[2]);
+        eprintln!(
+            "largest differences: α {:.1e}, C_L {:.1e}, C_D {:.1e}",
+            worst[0], worst[1], worst[2]
+        );
         // acos near ±1 is itself only as good as ω_x / W (≈ 1e-8 rad there): the table is the
         // better of the two; elsewhere both are within a few units in the last place.
         assert!(worst.iter().all(|w| *w < 2e-8), "{worst:?}");

@@ -217,7 +217,10 @@ impl WingRk4 {
             return (Trig::new(y[1], y[2]), Phase::at(t));
         }
         self.advanced += 1;
-        (trig.advanced(y[1] - from[1], y[2] - from[2], y[1], y[2]), phase)
+        (
+            trig.advanced(y[1] - from[1], y[2] - from[2], y[1], y[2]),
+            phase,
+        )
     }
 
     fn evaluate(
@@ -347,8 +350,13 @@ impl WingRk4 {
             return (a, end);
         }
         self.splits += 1;
-        let (trig, phase) =
-            self.boundary_trig(&at_switch.trig, &first.y, &second.y, t + h, second.end_phase);
+        let (trig, phase) = self.boundary_trig(
+            &at_switch.trig,
+            &first.y,
+            &second.y,
+            t + h,
+            second.end_phase,
+        );
         let end = self.evaluate(model, phase, &second.y, trig, LiftSide::FromState);
         let joined = Advanced {
             y: second.y,

@@ -211,11 +211,8 @@ impl WingbeatTracker {
         let mean_lift = self.lift_integral / period;
         let mean_power = self.power_integral / period;
         let w = TAU / period;
-        let [stroke, mut deviation, rotation] = fourier::fit_many(
-            &self.t,
-            [&self.q[0], &self.q[1], &self.q[2]],
-            w,
-        );
+        let [stroke, mut deviation, rotation] =
+            fourier::fit_many(&self.t, [&self.q[0], &self.q[1], &self.q[2]], w);
         // A figure-of-eight's deviation runs at twice the stroke frequency (§4.4).
         if deviation.amplitude[1] > deviation.amplitude[0] {
             [deviation] = fourier::fit_many(&self.t, [&self.q[1]], 2.0 * w);
@@ -272,7 +269,11 @@ pub fn stroke_minimum(phi0: f64, rate0: f64, phi1: f64, rate1: f64, h: f64) -> f
         let r = -0.5 * (b + b.signum() * disc.max(0.0).sqrt());
         match (r / a, c / r) {
             (s1, s2) if inside(s1) && inside(s2) => {
-                if (s1 - linear).abs() <= (s2 - linear).abs() { s1 } else { s2 }
+                if (s1 - linear).abs() <= (s2 - linear).abs() {
+                    s1
+                } else {
+                    s2
+                }
             }
             (s1, _) if inside(s1) => s1,
             (_, s2) => s2,
