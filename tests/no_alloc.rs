@@ -141,11 +141,7 @@ fn run_loop(rate: Rate, wall: Duration) -> (u64, u64) {
     let engine = Engine::new(model(b3()), EngineConfig::default());
     let telemetry = Arc::new(Telemetry::default());
     let stop = Arc::new(AtomicBool::new(false));
-    let config = LoopConfig {
-        rate,
-        publish_rate: 1000.0,
-        tick: Duration::from_millis(1),
-    };
+    let config = LoopConfig::new(rate, 1000.0);
     let (l, mut ctl, mut out) = Loop::new(engine, config, telemetry, stop.clone());
     let h = std::thread::spawn(move || allocations(move || l.run()));
     let bad = Coefficients {

@@ -76,16 +76,16 @@ pub fn fit(t: &[f64], q: &[f64], frequency: f64) -> FourierSeries {
 const BASIS: usize = 2 * HARMONICS + 1;
 type Basis = SVector<f64, BASIS>;
 
-/// The basis at successive sample times. Where the times are evenly spaced (to 1e-9 of the
-/// spacing, as a fixed-step trajectory's are) the harmonics are rotated from the previous
-/// sample's by the spacing's, recomputed from `sin_cos` every [`ANCHOR_SAMPLES`] samples: the
-/// rotation adds about an ulp per sample, which is the rounding that ω t̂ itself carries at
-/// t̂ ≈ 10 (the real-time tracker's samples: one `sin_cos` per 8 samples instead of one each).
+/// The basis at successive sample times. For evenly spaced times ([`even_spacing`], as a
+/// fixed-step trajectory's are) the harmonics are rotated from the previous sample's by the
+/// spacing's, recomputed from `sin_cos` every [`ANCHOR_SAMPLES`] samples: the rotation adds
+/// about an ulp per sample, which is the rounding that ω t̂ itself carries at t̂ ≈ 10 (the
+/// real-time tracker's samples: one `sin_cos` per 8 samples instead of one each).
 struct BasisWalk {
     frequency: f64,
-    prev: Option<(f64, [f64; HARMONICS], [f64; HARMONICS])>,
-    spacing: f64,
-    step: ([f64; HARMONICS], [f64; HARMONICS]),
+    /// sin, cos of the harmonics of ω Δt, for evenly spaced times.
+    step: Option<([f64; HARMONICS], [f64; HARMONICS])>,
+    prev: ([f64; HARMONICS], [f64; HARMONICS]),
     since_anchor: usize,
 }
 
@@ -93,24 +93,21 @@ struct BasisWalk {
 const ANCHOR_SAMPLES: usize = 8;
 
 impl BasisWalk {
-    fn new(frequency: f64) -> Self {
+    /// `spacing`: Δt of evenly spaced times, or None.
+    fn new(frequency: f64, spacing: Option<f64>) -> Self {
         Self {
             frequency,
-            prev: None,
-            spacing: f64::NAN,
-            step: ([0.0; HARMONICS], [0.0; HARMONICS]),
-            since_anchor: 0,
+            step: spacing.map(|dt| harmonics::<HARMONICS>(frequency * dt)),
+            prev: ([0.0; HARMONICS], [0.0; HARMONICS]),
+            since_anchor: ANCHOR_SAMPLES,
         }
     }
 
     fn at(&mut self, ti: f64) -> Basis {
-        let (s, c) = match self.prev {
-            Some((tp, sp, cp))
-                if self.since_anchor < ANCHOR_SAMPLES
-                    && ((ti - tp) - self.spacing).abs() <= 1e-9 * self.spacing.abs() =>
-            {
+        let (s, c) = match &self.step {
+            Some((ds, dc)) if self.since_anchor < ANCHOR_SAMPLES => {
                 self.since_anchor += 1;
-                let (ds, dc) = &self.step;
+                let (sp, cp) = &self.prev;
                 let mut s = [0.0; HARMONICS];
                 let mut c = [0.0; HARMONICS];
                 for k in 0..HARMONICS {
@@ -119,18 +116,12 @@ impl BasisWalk {
                 }
                 (s, c)
             }
-            Some((tp, _, _)) => {
-                let d = ti - tp;
-                if d != self.spacing {
-                    self.spacing = d;
-                    self.step = harmonics::<HARMONICS>(self.frequency * d);
-                }
+            _ => {
                 self.since_anchor = 0;
                 harmonics::<HARMONICS>(self.frequency * ti)
             }
-            None => harmonics::<HARMONICS>(self.frequency * ti),
         };
-        self.prev = Some((ti, s, c));
+        self.prev = (s, c);
         let mut b = Basis::zeros();
         b[0] = 1.0;
         for i in 0..HARMONICS {
@@ -235,10 +226,11 @@ pub fn fit_many<const K: usize>(t: &[f64], q: [&[f64]; K], frequency: f64) -> [F
     let mut atb = [Basis::zeros(); K];
     let mut qq = [0.0; K];
     let n = q.iter().fold(t.len(), |n, qk| n.min(qk.len()));
-    // Evenly spaced samples (a fixed-step trajectory's) have the normal matrix in closed form.
-    let even = even_spacing(&t[..n])
-        .and_then(|(t0, dt)| normal_matrix_even(frequency * t0, frequency * dt, n));
-    let mut walk = BasisWalk::new(frequency);
+    // Evenly spaced samples (a fixed-step trajectory's) have their basis walked by rotation and
+    // the normal matrix in closed form.
+    let spacing = even_spacing(&t[..n]);
+    let even = spacing.and_then(|(t0, dt)| normal_matrix_even(frequency * t0, frequency * dt, n));
+    let mut walk = BasisWalk::new(frequency, spacing.map(|(_, dt)| dt));
     for (i, &ti) in t[..n].iter().enumerate() {
         let b = walk.at(ti);
         if even.is_none() {
@@ -443,19 +435,17 @@ mod tests {
     #[test]
     fn the_basis_walk_is_the_direct_basis_to_rounding() {
         // A fixed-step tracker's samples: evenly spaced up to the rounding of t += h, late in a
-        // run; then an uneven gap (a crossing), which re-anchors.
+        // run.
         let h = 1.0 / 150.0;
         let mut t = vec![];
         let mut x = 1234.0;
-        for n in 0..300 {
-            if n == 170 {
-                x += 0.3 * h;
-            }
+        for _ in 0..300 {
             x += h;
             t.push(x);
         }
+        let (_, dt) = even_spacing(&t).expect("evenly spaced");
         let w = TAU / 1.0003;
-        let mut walk = BasisWalk::new(w);
+        let mut walk = BasisWalk::new(w, Some(dt));
         let mut worst: f64 = 0.0;
         for &ti in &t {
             let b = walk.at(ti);
@@ -468,6 +458,10 @@ mod tests {
         }
         // ω t̂ ≈ 7750 carries ~1e-12 of rounding itself; the walk stays within that.
         assert!(worst < 1e-11, "{worst:e}");
+        // An uneven gap (a crossing) is not evenly spaced: every sample from sin_cos then.
+        let mut gap = t.clone();
+        gap[170] += 0.3 * h;
+        assert!(even_spacing(&gap).is_none());
     }
 
     #[test]

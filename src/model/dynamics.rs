@@ -205,22 +205,11 @@ impl WingModel {
         )
     }
 
-    /// The state derivative for `drive` = cos(2π t̂), with the pieces it was built from: the
-    /// sines and cosines of θ, ψ, the joint axes and the aerodynamic loads (SI).
+    /// The state derivative for `drive` = cos(2π t̂), `trig` = the sines and cosines of
+    /// θ = y[1], ψ = y[2] and the lift on `side`, with the pieces it was built from: the joint
+    /// axes and the aerodynamic loads (SI).
     #[inline]
     fn evaluate(
-        &self,
-        drive: f64,
-        y: &State,
-        dy: &mut State,
-        side: LiftSide,
-    ) -> (JointAxes, AeroLoads) {
-        self.evaluate_trig(drive, y, &Trig::new(y[1], y[2]), dy, side)
-    }
-
-    /// [`Self::evaluate`] with the sines and cosines of θ = y[1], ψ = y[2] given.
-    #[inline]
-    fn evaluate_trig(
         &self,
         drive: f64,
         y: &State,
@@ -228,31 +217,24 @@ impl WingModel {
         dy: &mut State,
         side: LiftSide,
     ) -> (JointAxes, AeroLoads) {
-        let trig = *trig;
-        let axes = JointAxes::from_trig(&trig);
+        let axes = JointAxes::from_trig(trig);
         let f = self.frequency();
         let w = Vector3::new(y[3], y[4], y[5]);
         let loads = self.aero_loads_si(&(w * f), side);
         let m = (loads.moment() + self.gravity_torque_si(&axes)) * self.torque_scale
             + self.spring_torque(y, &axes)
             + self.input_torque_at(drive, &axes);
-        let rates = kinematics::rates_from_omega_trig(&trig, &w);
+        let rates = kinematics::rates_from_omega_trig(trig, &w);
         let acc = self.angular_acceleration(&w, &m);
         *dy = [rates.phi, rates.theta, rates.psi, acc.x, acc.y, acc.z];
         (axes, loads)
     }
 
-    /// The state derivative and (F_Z in N, input power 2.92 in W) at (t̂, y) in one evaluation,
-    /// `drive` = cos(2π t̂); the derivative is [`OdeSystem::rhs`]'s. The stroke rate φ̇ is
-    /// `dy[0]` (internal units).
-    #[inline]
-    pub fn rhs_lift_and_input_power(&self, drive: f64, y: &State, dy: &mut State) -> (f64, f64) {
-        self.rhs_observed(drive, y, &Trig::new(y[1], y[2]), dy, LiftSide::FromState)
-    }
-
-    /// [`Self::rhs_lift_and_input_power`] with `trig` = the sines and cosines of θ = y[1] and
+    /// The state derivative (as [`OdeSystem::rhs`]'s) and (F_Z in N, input power 2.92 in W) in
+    /// one evaluation, for `drive` = cos(2π t̂), `trig` = the sines and cosines of θ = y[1] and
     /// ψ = y[2] (from [`Trig::new`] or [`Trig::advanced`]) and the lift on `side` (see
-    /// [`LiftSide`]): the real-time stepper's evaluation.
+    /// [`LiftSide`]): the real-time stepper's evaluation. The stroke rate φ̇ is `dy[0]`
+    /// (internal units).
     #[inline]
     pub fn rhs_observed(
         &self,
@@ -262,7 +244,7 @@ impl WingModel {
         dy: &mut State,
         side: LiftSide,
     ) -> (f64, f64) {
-        let (axes, aero) = self.evaluate_trig(drive, y, trig, dy, side);
+        let (axes, aero) = self.evaluate(drive, y, trig, dy, side);
         let (lift, torque) = self.lift_and_torque_at(drive, &axes, &aero);
         (lift, torque * (dy[0] * self.frequency()))
     }
@@ -284,7 +266,8 @@ impl WingModel {
     /// `lift` and `input_power`, without the rest (for wingbeat means).
     pub fn lift_and_input_power(&self, t_hat: f64, y: &State) -> (f64, f64) {
         let mut dy = [0.0; STATE_LEN];
-        self.rhs_lift_and_input_power(drive_phase(t_hat), y, &mut dy)
+        let trig = Trig::new(y[1], y[2]);
+        self.rhs_observed(drive_phase(t_hat), y, &trig, &mut dy, LiftSide::FromState)
     }
 
     /// Observables at (t̂, y), SI.
@@ -364,7 +347,8 @@ impl WingModel {
 impl OdeSystem<STATE_LEN> for WingModel {
     #[inline]
     fn rhs(&self, t_hat: f64, y: &State, dy: &mut State) {
-        self.evaluate(drive_phase(t_hat), y, dy, LiftSide::FromState);
+        let trig = Trig::new(y[1], y[2]);
+        self.evaluate(drive_phase(t_hat), y, &trig, dy, LiftSide::FromState);
     }
 }
 

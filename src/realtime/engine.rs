@@ -127,14 +127,6 @@ impl Engine {
     pub fn evaluations(&self) -> u64 {
         self.rk.evaluations()
     }
-    /// Substeps split at the lift switch so far.
-    pub fn switch_splits(&self) -> u64 {
-        self.rk.splits()
-    }
-    /// Substeps per step for the springs in force.
-    pub fn substeps(&self) -> u32 {
-        self.rk.substeps()
-    }
 
     /// Validates `c` against the configured bounds and puts it in force from the next step on.
     /// Returns the index of the first step that uses it. A rejected command changes nothing.

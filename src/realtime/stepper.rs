@@ -25,6 +25,7 @@
 //! The kept first stage belongs to the model it was computed with: [`WingRk4::retune`] (new
 //! coefficients or model) and [`WingRk4::invalidate`] (new state) drop it.
 
+use super::hermite;
 use crate::model::aero::LiftSide;
 use crate::model::dynamics::drive_phase;
 use crate::model::kinematics::Trig;
@@ -199,28 +200,30 @@ impl WingRk4 {
         }
     }
 
-    /// The sines and cosines at `y`, a boundary reached from `from` (where they were `trig`):
-    /// advanced by series, from libm every [`ANCHOR_EVERY`] boundaries so that rounding cannot
-    /// accumulate (and always in the plain mode).
-    /// The drive's phase is advanced and re-anchored with them: `phase` is the rotated one at
-    /// time `t`.
-    fn boundary_trig(
+    /// The evaluation at `y`, time `t`, the end of a step from `from` (at state `y_from`) whose
+    /// rotated drive phase is `phase`: the sines and cosines are advanced from `from`'s by
+    /// series, and with the phase taken from libm every [`ANCHOR_EVERY`] boundaries so that
+    /// rounding cannot accumulate (always in the plain mode).
+    #[allow(clippy::too_many_arguments)]
+    fn end_of(
         &mut self,
-        trig: &Trig,
-        from: &State,
+        model: &WingModel,
+        from: &Boundary,
+        y_from: &State,
         y: &State,
         t: f64,
         phase: Phase,
-    ) -> (Trig, Phase) {
-        if self.plain || self.advanced >= ANCHOR_EVERY {
+        side: LiftSide,
+    ) -> Boundary {
+        let (trig, phase) = if self.plain || self.advanced >= ANCHOR_EVERY {
             self.advanced = 0;
-            return (Trig::new(y[1], y[2]), Phase::at(t));
-        }
-        self.advanced += 1;
-        (
-            trig.advanced(y[1] - from[1], y[2] - from[2], y[1], y[2]),
-            phase,
-        )
+            (Trig::new(y[1], y[2]), Phase::at(t))
+        } else {
+            self.advanced += 1;
+            let d = (y[1] - y_from[1], y[2] - y_from[2]);
+            (from.trig.advanced(d.0, d.1, y[1], y[2]), phase)
+        };
+        self.evaluate(model, phase, y, trig, side)
     }
 
     fn evaluate(
@@ -284,12 +287,15 @@ impl WingRk4 {
             yt[i] = y[i] + 0.5 * h * k1[i];
         }
         let fast = !self.plain;
-        let stage_trig = |yt: &State| match fast {
-            true => b.trig.advanced(yt[1] - y[1], yt[2] - y[2], yt[1], yt[2]),
-            false => Trig::new(yt[1], yt[2]),
+        let stage_trig = |yt: &State| {
+            if fast {
+                b.trig.advanced(yt[1] - y[1], yt[2] - y[2], yt[1], yt[2])
+            } else {
+                Trig::new(yt[1], yt[2])
+            }
         };
         // The stages' drive: rotated from the boundary's phase, or in the plain mode exactly as
-        // `Rk4` computes it (its boundaries take the phase from libm: `boundary_trig`).
+        // `Rk4` computes it (its boundaries take the phase from libm: `end_of`).
         let (mid, end_drive, end_phase) = if fast {
             let (half, full) = self.turns(h);
             let (m, e) = (b.phase.rotated(half), b.phase.rotated(full));
@@ -331,33 +337,32 @@ impl WingRk4 {
         b: &Boundary,
     ) -> (Advanced, Boundary) {
         let a = self.rk4(model, t, y, h, b, LiftSide::FromState);
-        let (trig, phase) = self.boundary_trig(&b.trig, y, &a.y, t + h, a.end_phase);
-        let end = self.evaluate(model, phase, &a.y, trig, LiftSide::FromState);
+        let end = self.end_of(model, b, y, &a.y, t + h, a.end_phase, LiftSide::FromState);
         if self.plain || !(y[5] * a.y[5] < 0.0) {
             return (a, end);
         }
-        let Some(s) = hermite_root(y[5], h * b.k1[5], a.y[5], h * end.k1[5]) else {
+        let Some(s) = hermite::root(y[5], h * b.k1[5], a.y[5], h * end.k1[5]) else {
             return (a, end);
         };
         let (before, after) = (LiftSide::of(y[5]), LiftSide::of(a.y[5]));
         let h1 = s * h;
         let first = self.rk4(model, t, y, h1, b, before);
         let te = t + h1;
-        let (trig, phase) = self.boundary_trig(&b.trig, y, &first.y, te, first.end_phase);
-        let at_switch = self.evaluate(model, phase, &first.y, trig, after);
+        let at_switch = self.end_of(model, b, y, &first.y, te, first.end_phase, after);
         let second = self.rk4(model, te, &first.y, h - h1, &at_switch, after);
         if !second.y.iter().all(|v| v.is_finite()) {
             return (a, end);
         }
         self.splits += 1;
-        let (trig, phase) = self.boundary_trig(
-            &at_switch.trig,
+        let end = self.end_of(
+            model,
+            &at_switch,
             &first.y,
             &second.y,
             t + h,
             second.end_phase,
+            LiftSide::FromState,
         );
-        let end = self.evaluate(model, phase, &second.y, trig, LiftSide::FromState);
         let joined = Advanced {
             y: second.y,
             end_phase: second.end_phase,
@@ -400,65 +405,9 @@ pub fn substeps_for(h: f64, mode: f64) -> u32 {
     }
 }
 
-/// The root in (0, 1) of the cubic Hermite interpolant with values `y0`, `y1` (of opposite
-/// signs) and slopes `d0`, `d1` (per unit of the interval), by the Illinois variant of regula
-/// falsi; None if it does not settle strictly inside.
-pub fn hermite_root(y0: f64, d0: f64, y1: f64, d1: f64) -> Option<f64> {
-    let p = |s: f64| {
-        let s2 = s * s;
-        let s3 = s2 * s;
-        (2.0 * s3 - 3.0 * s2 + 1.0) * y0
-            + (s3 - 2.0 * s2 + s) * d0
-            + (-2.0 * s3 + 3.0 * s2) * y1
-            + (s3 - s2) * d1
-    };
-    let (mut a, mut b) = (0.0_f64, 1.0_f64);
-    let (mut fa, mut fb) = (y0, y1);
-    if !(fa * fb < 0.0) {
-        return None;
-    }
-    let scale = y0.abs() + y1.abs();
-    for _ in 0..100 {
-        let s = (a * fb - b * fa) / (fb - fa);
-        let fs = p(s);
-        if !fs.is_finite() {
-            return None;
-        }
-        if fs * fb < 0.0 {
-            a = b;
-            fa = fb;
-            b = s;
-            fb = fs;
-        } else {
-            b = s;
-            fb = fs;
-            fa *= 0.5;
-        }
-        if (b - a).abs() < 1e-13 || fs.abs() <= 1e-15 * scale {
-            break;
-        }
-    }
-    let s = b;
-    (s > 1e-9 && s < 1.0 - 1e-9).then_some(s)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn hermite_root_finds_the_root_of_the_cubic() {
-        // p(s) = (s − 0.3)(s + 1)(s − 2): p(0) = 0.6, p(1) = −1.4, p'(0) = −1.3, p'(1) = −2.3
-        // (the slopes per unit of the interval). Its only root in (0, 1) is 0.3.
-        let p = |s: f64| (s - 0.3) * (s + 1.0) * (s - 2.0);
-        let dp = |s: f64| 3.0 * s * s - 2.6 * s - 1.7;
-        let s = hermite_root(p(0.0), dp(0.0), p(1.0), dp(1.0)).expect("a root");
-        assert!((s - 0.3).abs() < 1e-12, "{s}");
-        // No sign change, or non-finite data: no root.
-        assert_eq!(hermite_root(1.0, 0.0, 2.0, 0.0), None);
-        assert_eq!(hermite_root(f64::NAN, 0.0, -1.0, 0.0), None);
-        assert_eq!(hermite_root(0.0, 1.0, -1.0, 0.0), None);
-    }
 
     #[test]
     fn substeps_keep_the_step_times_the_mode_at_the_limit() {

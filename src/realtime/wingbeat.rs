@@ -5,6 +5,7 @@
 //! running integral. Buffers are allocated once; nothing allocates
 //! per step.
 
+use super::hermite;
 use crate::analysis::Pattern;
 use crate::analysis::fourier::{self, FourierSeries};
 use crate::model::{Coefficients, State};
@@ -157,22 +158,18 @@ impl WingbeatTracker {
         }
         // The stroke minimum inside the step: where the cubic Hermite interpolant of φ (ends and
         // slopes φ̇) has its minimum.
-        let s = stroke_minimum(
+        let h = p.t_hat - prev.t_hat;
+        let s = hermite::minimum(
             prev.state[0],
-            prev.stroke_rate,
+            h * prev.stroke_rate,
             p.state[0],
-            p.stroke_rate,
-            p.t_hat - prev.t_hat,
+            h * p.stroke_rate,
         );
-        let tc = prev.t_hat + s * (p.t_hat - prev.t_hat);
+        let tc = prev.t_hat + s * h;
         let lerp = |a: f64, b: f64| a + s * (b - a);
         // The step's integrals split at tc on the cubic Hermite interpolant of the running
         // integral (its ends' slopes are the integrands there): fourth order, like the step.
-        let h = p.t_hat - prev.t_hat;
-        let split = |f0: f64, total: f64, f1: f64| {
-            let (s2, s3) = (s * s, s * s * s);
-            h * (s3 - 2.0 * s2 + s) * f0 + (3.0 * s2 - 2.0 * s3) * total + h * (s3 - s2) * f1
-        };
+        let split = |f0: f64, total: f64, f1: f64| hermite::value(0.0, h * f0, total, h * f1, s);
         let lift_a = split(prev.lift, p.lift_integral, p.lift);
         let power_a = split(prev.input_power, p.power_integral, p.input_power);
         let mut summary = None;
@@ -246,42 +243,6 @@ impl WingbeatTracker {
     }
 }
 
-/// The fraction s ∈ [0, 1] of a step of length `h` at which the cubic Hermite interpolant of φ
-/// through (φ0, φ̇0 < 0) and (φ1, φ̇1 ≥ 0) has its minimum: the root of its derivative, a
-/// quadratic q(s) with q(0) = h φ̇0 < 0 ≤ q(1) = h φ̇1, so exactly one root lies in [0, 1].
-/// Third order in h, where the linear interpolation of φ̇ is second (the means' windows end
-/// here). φ̇ in the units of φ per unit of `h`.
-pub fn stroke_minimum(phi0: f64, rate0: f64, phi1: f64, rate1: f64, h: f64) -> f64 {
-    let linear = rate0 / (rate0 - rate1);
-    let (d0, d1) = (h * rate0, h * rate1);
-    let dp = phi1 - phi0;
-    // q(s) = a s² + b s + c, the interpolant's derivative times h.
-    let a = 3.0 * (d0 + d1) - 6.0 * dp;
-    let b = 6.0 * dp - 4.0 * d0 - 2.0 * d1;
-    let c = d0;
-    let inside = |s: f64| s.is_finite() && (0.0..=1.0).contains(&s);
-    let s = if a.abs() <= 1e-12 * (b.abs() + c.abs()) {
-        -c / b
-    } else {
-        let disc = b * b - 4.0 * a * c;
-        // The two roots without cancellation; the one in [0, 1] (the nearer to the linear
-        // estimate should rounding put both there).
-        let r = -0.5 * (b + b.signum() * disc.max(0.0).sqrt());
-        match (r / a, c / r) {
-            (s1, s2) if inside(s1) && inside(s2) => {
-                if (s1 - linear).abs() <= (s2 - linear).abs() {
-                    s1
-                } else {
-                    s2
-                }
-            }
-            (s1, _) if inside(s1) => s1,
-            (_, s2) => s2,
-        }
-    };
-    if inside(s) { s } else { linear }
-}
-
 /// max |Δq| over the angles relative to 1° and over the rates relative to their size.
 fn relative_change(a: &State, b: &State) -> f64 {
     let mut d: f64 = 0.0;
@@ -292,26 +253,4 @@ fn relative_change(a: &State, b: &State) -> f64 {
         d = d.max((a[k] - b[k]).abs() / (1e-3 + a[k].abs().max(b[k].abs()) + 1.0));
     }
     d
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_stroke_minimum_of_a_cubic_is_exact() {
-        // φ(t) = (t − 0.37)² (t + 2) on a step [0, 0.5]: minimum at 0.37 (the other stationary
-        // point, −1.08, is outside), φ̇ = (t − 0.37)(3t + 3.63).
-        let phi = |t: f64| (t - 0.37) * (t - 0.37) * (t + 2.0);
-        let rate = |t: f64| (t - 0.37) * (3.0 * t + 3.63);
-        let h = 0.5;
-        let s = stroke_minimum(phi(0.0), rate(0.0), phi(h), rate(h), h);
-        assert!((s * h - 0.37).abs() < 1e-12, "{}", s * h);
-        // A quadratic φ (a = 0): the linear case, also exact.
-        let s = stroke_minimum(1.0, -2.0, 1.0, 2.0, 1.0);
-        assert!((s - 0.5).abs() < 1e-15);
-        // Non-finite data falls back to the linear interpolation of φ̇, inside [0, 1].
-        let s = stroke_minimum(f64::NAN, -1.0, 0.0, 3.0, 1.0);
-        assert!((s - 0.25).abs() < 1e-15);
-    }
 }

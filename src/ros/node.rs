@@ -838,11 +838,7 @@ pub fn run(
 
     let telemetry = Arc::new(Telemetry::default());
     let loop_stop = Arc::new(AtomicBool::new(false));
-    let loop_config = LoopConfig {
-        rate: config.rate,
-        publish_rate: config.publish_rate,
-        tick: Duration::from_millis(1),
-    };
+    let loop_config = LoopConfig::new(config.rate, config.publish_rate);
     let (rt_loop, ctl, outputs) =
         Loop::new(engine, loop_config, telemetry.clone(), loop_stop.clone());
     let decimation = rt_loop.decimation();

@@ -139,6 +139,20 @@ pub struct LoopConfig {
     pub tick: Duration,
 }
 
+impl LoopConfig {
+    /// The node's tick, 1 ms.
+    pub const TICK: Duration = Duration::from_millis(1);
+
+    /// `rate` and `publish_rate` (Hz) at the node's tick.
+    pub fn new(rate: Rate, publish_rate: f64) -> Self {
+        Self {
+            rate,
+            publish_rate,
+            tick: Self::TICK,
+        }
+    }
+}
+
 /// At most this many steps between two looks at the clock when free-running (`--rate max`).
 const MAX_BATCH: usize = 32;
 
@@ -515,11 +529,7 @@ mod tests {
         let engine = Engine::new(model, EngineConfig::default());
         let telemetry = Arc::new(Telemetry::default());
         let stop = Arc::new(AtomicBool::new(false));
-        let config = LoopConfig {
-            rate,
-            publish_rate: 1000.0,
-            tick: Duration::from_millis(1),
-        };
+        let config = LoopConfig::new(rate, 1000.0);
         let (l, ctl, out) = Loop::new(engine, config, telemetry.clone(), stop.clone());
         (l, ctl, out, telemetry, stop)
     }
