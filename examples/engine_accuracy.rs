@@ -29,17 +29,30 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let mut only: Option<String> = None;
     let mut random = 0usize;
+    let mut custom = Vec::new();
     let mut steps = Vec::new();
     let mut it = args.iter();
     while let Some(a) = it.next() {
         if a == "--cases" {
             only = it.next().cloned();
+        } else if a == "--k" {
+            let v: Vec<f64> = it
+                .next()
+                .map(|s| s.split(',').filter_map(|x| x.parse().ok()).collect())
+                .unwrap_or_default();
+            if v.len() < 3 {
+                eprintln!("--k takes k_phi,k_theta,k_psi[,m_max]");
+                std::process::exit(2);
+            }
+            custom.push(case(v[0], v[1], v[2], v.get(3).copied().unwrap_or(21.0)));
         } else if a == "--random" {
             random = it.next().and_then(|n| n.parse().ok()).unwrap_or(10);
         } else if let Ok(n) = a.parse::<u32>() {
             steps.push(n);
         } else {
-            eprintln!("usage: engine_accuracy [--cases NAME,NAME] [--random N] [STEPS ...]");
+            eprintln!(
+                "usage: engine_accuracy [--cases NAME,NAME] [--random N] [--k KPHI,KTHETA,KPSI[,M]] [STEPS ...]"
+            );
             std::process::exit(2);
         }
     }
@@ -80,6 +93,16 @@ fn main() {
         );
         cases.push((name.as_str(), c));
     }
+    let custom_names: Vec<String> = (0..custom.len()).map(|i| format!("k {i}")).collect();
+    for (name, c) in custom_names.iter().zip(&custom) {
+        if only.is_none() {
+            cases.push((name.as_str(), *c));
+        }
+    }
+    if !custom.is_empty() && only.is_none() {
+        // --k alone: only the given cases.
+        cases.retain(|(n, _)| custom_names.iter().any(|c| c == n));
+    }
     let beats: u32 = 60;
     let opts = RunOptions {
         beats,
@@ -93,7 +116,7 @@ fn main() {
         ..RunOptions::default()
     };
     println!(
-        "case          steps  L (ref)   dL        dPL       dL(1600)  dPL(1600) evaluations/beat"
+        "case          steps  L (ref)   dL        dPL       dL(1600)  dPL(1600) evaluations/beat  h·ω_n (θ ψ φ)"
     );
     for (name, c) in cases {
         if let Some(o) = &only {
@@ -106,12 +129,13 @@ fn main() {
             println!("{name:13}  diverged at 1600 steps");
             continue;
         };
+        let modes = model(c).spring_modes();
         for &n in &steps {
             let last = last_wingbeat(c, n, beats);
             let rel = |a: f64, b: f64| ((a - b) / b).abs();
             match last {
                 Some((s, evaluations)) => println!(
-                    "{name:13} {n:5}  {:.5}  {:.2e}  {:.2e}  {:.2e}  {:.2e}  {evaluations:.0}  (k {:.1} {:.0} {:.2})",
+                    "{name:13} {n:5}  {:.5}  {:.2e}  {:.2e}  {:.2e}  {:.2e}  {evaluations:.0}  (k {:.1} {:.0} {:.2})  {:.3} {:.3} {:.3}",
                     reference.lift_to_weight,
                     rel(s.lift_to_weight, reference.lift_to_weight),
                     rel(s.power_loading, reference.power_loading_s_per_m),
@@ -120,6 +144,9 @@ fn main() {
                     c.k_phi,
                     c.k_theta,
                     c.k_psi,
+                    modes[0] / f64::from(n),
+                    modes[1] / f64::from(n),
+                    modes[2] / f64::from(n),
                 ),
                 None => println!("{name:13} {n:5}  diverged"),
             }

@@ -338,6 +338,31 @@ fn steps_across_the_lift_switch_are_split_there() {
     assert_eq!(plain.splits(), 0);
 }
 
+/// A step boundary that falls next to the lift switch changes nothing. At 1600 steps per
+/// wingbeat this case has a boundary where ω_z = 0.002 (W = 2.7), inside the model's
+/// regularised switch (|ω_z| < 20·δ·W, docs/model.md §7); evaluated there with the blended
+/// lift, the stepper's first stage was wrong by an O(1) fraction of the jump, and L moved by
+/// 5.7e-5 against 1560 and 1640 steps (and the switch's place, from the slope on the far side,
+/// was off by O(h)). With the lift on the exact side at every stage and the switch placed on the
+/// near side's continuation, the three agree to 2e-7.
+#[test]
+fn a_step_boundary_next_to_the_lift_switch_changes_nothing() {
+    let c = Coefficients {
+        k_phi: 54.1,
+        k_theta: 53.0,
+        k_psi: 44.55,
+        m_max: 21.0,
+    };
+    let l: Vec<f64> = [1560, 1600, 1640]
+        .iter()
+        .map(|&n| engine_last(c, n).lift_to_weight)
+        .collect();
+    eprintln!("L at 1560, 1600, 1640 steps: {l:?}");
+    for v in &l[1..] {
+        assert!(rel(*v, l[0]) < 2e-6, "{l:?}");
+    }
+}
+
 /// Table 4.1's stiffest deviation spring (A3, k̂θ = 5·10⁴) at 100 steps per wingbeat: plain RK4
 /// blows up, the engine's stepper takes substeps (h·ω_n ≤ 0.35: seven) and agrees with the
 /// default step; and a stiff but excited deviation spring (R4 at 100 steps) is within 1e-5 with

@@ -330,11 +330,17 @@ impl WingModel {
     /// (1 / (J⁻¹)ᵢᵢ: e_x for θ, e_y for ψ, e_z for φ). A fixed-step integrator keeps its step
     /// well below 1 / this (docs/model.md §15).
     pub fn stiffest_mode(&self) -> f64 {
+        self.spring_modes().iter().fold(0.0_f64, |a, &b| a.max(b))
+    }
+
+    /// The natural frequencies of [`stiffest_mode`](Self::stiffest_mode) joint by joint:
+    /// deviation θ, rotation ψ, stroke φ (rad per unit t̂).
+    pub fn spring_modes(&self) -> [f64; 3] {
         let c = &self.params.coefficients;
         let inv = &self.jyz_inv;
         // J = diag(1, [yz block]): (J⁻¹)_xx = 1, (J⁻¹)_yy = inv[0][0], (J⁻¹)_zz = inv[1][1].
         let w2 = [c.k_theta * 1.0, c.k_psi * inv[0][0], c.k_phi * inv[1][1]];
-        w2.iter().fold(0.0_f64, |a, &b| a.max(b)).sqrt()
+        w2.map(|v| v.max(0.0).sqrt())
     }
 
     /// Stroke rate φ̇ in internal units (rad per unit t̂), from the state alone.

@@ -3,9 +3,11 @@
 //!
 //! - **The lift switch.** Where ω_z changes sign the lift flips side (2.41; docs/model.md §7):
 //!   the right-hand side jumps, and an RK4 step across the jump is only first-order accurate.
-//!   A step whose ends have opposite signs of ω_z is split where ω_z = 0 (located on the cubic
-//!   Hermite interpolant of the step's ends and slopes) and redone as two RK4 steps, each with
-//!   the lift on its own side throughout ([`LiftSide`]).
+//!   Every step holds the lift on its start's side throughout (sign ω_z exactly: the model's
+//!   regularised switch is for adaptive solvers). A step whose ends have opposite signs of ω_z
+//!   is split where ω_z = 0, located on the cubic Hermite interpolant of that step and of the
+//!   slope at its end on the same side (the continuation past the switch), and redone as two
+//!   RK4 steps, each with the lift on its own side throughout ([`LiftSide`]).
 //! - **Stiff springs.** A step is divided into equal substeps so that h·ω_n stays below
 //!   [`MAX_STEP_TIMES_MODE`] for the stiffest spring mode ω_n ([`WingModel::stiffest_mode`]):
 //!   a stiff deviation spring's oscillation, excited at every stroke reversal, would otherwise
@@ -255,7 +257,8 @@ impl WingRk4 {
             None => {
                 self.advanced = 0;
                 let trig = Trig::new(y[1], y[2]);
-                let b = self.evaluate(model, Phase::at(t), y, trig, LiftSide::FromState);
+                let side = self.side_at(y);
+                let b = self.evaluate(model, Phase::at(t), y, trig, side);
                 self.kept = Some(b);
                 b
             }
@@ -326,8 +329,26 @@ impl WingRk4 {
         }
     }
 
+    /// The lift's side at a boundary: sign(ω_z) exactly (the regularised switch of the model,
+    /// §7, is for adaptive solvers; a fixed step splits at the switch instead); the plain mode
+    /// keeps the model's, as the generic RK4 does.
+    fn side_at(&self, y: &State) -> LiftSide {
+        if self.plain {
+            LiftSide::FromState
+        } else {
+            LiftSide::of(y[5])
+        }
+    }
+
     /// One substep from (t, y) with first stage `b`, split at the lift switch if it crosses
     /// one; returns the end state, its evaluation and the integrals.
+    ///
+    /// The step is taken with the lift on the start's side throughout. If ω_z has changed sign
+    /// by its end, its end is evaluated on that side too: the step and that slope are the
+    /// continuation of the start's side past the switch, whose cubic Hermite interpolant of ω_z
+    /// places the switch (the other side's slope there would carry the jump of the force into
+    /// the interpolant, an error of order h in the switch's time). The step is then redone as
+    /// two steps, to the switch on the start's side and from it on the other.
     fn substep(
         &mut self,
         model: &WingModel,
@@ -336,24 +357,32 @@ impl WingRk4 {
         h: f64,
         b: &Boundary,
     ) -> (Advanced, Boundary) {
-        let a = self.rk4(model, t, y, h, b, LiftSide::FromState);
-        let end = self.end_of(model, b, y, &a.y, t + h, a.end_phase, LiftSide::FromState);
-        if self.plain || !(y[5] * a.y[5] < 0.0) {
+        let before = self.side_at(y);
+        let a = self.rk4(model, t, y, h, b, before);
+        let crossed = !self.plain && y[5] * a.y[5] < 0.0;
+        if !crossed {
+            let side = self.side_at(&a.y);
+            let end = self.end_of(model, b, y, &a.y, t + h, a.end_phase, side);
             return (a, end);
         }
-        let Some(s) = hermite::root(y[5], h * b.k1[5], a.y[5], h * end.k1[5]) else {
+        let after = self.side_at(&a.y);
+        let continued = self.end_of(model, b, y, &a.y, t + h, a.end_phase, before);
+        let plain_end = |s: &mut Self| s.end_of(model, b, y, &a.y, t + h, a.end_phase, after);
+        let Some(s) = hermite::root(y[5], h * b.k1[5], a.y[5], h * continued.k1[5]) else {
+            let end = plain_end(self);
             return (a, end);
         };
-        let (before, after) = (LiftSide::of(y[5]), LiftSide::of(a.y[5]));
         let h1 = s * h;
         let first = self.rk4(model, t, y, h1, b, before);
         let te = t + h1;
         let at_switch = self.end_of(model, b, y, &first.y, te, first.end_phase, after);
         let second = self.rk4(model, te, &first.y, h - h1, &at_switch, after);
         if !second.y.iter().all(|v| v.is_finite()) {
+            let end = plain_end(self);
             return (a, end);
         }
         self.splits += 1;
+        let side = self.side_at(&second.y);
         let end = self.end_of(
             model,
             &at_switch,
@@ -361,7 +390,7 @@ impl WingRk4 {
             &second.y,
             t + h,
             second.end_phase,
-            LiftSide::FromState,
+            side,
         );
         let joined = Advanced {
             y: second.y,
