@@ -4,7 +4,9 @@
 //! step-boundary evaluation for the wingbeat tracker (`lift_and_input_power`, `stroke_rate`).
 //! Then `WingRk4::plain` at 200 (the first stage kept, nothing else), `WingRk4` at the default
 //! 120 (split at the lift switch, substeps, stage quadrature, series trigonometry), and the whole
-//! `Engine::step` at 120 (with the divergence check, the wingbeat tracker and its Fourier fits).
+//! `Engine::step` at 120 (with the divergence check, the wingbeat tracker and its Fourier fits),
+//! and what the node's loop thread does instead: `Engine::step_unfitted` with the hand-off of
+//! each completed wingbeat to a publisher thread that fits it (`ros::wingbeat_ring`).
 //! Wingbeats per second = elements per second in criterion's report; RTF = that / 240 Hz.
 //!
 //! `cargo bench --bench engine`
@@ -98,6 +100,39 @@ fn engine_step(c: &mut Criterion) {
             }
         })
     });
+    g.bench_function(
+        "Engine::step_unfitted at 120 + hand-off (the node's loop thread; fits on another)",
+        |b| {
+            use flapwing::realtime::StepEvent;
+            use flapwing::ros::wingbeat_ring::wingbeat_ring;
+            use std::sync::Arc;
+            use std::sync::atomic::{AtomicBool, Ordering};
+            let mut e = Engine::new(b3(), EngineConfig::default());
+            for _ in 0..40 * STEPS {
+                e.step();
+            }
+            let (mut tx, mut rx) = wingbeat_ring(1024, STEPS as usize + 2, 1024);
+            let stop = Arc::new(AtomicBool::new(false));
+            let stop_rx = stop.clone();
+            let publisher = std::thread::spawn(move || {
+                while !stop_rx.load(Ordering::Relaxed) {
+                    if rx.pop().is_none() {
+                        std::thread::yield_now();
+                    }
+                }
+            });
+            b.iter(|| {
+                for _ in 0..STEPS {
+                    if let StepEvent::Wingbeat(w) = e.step_unfitted() {
+                        // A full ring (the publisher behind) drops it, as the node counts.
+                        let _ = black_box(tx.push(0, w, e.completed_samples()));
+                    }
+                }
+            });
+            stop.store(true, Ordering::Relaxed);
+            let _ = publisher.join();
+        },
+    );
     g.finish();
 }
 

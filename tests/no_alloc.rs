@@ -169,7 +169,7 @@ fn run_loop(rate: Rate, wall: Duration) -> (u64, u64) {
         while out.samples.pop().is_ok() {
             samples += 1;
         }
-        while out.wingbeats.pop().is_ok() {
+        while out.wingbeats.pop().is_some() {
             wingbeats += 1;
         }
         while out.statuses.pop().is_ok() {

@@ -5,7 +5,9 @@
 //! no locking, no I/O, no clock: the node paces it and moves its outputs off the thread.
 
 use super::stepper::{StepReport, WingRk4};
-use super::wingbeat::{Point, WingbeatSummary, WingbeatTracker};
+use super::wingbeat::{
+    CompletedWingbeat, Point, WingbeatSamples, WingbeatSummary, WingbeatTracker,
+};
 use crate::model::{
     CoefficientBounds, CoefficientError, Coefficients, State, WingModel, WingOutputs,
 };
@@ -15,9 +17,9 @@ use serde::{Deserialize, Serialize};
 /// Configuration of the fixed-step engine.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct EngineConfig {
-    /// Integration steps per drive period (default 120: L and PL within 6e-5 of a converged
-    /// solution for the thesis's cases and across Table 4.1's box, stiff deviation springs
-    /// getting substeps; docs/model.md §15).
+    /// Integration steps per drive period (default 120: L and PL within 1e-4 of a converged
+    /// solution for the thesis's cases and 296 of 297 non-erratic random points of Table 4.1's
+    /// box, median 1.6e-6, stiff springs getting substeps; docs/model.md §15).
     pub steps_per_beat: u32,
     /// |φ|, |ψ| beyond this (rad) count as divergence; |θ| is always limited below π/2.
     pub angle_limit: f64,
@@ -48,12 +50,13 @@ pub struct Sample {
     pub outputs: WingOutputs,
 }
 
-/// What happened in a step.
+/// What happened in a step. `W` is the completed wingbeat: its summary ([`Engine::step`]), or
+/// its figures before the Fourier fit ([`Engine::step_unfitted`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum StepEvent {
+pub enum StepEvent<W = WingbeatSummary> {
     Nothing,
     /// A wingbeat was completed inside the step.
-    Wingbeat(WingbeatSummary),
+    Wingbeat(W),
     /// The state diverged (non-finite, or an angle beyond its limit) and was reset to rest.
     Diverged {
         step: u64,
@@ -122,6 +125,10 @@ impl Engine {
     /// Step size in seconds of simulated time.
     pub fn step_seconds(&self) -> f64 {
         self.rk.h() / self.model.frequency()
+    }
+    /// Most samples of a wingbeat [`completed_samples`](Self::completed_samples) holds.
+    pub fn wingbeat_capacity(&self) -> usize {
+        self.tracker.capacity()
     }
     /// Evaluations of the right-hand side so far.
     pub fn evaluations(&self) -> u64 {
@@ -197,6 +204,25 @@ impl Engine {
 
     /// One fixed step.
     pub fn step(&mut self) -> StepEvent {
+        match self.step_unfitted() {
+            StepEvent::Nothing => StepEvent::Nothing,
+            StepEvent::Wingbeat(c) => StepEvent::Wingbeat(c.summarize(self.completed_samples())),
+            StepEvent::Diverged { step, angle, value } => {
+                StepEvent::Diverged { step, angle, value }
+            }
+        }
+    }
+
+    /// The samples of the wingbeat [`step_unfitted`](Self::step_unfitted) completed last; they
+    /// stay until the next one completes.
+    pub fn completed_samples(&self) -> WingbeatSamples<'_> {
+        self.tracker.completed_samples()
+    }
+
+    /// [`step`](Self::step) without the wingbeat's Fourier fit, which
+    /// [`CompletedWingbeat::summarize`] makes from [`completed_samples`](Self::completed_samples)
+    /// later or elsewhere (the node: on its publisher thread), to the same bits.
+    pub fn step_unfitted(&mut self) -> StepEvent<CompletedWingbeat> {
         if self.step == 0 && self.t_hat == 0.0 {
             let end = self.rk.observe(&self.model, self.t_hat, &self.y);
             let start = StepReport {
@@ -204,7 +230,8 @@ impl Engine {
                 lift_integral: 0.0,
                 power_integral: 0.0,
             };
-            self.tracker.push(self.point(start), self.coefficients());
+            self.tracker
+                .push_unfitted(self.point(start), self.coefficients());
         }
         let o = self.rk.step(&self.model, self.t_hat, &mut self.y);
         self.step += 1;
@@ -218,7 +245,10 @@ impl Engine {
                 value,
             };
         }
-        match self.tracker.push(self.point(o), self.coefficients()) {
+        match self
+            .tracker
+            .push_unfitted(self.point(o), self.coefficients())
+        {
             Some(s) => {
                 self.last_minimum = Some(s.t_end);
                 self.last_period = s.t_end - s.t_start;

@@ -10,4 +10,4 @@ pub mod stepper;
 pub mod wingbeat;
 
 pub use engine::{Engine, EngineConfig, Sample, StepEvent};
-pub use wingbeat::{WingbeatSummary, WingbeatTracker};
+pub use wingbeat::{CompletedWingbeat, WingbeatSamples, WingbeatSummary, WingbeatTracker};

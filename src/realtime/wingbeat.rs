@@ -4,6 +4,12 @@
 //! trapezoids between dense samples) are split there on the cubic Hermite interpolant of the
 //! running integral. Buffers are allocated once; nothing allocates
 //! per step.
+//!
+//! A wingbeat is completed in two parts: the tracker measures its means, extremes and
+//! recurrence at the crossing ([`CompletedWingbeat`]) and keeps its samples until the next one
+//! completes ([`WingbeatTracker::completed_samples`]); the Fourier fit of those samples
+//! ([`CompletedWingbeat::summarize`]) can then run anywhere. The node runs it on its publisher
+//! thread, so the real-time loop does the physics only.
 
 use super::hermite;
 use crate::analysis::Pattern;
@@ -36,6 +42,96 @@ pub struct WingbeatSummary {
     pub coefficients: Coefficients,
 }
 
+/// A completed wingbeat before its Fourier fit: the figures measured at the crossing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CompletedWingbeat {
+    pub wingbeat: u64,
+    pub t_start: f64,
+    pub t_end: f64,
+    pub lift_to_weight: f64,
+    pub power_loading: f64,
+    /// min φ, max φ, min θ, max θ, min ψ, max ψ.
+    pub extremes: [f64; 6],
+    /// The state at its start repeated the previous wingbeat's within [`PERIODIC_TOL`].
+    pub periodic: bool,
+    pub coefficients: Coefficients,
+    /// Number of samples ([`WingbeatSamples`]) it holds.
+    pub samples: usize,
+}
+
+/// The angles of one wingbeat at its step ends (t̂, and φ, θ, ψ in rad).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WingbeatSamples<'a> {
+    pub t: &'a [f64],
+    pub q: [&'a [f64]; 3],
+}
+
+impl CompletedWingbeat {
+    /// The summary: the three-harmonic fits (3.30-3.32) of `samples` (this wingbeat's) and the
+    /// pattern they and the recurrence give (§4.4).
+    pub fn summarize(&self, samples: WingbeatSamples<'_>) -> WingbeatSummary {
+        let (t, q) = (samples.t, samples.q);
+        let w = TAU / (self.t_end - self.t_start);
+        let [stroke, mut deviation, rotation] = fourier::fit_many(t, [q[0], q[1], q[2]], w);
+        // A figure-of-eight's deviation runs at twice the stroke frequency (§4.4).
+        if deviation.amplitude[1] > deviation.amplitude[0] {
+            [deviation] = fourier::fit_many(t, [q[1]], 2.0 * w);
+        }
+        let pattern = match (self.periodic, deviation.frequency > 1.5 * w) {
+            (false, _) => Pattern::Erratic,
+            (true, true) => Pattern::FigureOfEight,
+            (true, false) => Pattern::Oval,
+        };
+        let e = &self.extremes;
+        WingbeatSummary {
+            wingbeat: self.wingbeat,
+            t_start: self.t_start,
+            t_end: self.t_end,
+            lift_to_weight: self.lift_to_weight,
+            power_loading: self.power_loading,
+            stroke_min: e[0],
+            stroke_max: e[1],
+            deviation_min: e[2],
+            deviation_max: e[3],
+            rotation_min: e[4],
+            rotation_max: e[5],
+            stroke,
+            deviation,
+            rotation,
+            pattern,
+            coefficients: self.coefficients,
+        }
+    }
+}
+
+/// The sample buffers of a wingbeat (allocated once).
+#[derive(Debug, Clone)]
+struct SampleBuffers {
+    t: Vec<f64>,
+    q: [Vec<f64>; 3],
+}
+
+impl SampleBuffers {
+    fn with_capacity(capacity: usize) -> Self {
+        Self {
+            t: Vec::with_capacity(capacity),
+            q: std::array::from_fn(|_| Vec::with_capacity(capacity)),
+        }
+    }
+    fn clear(&mut self) {
+        self.t.clear();
+        for q in &mut self.q {
+            q.clear();
+        }
+    }
+    fn view(&self) -> WingbeatSamples<'_> {
+        WingbeatSamples {
+            t: &self.t,
+            q: [&self.q[0], &self.q[1], &self.q[2]],
+        }
+    }
+}
+
 /// One sample of the integrands at a step boundary.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Point {
@@ -63,8 +159,9 @@ pub struct WingbeatTracker {
     lift_integral: f64,
     power_integral: f64,
     ext: [f64; 6],
-    t: Vec<f64>,
-    q: [Vec<f64>; 3],
+    /// The wingbeat under way's samples, and the last completed one's.
+    current: SampleBuffers,
+    completed: SampleBuffers,
     /// State at the start of the last two wingbeats (recurrence test).
     start_state: Option<State>,
     last_delta: f64,
@@ -87,16 +184,18 @@ impl WingbeatTracker {
             lift_integral: 0.0,
             power_integral: 0.0,
             ext: [0.0; 6],
-            t: Vec::with_capacity(capacity),
-            q: [
-                Vec::with_capacity(capacity),
-                Vec::with_capacity(capacity),
-                Vec::with_capacity(capacity),
-            ],
+            current: SampleBuffers::with_capacity(capacity),
+            completed: SampleBuffers::with_capacity(capacity),
             start_state: None,
             last_delta: f64::INFINITY,
             count: 0,
         }
+    }
+
+    /// Most samples a wingbeat holds (the rest of a longer one count in its means and extremes,
+    /// not in its fit).
+    pub fn capacity(&self) -> usize {
+        self.capacity
     }
 
     /// Forgets everything (after a reset of the wing).
@@ -106,6 +205,7 @@ impl WingbeatTracker {
         self.start_state = None;
         self.last_delta = f64::INFINITY;
         self.count = 0;
+        self.completed.clear();
         self.begin(0.0);
     }
 
@@ -120,10 +220,7 @@ impl WingbeatTracker {
             f64::INFINITY,
             f64::NEG_INFINITY,
         ];
-        self.t.clear();
-        for q in &mut self.q {
-            q.clear();
-        }
+        self.current.clear();
         self.start = Some(t0);
     }
 
@@ -132,10 +229,11 @@ impl WingbeatTracker {
             self.ext[2 * k] = self.ext[2 * k].min(p.state[k]);
             self.ext[2 * k + 1] = self.ext[2 * k + 1].max(p.state[k]);
         }
-        if self.t.len() < self.capacity {
-            self.t.push(p.t_hat);
+        let b = &mut self.current;
+        if b.t.len() < self.capacity {
+            b.t.push(p.t_hat);
             for k in 0..3 {
-                self.q[k].push(p.state[k]);
+                b.q[k].push(p.state[k]);
             }
         }
     }
@@ -143,10 +241,24 @@ impl WingbeatTracker {
     /// Feeds the point at the end of a step; returns the summary of a wingbeat completed inside
     /// the step. `coefficients` are those in force.
     pub fn push(&mut self, p: Point, coefficients: Coefficients) -> Option<WingbeatSummary> {
-        let prev = match self.prev.replace(p) {
-            Some(prev) => prev,
-            None => return None,
-        };
+        self.push_unfitted(p, coefficients)
+            .map(|c| c.summarize(self.completed_samples()))
+    }
+
+    /// The samples of the wingbeat [`push_unfitted`](Self::push_unfitted) returned last (empty
+    /// after [`clear`](Self::clear)); they stay until the next one completes.
+    pub fn completed_samples(&self) -> WingbeatSamples<'_> {
+        self.completed.view()
+    }
+
+    /// [`push`](Self::push) without the Fourier fit: the completed wingbeat's figures, its
+    /// samples in [`completed_samples`](Self::completed_samples).
+    pub fn push_unfitted(
+        &mut self,
+        p: Point,
+        coefficients: Coefficients,
+    ) -> Option<CompletedWingbeat> {
+        let prev = self.prev.replace(p)?;
         let crossing = prev.stroke_rate < 0.0 && p.stroke_rate >= 0.0;
         if !crossing {
             if self.start.is_some() {
@@ -176,7 +288,7 @@ impl WingbeatTracker {
         if let Some(t0) = self.start {
             self.lift_integral += lift_a;
             self.power_integral += power_a;
-            summary = self.finish(t0, tc, &prev.state, coefficients);
+            summary = self.finish(t0, tc, coefficients);
         }
         // The new wingbeat starts at tc with the rest of the step.
         let mut state_c = prev.state;
@@ -198,48 +310,29 @@ impl WingbeatTracker {
         &mut self,
         t0: f64,
         t1: f64,
-        _state: &State,
         coefficients: Coefficients,
-    ) -> Option<WingbeatSummary> {
+    ) -> Option<CompletedWingbeat> {
         let period = t1 - t0;
         if !(period > 0.0) {
             return None;
         }
         let mean_lift = self.lift_integral / period;
         let mean_power = self.power_integral / period;
-        let w = TAU / period;
-        let [stroke, mut deviation, rotation] =
-            fourier::fit_many(&self.t, [&self.q[0], &self.q[1], &self.q[2]], w);
-        // A figure-of-eight's deviation runs at twice the stroke frequency (§4.4).
-        if deviation.amplitude[1] > deviation.amplitude[0] {
-            [deviation] = fourier::fit_many(&self.t, [&self.q[1]], 2.0 * w);
-        }
-        let periodic = self.last_delta < PERIODIC_TOL;
-        let pattern = match (periodic, deviation.frequency > 1.5 * w) {
-            (false, _) => Pattern::Erratic,
-            (true, true) => Pattern::FigureOfEight,
-            (true, false) => Pattern::Oval,
-        };
-        let summary = WingbeatSummary {
+        // Its samples become the completed ones; the old buffers take the next wingbeat's.
+        std::mem::swap(&mut self.current, &mut self.completed);
+        let completed = CompletedWingbeat {
             wingbeat: self.count,
             t_start: t0,
             t_end: t1,
             lift_to_weight: mean_lift / self.half_weight,
             power_loading: mean_lift / mean_power,
-            stroke_min: self.ext[0],
-            stroke_max: self.ext[1],
-            deviation_min: self.ext[2],
-            deviation_max: self.ext[3],
-            rotation_min: self.ext[4],
-            rotation_max: self.ext[5],
-            stroke,
-            deviation,
-            rotation,
-            pattern,
+            extremes: self.ext,
+            periodic: self.last_delta < PERIODIC_TOL,
             coefficients,
+            samples: self.completed.t.len(),
         };
         self.count += 1;
-        Some(summary)
+        Some(completed)
     }
 }
 

@@ -5,6 +5,7 @@
 //! - [`qos`]: the QoS of every endpoint (a table);
 //! - [`params`]: the node's parameters and their validation;
 //! - [`runtime`]: the loop thread and its rings (no locks, no allocation, no I/O);
+//! - [`wingbeat_ring`]: completed wingbeats from the loop to the publisher, which fits them;
 //! - [`convert`]: engine values to messages;
 //! - [`node`]: the ROS side (publishers, subscription, services, parameters) and its threads;
 //! - [`replay`]: `flapwing replay`, a recording republished with its timing;
@@ -20,6 +21,7 @@ pub mod replay;
 pub mod runtime;
 pub mod shutdown;
 pub mod tap;
+pub mod wingbeat_ring;
 
 use thiserror::Error;
 

@@ -436,7 +436,7 @@ impl PublisherSide {
                 p,
             );
         }
-        while let Ok(w) = self.outputs.wingbeats.pop() {
+        while let Some(w) = self.outputs.wingbeats.pop() {
             any = true;
             let msg = convert::wingbeat(&w.value, w.stamp_ns, &self.frames);
             send(&self.pubs.wingbeat, Stream::Wingbeat, msg, tap, p);

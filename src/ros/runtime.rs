@@ -1,12 +1,14 @@
 //! The real-time loop thread: it owns the [`Engine`], ticks about every millisecond
 //! (`std::thread::sleep` to the next tick), applies the controls it finds in its ring at the tick
 //! boundary, runs the steps due ([`pacing::steps_due`], batch capped), and pushes decimated
-//! samples, wingbeat summaries and command statuses into preallocated rings. It never blocks,
+//! samples, completed wingbeats (figures and samples: the publisher side fits them,
+//! [`wingbeat_ring`](super::wingbeat_ring)) and command statuses into preallocated rings. It never blocks,
 //! never allocates, does no I/O and takes no lock: what does not fit in a ring is counted.
 
+use super::wingbeat_ring::{WingbeatReceiver, WingbeatSender, wingbeat_ring};
 use crate::model::{CoefficientError, Coefficients, WingModel};
 use crate::realtime::pacing::{self, LoopStats, Rate};
-use crate::realtime::{Engine, Sample, StepEvent, WingbeatSummary};
+use crate::realtime::{Engine, Sample, StepEvent};
 use rtrb::{Consumer, Producer, RingBuffer};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -180,7 +182,7 @@ pub const STATUS_RING: usize = 1024;
 /// The publisher side of the loop's rings.
 pub struct LoopOutputs {
     pub samples: Consumer<Stamped<Sample>>,
-    pub wingbeats: Consumer<Stamped<WingbeatSummary>>,
+    pub wingbeats: WingbeatReceiver,
     pub statuses: Consumer<StatusEvent>,
 }
 
@@ -190,7 +192,9 @@ pub struct Loop {
     config: LoopConfig,
     controls: Consumer<Control>,
     samples: Producer<Stamped<Sample>>,
-    wingbeats: Producer<Stamped<WingbeatSummary>>,
+    wingbeats: WingbeatSender,
+    /// Most samples the engine holds for one wingbeat.
+    wingbeat_samples: usize,
     statuses: Producer<StatusEvent>,
     telemetry: Arc<Telemetry>,
     stop: Arc<AtomicBool>,
@@ -234,7 +238,12 @@ impl Loop {
     ) -> (Self, Producer<Control>, LoopOutputs) {
         let (ctl_tx, ctl_rx) = RingBuffer::new(CONTROL_RING);
         let (s_tx, s_rx) = RingBuffer::new(SAMPLE_RING);
-        let (w_tx, w_rx) = RingBuffer::new(WINGBEAT_RING);
+        let wingbeat_samples = engine.wingbeat_capacity();
+        let (w_tx, w_rx) = wingbeat_ring(
+            WINGBEAT_RING,
+            engine.config().steps_per_beat as usize + 2,
+            wingbeat_samples + MAX_BATCH,
+        );
         let (st_tx, st_rx) = RingBuffer::new(STATUS_RING);
         let t0_wall_ns = SystemTime::now()
             .duration_since(UNIX_EPOCH)
@@ -251,6 +260,7 @@ impl Loop {
             controls: ctl_rx,
             samples: s_tx,
             wingbeats: w_tx,
+            wingbeat_samples,
             statuses: st_tx,
             telemetry,
             stop,
@@ -365,18 +375,16 @@ impl Loop {
 
     fn step_once(&mut self, decimate: bool) {
         self.sim_seconds += self.engine.step_seconds();
-        match self.engine.step() {
+        match self.engine.step_unfitted() {
             StepEvent::Nothing => {}
             StepEvent::Wingbeat(w) => {
                 self.telemetry.wingbeats.fetch_add(1, Ordering::Relaxed);
                 self.telemetry
                     .wingbeats_total
                     .fetch_add(1, Ordering::Relaxed);
-                let s = Stamped {
-                    stamp_ns: self.wall_ns(),
-                    value: w,
-                };
-                if self.wingbeats.push(s).is_err() {
+                let stamp = self.wall_ns();
+                let samples = self.engine.completed_samples();
+                if self.wingbeats.push(stamp, w, samples).is_err() {
                     self.telemetry
                         .wingbeats_dropped
                         .fetch_add(1, Ordering::Relaxed);
@@ -456,10 +464,15 @@ impl Loop {
                         // the rings: with no deadline to keep, waiting loses nothing, while a
                         // full ring would drop wingbeat summaries or statuses.
                         // A step completes at most one wingbeat and reports at most one
-                        // divergence, so a batch needs at most MAX_BATCH free slots in each ring.
+                        // divergence, so a batch needs at most MAX_BATCH free slots in each ring;
+                        // the wingbeats it completes hold at most the one under way's samples
+                        // and the batch's.
                         let margin = MAX_BATCH;
+                        let samples = self.wingbeat_samples + MAX_BATCH;
                         loop {
-                            if self.wingbeats.slots() < margin || self.statuses.slots() < margin {
+                            if !self.wingbeats.has_room(margin, samples)
+                                || self.statuses.slots() < margin
+                            {
                                 self.telemetry.backpressure.fetch_add(1, Ordering::Relaxed);
                                 break;
                             }
@@ -581,7 +594,7 @@ mod tests {
         let s2 = out.statuses.pop().expect("status");
         assert!(s2.error.is_none());
         assert!(out.samples.slots() > 10);
-        assert!(out.wingbeats.slots() > 5);
+        assert!(out.wingbeats.len() > 5);
     }
 
     /// Free-running with nobody draining the wingbeat ring: the loop waits instead of dropping
@@ -608,11 +621,17 @@ mod tests {
             held,
             "stepped on with a full ring"
         );
+        assert_eq!(
+            out.wingbeats.len() as u64,
+            held,
+            "every wingbeat is in the ring"
+        );
+        // Draining fits each wingbeat, so the loop may go on meanwhile: at least `held` come out.
         let mut drained = 0;
-        while out.wingbeats.pop().is_ok() {
+        while out.wingbeats.pop().is_some() {
             drained += 1;
         }
-        assert_eq!(drained, held, "every wingbeat is in the ring");
+        assert!(drained >= held, "{drained} of {held}");
         // Drained: it goes on.
         let t1 = Instant::now();
         while Telemetry::get(&telemetry.wingbeats_total) == held
