@@ -116,7 +116,7 @@ fn main() {
         ..RunOptions::default()
     };
     println!(
-        "case          steps  L (ref)   dL        dPL       dL(1600)  dPL(1600) evaluations/beat  h·ω_n (θ ψ φ)"
+        "case          steps  L (ref)   dL        dPL       dL(1600)  dPL(1600) evaluations/beat  h·ω_n (θ ψ φ)  pattern (ref)"
     );
     for (name, c) in cases {
         if let Some(o) = &only {
@@ -135,7 +135,7 @@ fn main() {
             let rel = |a: f64, b: f64| ((a - b) / b).abs();
             match last {
                 Some((s, evaluations)) => println!(
-                    "{name:13} {n:5}  {:.5}  {:.2e}  {:.2e}  {:.2e}  {:.2e}  {evaluations:.0}  (k {:.1} {:.0} {:.2})  {:.3} {:.3} {:.3}",
+                    "{name:13} {n:5}  {:.5}  {:.2e}  {:.2e}  {:.2e}  {:.2e}  {evaluations:.0}  (k {:.1} {:.0} {:.2})  {:.3} {:.3} {:.3}  {}",
                     reference.lift_to_weight,
                     rel(s.lift_to_weight, reference.lift_to_weight),
                     rel(s.power_loading, reference.power_loading_s_per_m),
@@ -147,6 +147,7 @@ fn main() {
                     modes[0] / f64::from(n),
                     modes[1] / f64::from(n),
                     modes[2] / f64::from(n),
+                    reference.pattern.name(),
                 ),
                 None => println!("{name:13} {n:5}  diverged"),
             }

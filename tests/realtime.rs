@@ -363,6 +363,50 @@ fn a_step_boundary_next_to_the_lift_switch_changes_nothing() {
     }
 }
 
+/// Two periodic motions of Table 4.1's low-k̂θ corner whose stroke reverses more than once per
+/// drive period: k̂ = 60, 50, 35 briefly in mid-stroke (φ ≈ ±0.1 of ±0.83), k̂ = 60, 120, 20
+/// at a second bottom (−1.086 against −1.090). Each reversal used to end a wingbeat: two or
+/// three "wingbeats" per period, pattern erratic, L and PL off by up to 3.4 against `simulate`.
+/// Now a wingbeat ends at the stroke minimum only (the lowest quarter of its range, at least
+/// half a period on): one per period, figure-of-eight, L and PL within 1e-3 of `simulate`.
+#[test]
+fn strokes_that_reverse_twice_make_one_wingbeat_per_period() {
+    let opts = RunOptions {
+        beats: 60,
+        eval_beats: 1,
+        rtol: 1e-10,
+        atol: 1e-13,
+        samples_per_beat: 16384,
+        max_steps: 4_000_000,
+        ..RunOptions::default()
+    };
+    for (k_theta, k_psi) in [(50.0, 35.0), (120.0, 20.0)] {
+        let c = Coefficients {
+            k_phi: 60.0,
+            k_theta,
+            k_psi,
+            m_max: 21.0,
+        };
+        let mut e = Engine::new(model(c), EngineConfig::default());
+        let beats = run(&mut e, 59);
+        assert!(
+            e.t_hat() < 61.0,
+            "{} drive periods for 59 wingbeats",
+            e.t_hat()
+        );
+        for w in &beats[49..] {
+            assert!((w.t_end - w.t_start - 1.0).abs() < 1e-6, "{w:?}");
+            assert_eq!(w.pattern, flapwing::analysis::Pattern::FigureOfEight);
+        }
+        let reference = analysis::simulate(&model(c), &opts).0;
+        let last = beats.last().expect("wingbeats");
+        let dl = rel(last.lift_to_weight, reference.lift_to_weight);
+        let dpl = rel(last.power_loading, reference.power_loading_s_per_m);
+        eprintln!("k_theta {k_theta}: dL {dl:.1e}, dPL {dpl:.1e}");
+        assert!(dl < 1e-3 && dpl < 1e-3, "dL {dl:e}, dPL {dpl:e}");
+    }
+}
+
 /// Table 4.1's stiffest deviation spring (A3, k̂θ = 5·10⁴) at 100 steps per wingbeat: plain RK4
 /// blows up, the engine's stepper takes substeps (h·ω_n ≤ 0.35: seven) and agrees with the
 /// default step; and a stiff but excited deviation spring (R4 at 100 steps) is within 1e-5 with

@@ -30,7 +30,7 @@ pub struct Args {
     #[arg(long, default_value = "1.0", value_parser = Rate::parse, allow_hyphen_values = true)]
     rate: Rate,
     /// Integration steps per drive period [default: 120: L and PL within 1e-4 of a converged
-    /// solution at 305 of 306 measured non-erratic cases of Table 4.1's box, median 2e-6; stiff
+    /// solution at 305 of 309 measured periodic cases of Table 4.1's box, median 2e-6; stiff
     /// springs get substeps on top; docs/model.md §15].
     #[arg(long, value_name = "N")]
     steps_per_beat: Option<u32>,

@@ -18,8 +18,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct EngineConfig {
     /// Integration steps per drive period (default 120: L and PL within 1e-4 of a converged
-    /// solution for the thesis's cases and 296 of 297 non-erratic random points of Table 4.1's
-    /// box, median 1.6e-6, stiff springs getting substeps; docs/model.md §15).
+    /// solution for the thesis's cases and 305 of 309 periodic cases measured across Table 4.1's
+    /// box, median 1.8e-6, stiff springs getting substeps; not in the low-k̂θ corner;
+    /// docs/model.md §15).
     pub steps_per_beat: u32,
     /// |φ|, |ψ| beyond this (rad) count as divergence; |θ| is always limited below π/2.
     pub angle_limit: f64,

@@ -172,6 +172,22 @@ pub struct WingbeatTracker {
 /// counts as periodic.
 pub const PERIODIC_TOL: f64 = 1e-3;
 
+/// A reversal of the stroke from − to + ends the wingbeat only if φ there lies in this lowest
+/// fraction of the range the wingbeat has covered so far: the stroke minimum of eq. 3.1, not a
+/// brief reversal in mid-stroke (which some motions of Table 4.1's low-k̂θ corner make twice
+/// per drive period; docs/model.md §15).
+pub const MINIMUM_BAND: f64 = 0.25;
+
+/// After this long (drive periods) any reversal from − to + ends the wingbeat, so that a motion
+/// whose amplitude shrank after a command cannot hold one wingbeat open.
+pub const LONGEST_WINGBEAT: f64 = 1.5;
+
+/// A wingbeat lasts at least this long (drive periods): a stroke that bottoms out twice per
+/// drive period, with a bump between (an asymmetric figure-of-eight of the low-k̂θ corner), has
+/// two minima in [`MINIMUM_BAND`], and only one of them can end a wingbeat of the period's
+/// length. The stroke follows the drive, so a periodic motion's wingbeat is about one period.
+pub const SHORTEST_WINGBEAT: f64 = 0.5;
+
 impl WingbeatTracker {
     /// `half_weight` = m g / 2 (N); `steps_per_beat` sizes the buffers (four wingbeats' worth).
     pub fn new(half_weight: f64, steps_per_beat: usize) -> Self {
@@ -251,6 +267,19 @@ impl WingbeatTracker {
         self.completed.view()
     }
 
+    /// Whether a reversal from − to + at stroke angle `phi`, time `t`, is the stroke minimum that
+    /// ends the wingbeat under way ([`MINIMUM_BAND`], [`SHORTEST_WINGBEAT`],
+    /// [`LONGEST_WINGBEAT`]); the first one always is.
+    fn is_stroke_minimum(&self, phi: f64, t: f64) -> bool {
+        let Some(t0) = self.start else {
+            return true;
+        };
+        let (lo, hi) = (self.ext[0], self.ext[1]);
+        let elapsed = t - t0;
+        elapsed > LONGEST_WINGBEAT
+            || (elapsed >= SHORTEST_WINGBEAT && !(phi > lo + MINIMUM_BAND * (hi - lo)))
+    }
+
     /// [`push`](Self::push) without the Fourier fit: the completed wingbeat's figures, its
     /// samples in [`completed_samples`](Self::completed_samples).
     pub fn push_unfitted(
@@ -259,7 +288,9 @@ impl WingbeatTracker {
         coefficients: Coefficients,
     ) -> Option<CompletedWingbeat> {
         let prev = self.prev.replace(p)?;
-        let crossing = prev.stroke_rate < 0.0 && p.stroke_rate >= 0.0;
+        let crossing = prev.stroke_rate < 0.0
+            && p.stroke_rate >= 0.0
+            && self.is_stroke_minimum(prev.state[0].min(p.state[0]), p.t_hat);
         if !crossing {
             if self.start.is_some() {
                 self.lift_integral += p.lift_integral;
@@ -346,4 +377,85 @@ fn relative_change(a: &State, b: &State) -> f64 {
         d = d.max((a[k] - b[k]).abs() / (1e-3 + a[k].abs().max(b[k].abs()) + 1.0));
     }
     d
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::TAU;
+
+    /// Wingbeats of the stroke φ(t̂) (the rest of the state zero), sampled at `n` per period.
+    fn wingbeats(phi: impl Fn(f64) -> f64, dphi: impl Fn(f64) -> f64, n: usize) -> Vec<(f64, f64)> {
+        let mut tracker = WingbeatTracker::new(1.0, n);
+        let mut out = Vec::new();
+        for i in 0..=8 * n {
+            let t = i as f64 / n as f64;
+            let mut state = [0.0; 6];
+            state[0] = phi(t);
+            let p = Point {
+                t_hat: t,
+                state,
+                stroke_rate: dphi(t),
+                lift: 1.0,
+                input_power: 1.0,
+                lift_integral: if i == 0 { 0.0 } else { 1.0 / n as f64 },
+                power_integral: if i == 0 { 0.0 } else { 1.0 / n as f64 },
+            };
+            if let Some(w) = tracker.push(p, Coefficients::default()) {
+                out.push((w.t_start, w.t_end));
+            }
+        }
+        out
+    }
+
+    /// φ = −cos 2πt̂ + 0.1 sin 12πt̂ reverses from − to + three times per period: at its lowest
+    /// point (φ = −1.07), 0.13 of a period before it in a second, shallower bottom (−0.87), and
+    /// near the top (+0.85). Only the first is the stroke minimum: a wingbeat per period, each
+    /// one period long. A plain sinusoid gives the same.
+    #[test]
+    fn a_wingbeat_ends_only_at_the_stroke_minimum() {
+        let n = 240;
+        let wiggly = wingbeats(
+            |t| -(TAU * t).cos() + 0.1 * (6.0 * TAU * t).sin(),
+            |t| TAU * (TAU * t).sin() + 0.6 * TAU * (6.0 * TAU * t).cos(),
+            n,
+        );
+        let plain = wingbeats(|t| -(TAU * t).cos(), |t| TAU * (TAU * t).sin(), n);
+        for beats in [&wiggly, &plain] {
+            assert!(beats.len() >= 6, "{beats:?}");
+            for (t0, t1) in &beats[1..] {
+                assert!((t1 - t0 - 1.0).abs() < 1e-9, "{beats:?}");
+            }
+        }
+    }
+
+    /// A motion whose reversals all fall outside the band (the amplitude shrank) still ends a
+    /// wingbeat after LONGEST_WINGBEAT.
+    #[test]
+    fn a_shrunken_stroke_still_ends_its_wingbeat() {
+        let n = 240;
+        // Full amplitude for the first period, then a tenth of it around +0.8.
+        let phi = |t: f64| {
+            if t < 1.0 {
+                -(TAU * t).cos()
+            } else {
+                0.8 - 0.1 * (TAU * t).cos()
+            }
+        };
+        let dphi = |t: f64| {
+            if t < 1.0 {
+                TAU * (TAU * t).sin()
+            } else {
+                0.1 * TAU * (TAU * t).sin()
+            }
+        };
+        let beats = wingbeats(phi, dphi, n);
+        assert!(beats.len() >= 4, "{beats:?}");
+        assert!(
+            beats
+                .iter()
+                .all(|(t0, t1)| t1 - t0 <= LONGEST_WINGBEAT + 1.0),
+            "{beats:?}"
+        );
+    }
 }
