@@ -223,6 +223,20 @@ fn the_plain_stepper_is_the_generic_rk4_bit_for_bit() {
     assert_eq!(generic.evaluations(), 4 * 3000);
 }
 
+/// `simulate` converged: rtol 1e-10, 60 wingbeats from rest, the last one's means over 16384
+/// samples (at the default 512 its trapezoid over the lift switch is itself off by up to 4e-5).
+fn converged_options() -> RunOptions {
+    RunOptions {
+        beats: 60,
+        eval_beats: 1,
+        rtol: 1e-10,
+        atol: 1e-13,
+        samples_per_beat: 16384,
+        max_steps: 4_000_000,
+        ..RunOptions::default()
+    }
+}
+
 /// L and PL of the last of 60 wingbeats from rest: the engine at `steps` per wingbeat.
 fn engine_last(c: Coefficients, steps: u32) -> WingbeatSummary {
     let mut e = Engine::new(
@@ -242,15 +256,7 @@ fn engine_last(c: Coefficients, steps: u32) -> WingbeatSummary {
 /// itself off by up to 4e-5.
 #[test]
 fn the_default_step_is_within_1e4_of_a_converged_solution() {
-    let opts = RunOptions {
-        beats: 60,
-        eval_beats: 1,
-        rtol: 1e-10,
-        atol: 1e-13,
-        samples_per_beat: 16384,
-        max_steps: 4_000_000,
-        ..RunOptions::default()
-    };
+    let opts = converged_options();
     assert_eq!(EngineConfig::default().steps_per_beat, 120);
     let point = |k_phi, k_theta, k_psi| Coefficients {
         k_phi,
@@ -371,15 +377,7 @@ fn a_step_boundary_next_to_the_lift_switch_changes_nothing() {
 /// half a period on): one per period, figure-of-eight, L and PL within 1e-3 of `simulate`.
 #[test]
 fn strokes_that_reverse_twice_make_one_wingbeat_per_period() {
-    let opts = RunOptions {
-        beats: 60,
-        eval_beats: 1,
-        rtol: 1e-10,
-        atol: 1e-13,
-        samples_per_beat: 16384,
-        max_steps: 4_000_000,
-        ..RunOptions::default()
-    };
+    let opts = converged_options();
     for (k_theta, k_psi) in [(50.0, 35.0), (120.0, 20.0)] {
         let c = Coefficients {
             k_phi: 60.0,
