@@ -394,6 +394,10 @@ struct PublisherSide {
     pending_statuses: VecDeque<m::CommandStatus>,
 }
 
+/// Wingbeats fitted and published per [`PublisherSide::drain`] (free-running, about a
+/// millisecond's worth).
+const WINGBEATS_PER_DRAIN: usize = 32;
+
 impl PublisherSide {
     fn drain(&mut self) -> bool {
         let mut any = retry_statuses(
@@ -403,6 +407,26 @@ impl PublisherSide {
         );
         let p = &mut self.published;
         let tap = self.tap.as_ref();
+        // Command statuses first: few, and what a controller waits for. Free-running, the
+        // wingbeats below (each fitted here) can take most of a millisecond.
+        while let Ok(st) = self.outputs.statuses.pop() {
+            any = true;
+            if st.error.is_none() && st.source == Source::Command {
+                // Later parameter changes build on the coefficients a command put in force.
+                if let Ok(mut cur) = self.params.current.lock() {
+                    cur.coefficients = st.coefficients;
+                }
+                if let Ok(mut p) = self.params.pending_sync.lock() {
+                    *p = Some(st.coefficients);
+                }
+            }
+            let msg = convert::command_status(&st);
+            send_status(&self.pubs.status, msg, tap, p, &mut self.pending_statuses);
+        }
+        while let Ok(msg) = self.rejections.try_recv() {
+            any = true;
+            send_status(&self.pubs.status, msg, tap, p, &mut self.pending_statuses);
+        }
         while let Ok(s) = self.outputs.samples.pop() {
             any = true;
             let f = &self.frames;
@@ -436,28 +460,15 @@ impl PublisherSide {
                 p,
             );
         }
-        while let Some(w) = self.outputs.wingbeats.pop() {
+        // At most WINGBEATS_PER_DRAIN, so that a status is never queued behind a long run of
+        // them (the caller drains again at once while there is work).
+        for _ in 0..WINGBEATS_PER_DRAIN {
+            let Some(w) = self.outputs.wingbeats.pop() else {
+                break;
+            };
             any = true;
             let msg = convert::wingbeat(&w.value, w.stamp_ns, &self.frames);
             send(&self.pubs.wingbeat, Stream::Wingbeat, msg, tap, p);
-        }
-        while let Ok(st) = self.outputs.statuses.pop() {
-            any = true;
-            if st.error.is_none() && st.source == Source::Command {
-                // Later parameter changes build on the coefficients a command put in force.
-                if let Ok(mut cur) = self.params.current.lock() {
-                    cur.coefficients = st.coefficients;
-                }
-                if let Ok(mut p) = self.params.pending_sync.lock() {
-                    *p = Some(st.coefficients);
-                }
-            }
-            let msg = convert::command_status(&st);
-            send_status(&self.pubs.status, msg, tap, p, &mut self.pending_statuses);
-        }
-        while let Ok(msg) = self.rejections.try_recv() {
-            any = true;
-            send_status(&self.pubs.status, msg, tap, p, &mut self.pending_statuses);
         }
         let mut latest = None;
         while let Ok(params) = self.markers.try_recv() {
