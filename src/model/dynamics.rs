@@ -231,8 +231,8 @@ impl WingModel {
     }
 
     /// The state derivative (as [`OdeSystem::rhs`]'s) and (F_Z in N, input power 2.92 in W) in
-    /// one evaluation, for `drive` = cos(2π t̂), `trig` = the sines and cosines of θ = y[1] and
-    /// ψ = y[2] (from [`Trig::new`] or [`Trig::advanced`]) and the lift on `side` (see
+    /// one evaluation, for `drive` = cos(2π t̂), `trig` = the sines and cosines of θ = `y[1]` and
+    /// ψ = `y[2]` (from [`Trig::new`] or [`Trig::advanced`]) and the lift on `side` (see
     /// [`LiftSide`]): the real-time stepper's evaluation. The stroke rate φ̇ is `dy[0]`
     /// (internal units).
     #[inline]

@@ -367,9 +367,9 @@ impl WingRk4 {
         }
         let after = self.side_at(&a.y);
         let continued = self.end_of(model, b, y, &a.y, t + h, a.end_phase, before);
-        let plain_end = |s: &mut Self| s.end_of(model, b, y, &a.y, t + h, a.end_phase, after);
+        let unsplit_end = |s: &mut Self| s.end_of(model, b, y, &a.y, t + h, a.end_phase, after);
         let Some(s) = hermite::root(y[5], h * b.k1[5], a.y[5], h * continued.k1[5]) else {
-            let end = plain_end(self);
+            let end = unsplit_end(self);
             return (a, end);
         };
         let h1 = s * h;
@@ -378,7 +378,7 @@ impl WingRk4 {
         let at_switch = self.end_of(model, b, y, &first.y, te, first.end_phase, after);
         let second = self.rk4(model, te, &first.y, h - h1, &at_switch, after);
         if !second.y.iter().all(|v| v.is_finite()) {
-            let end = plain_end(self);
+            let end = unsplit_end(self);
             return (a, end);
         }
         self.splits += 1;

@@ -1,5 +1,5 @@
 //! The ROS side of the node. Four threads:
-//! - the loop thread ([`runtime::Loop`]) owns the engine;
+//! - the loop thread ([`super::runtime::Loop`]) owns the engine;
 //! - the publisher thread drains the loop's rings and publishes (state, aero, power, /tf,
 //!   wingbeat, command status), the marker on change and /diagnostics at 1 Hz;
 //! - the ROS thread runs ros2-client's spinner (discovery, parameter services) and the

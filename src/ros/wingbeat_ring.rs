@@ -28,7 +28,7 @@ pub struct WingbeatReceiver {
 }
 
 /// Rings for `wingbeats` wingbeats of `samples_per_beat` samples (fewer if that exceeds
-/// [`MAX_VALUES`]), and never less than twice `margin` samples.
+/// `MAX_VALUES`, 32 MiB), and never less than twice `margin` samples.
 pub fn wingbeat_ring(
     wingbeats: usize,
     samples_per_beat: usize,
