@@ -66,6 +66,19 @@ pub enum StepEvent<W = WingbeatSummary> {
     },
 }
 
+impl<W> StepEvent<W> {
+    /// The same event with its wingbeat, if any, mapped by `f`.
+    pub fn map_wingbeat<V>(self, f: impl FnOnce(W) -> V) -> StepEvent<V> {
+        match self {
+            StepEvent::Nothing => StepEvent::Nothing,
+            StepEvent::Wingbeat(w) => StepEvent::Wingbeat(f(w)),
+            StepEvent::Diverged { step, angle, value } => {
+                StepEvent::Diverged { step, angle, value }
+            }
+        }
+    }
+}
+
 /// The real-time wing.
 #[derive(Debug, Clone)]
 pub struct Engine {
@@ -205,13 +218,8 @@ impl Engine {
 
     /// One fixed step.
     pub fn step(&mut self) -> StepEvent {
-        match self.step_unfitted() {
-            StepEvent::Nothing => StepEvent::Nothing,
-            StepEvent::Wingbeat(c) => StepEvent::Wingbeat(c.summarize(self.completed_samples())),
-            StepEvent::Diverged { step, angle, value } => {
-                StepEvent::Diverged { step, angle, value }
-            }
-        }
+        let event = self.step_unfitted();
+        event.map_wingbeat(|c| c.summarize(self.completed_samples()))
     }
 
     /// The samples of the wingbeat [`step_unfitted`](Self::step_unfitted) completed last; they

@@ -276,6 +276,8 @@ impl WingbeatTracker {
         };
         let (lo, hi) = (self.ext[0], self.ext[1]);
         let elapsed = t - t0;
+        // Written as !(phi > band) so that a window with no samples yet (extremes ±∞, the band
+        // NaN) accepts the reversal.
         elapsed > LONGEST_WINGBEAT
             || (elapsed >= SHORTEST_WINGBEAT && !(phi > lo + MINIMUM_BAND * (hi - lo)))
     }

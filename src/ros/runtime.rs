@@ -193,8 +193,6 @@ pub struct Loop {
     controls: Consumer<Control>,
     samples: Producer<Stamped<Sample>>,
     wingbeats: WingbeatSender,
-    /// Most samples the engine holds for one wingbeat.
-    wingbeat_samples: usize,
     statuses: Producer<StatusEvent>,
     telemetry: Arc<Telemetry>,
     stop: Arc<AtomicBool>,
@@ -238,11 +236,10 @@ impl Loop {
     ) -> (Self, Producer<Control>, LoopOutputs) {
         let (ctl_tx, ctl_rx) = RingBuffer::new(CONTROL_RING);
         let (s_tx, s_rx) = RingBuffer::new(SAMPLE_RING);
-        let wingbeat_samples = engine.wingbeat_capacity();
         let (w_tx, w_rx) = wingbeat_ring(
             WINGBEAT_RING,
             engine.config().steps_per_beat as usize + 2,
-            wingbeat_samples + MAX_BATCH,
+            engine.wingbeat_capacity() + MAX_BATCH,
         );
         let (st_tx, st_rx) = RingBuffer::new(STATUS_RING);
         let t0_wall_ns = SystemTime::now()
@@ -260,7 +257,6 @@ impl Loop {
             controls: ctl_rx,
             samples: s_tx,
             wingbeats: w_tx,
-            wingbeat_samples,
             statuses: st_tx,
             telemetry,
             stop,
@@ -468,7 +464,7 @@ impl Loop {
                         // the wingbeats it completes hold at most the one under way's samples
                         // and the batch's.
                         let margin = MAX_BATCH;
-                        let samples = self.wingbeat_samples + MAX_BATCH;
+                        let samples = self.engine.wingbeat_capacity() + MAX_BATCH;
                         loop {
                             if !self.wingbeats.has_room(margin, samples)
                                 || self.statuses.slots() < margin
