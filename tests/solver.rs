@@ -1,6 +1,8 @@
 //! The integrators on problems with closed-form solutions, and their convergence orders.
 
-use flapwing::solver::{Dopri5, Dopri5Options, OdeSystem, Rk4, SolverError};
+use flapwing::solver::{
+    Branch, Dopri5, Dopri5Options, OdeSystem, Rk4, SolverError, SwitchedSystem,
+};
 
 /// y' = −y, y(0) = 1: y = e^−t.
 fn decay(_t: f64, y: &[f64; 1], dy: &mut [f64; 1]) {
@@ -214,4 +216,120 @@ fn chattering_on_a_discontinuity_ends_within_the_budget() {
         Err(e) => panic!("unexpected {e}"),
     }
     assert!(s.stats().accepted + s.stats().rejected <= 20_000);
+}
+
+/// Coulomb friction on a unit oscillator, x'' = −x − c sign(x'): each half-period π is a
+/// harmonic swing about ∓c, so from (x, v) = (10, 0) the swing k ends at t = kπ at rest at
+/// x = (−1)^k (10 − 2k c). The switch is v = 0.
+struct Coulomb {
+    c: f64,
+    /// The blended switch's regularisation width (0: exact sign).
+    delta: f64,
+}
+
+impl SwitchedSystem<2> for Coulomb {
+    const SWITCH: usize = 1;
+    type Anchor = ();
+    fn anchor(&self, _: f64, _: &[f64; 2]) {}
+    fn rhs_on(&self, branch: Branch, _: &(), _t: f64, y: &[f64; 2], dy: &mut [f64; 2]) {
+        let s = match branch {
+            Branch::Above => 1.0,
+            Branch::Below => -1.0,
+            Branch::Blended if self.delta > 0.0 => (y[1] / self.delta).tanh(),
+            Branch::Blended => y[1].signum(),
+        };
+        dy[0] = y[1];
+        dy[1] = -y[0] - self.c * s;
+    }
+    fn band(&self, _: &[f64; 2]) -> f64 {
+        20.0 * self.delta
+    }
+}
+
+fn coulomb_exact(c: f64, t: f64) -> [f64; 2] {
+    let k = (t / std::f64::consts::PI).floor();
+    let tau = t - k * std::f64::consts::PI;
+    let sign = if k as i64 % 2 == 0 { 1.0 } else { -1.0 };
+    // Swing k starts at rest at x0 = sign (10 − 2kc) and oscillates about the centre −sign·(−c).
+    let x0 = sign * (10.0 - 2.0 * k * c);
+    let centre = sign * c;
+    [
+        centre + (x0 - centre) * tau.cos(),
+        -(x0 - centre) * tau.sin(),
+    ]
+}
+
+#[test]
+fn a_located_switch_is_exact_and_cheaper_than_stepping_blind_over_it() {
+    let c = 1.0;
+    let t_end = 3.5 * std::f64::consts::PI;
+    let exact = coulomb_exact(c, t_end);
+    let opts = Dopri5Options {
+        rtol: 1e-9,
+        atol: 1e-12,
+        ..Default::default()
+    };
+    let sys = Coulomb { c, delta: 0.0 };
+    let mut s = Dopri5::new_switched(&sys, 0.0, [10.0, 0.0], opts);
+    while s.t() < t_end {
+        s.step_switched(&sys, t_end).unwrap();
+    }
+    let located = (s.y()[0] - exact[0]).hypot(s.y()[1] - exact[1]);
+    // Three switches, at π, 2π and 3π; none slides.
+    assert_eq!(s.stats().switches, 3, "{:?}", s.stats());
+    assert_eq!(s.stats().slides, 0);
+    assert!(located < 1e-7, "located: {located:e}");
+    // The same system stepped blind over its jumps.
+    let blind = |t: f64, y: &[f64; 2], dy: &mut [f64; 2]| {
+        sys.rhs_on(Branch::Blended, &(), t, y, dy);
+    };
+    let (b, r) = integrate(&blind, [10.0, 0.0], t_end, opts);
+    r.unwrap();
+    let blind_err = (b.y()[0] - exact[0]).hypot(b.y()[1] - exact[1]);
+    assert!(
+        b.stats().evaluations > s.stats().evaluations,
+        "blind {:?} located {:?}",
+        b.stats(),
+        s.stats()
+    );
+    eprintln!(
+        "located: error {located:.1e}, {:?}; blind: error {blind_err:.1e}, {:?}",
+        s.stats(),
+        b.stats()
+    );
+}
+
+#[test]
+fn a_switch_that_both_sides_push_onto_slides_on_the_blended_switch() {
+    // y' = −sign(y): both sides point at y = 0, where the motion stops (slides).
+    struct Sliding;
+    impl SwitchedSystem<1> for Sliding {
+        const SWITCH: usize = 0;
+        type Anchor = ();
+        fn anchor(&self, _: f64, _: &[f64; 1]) {}
+        fn rhs_on(&self, branch: Branch, _: &(), _: f64, y: &[f64; 1], dy: &mut [f64; 1]) {
+            dy[0] = match branch {
+                Branch::Above => -1.0,
+                Branch::Below => 1.0,
+                Branch::Blended => -(y[0] / 1e-3).tanh(),
+            };
+        }
+        fn band(&self, _: &[f64; 1]) -> f64 {
+            20e-3
+        }
+    }
+    let mut s = Dopri5::new_switched(&Sliding, 0.0, [0.5], Dopri5Options::default());
+    assert_eq!(s.branch(), Branch::Above);
+    while s.t() < 2.0 {
+        s.step_switched(&Sliding, 2.0).unwrap();
+    }
+    assert_eq!(s.stats().switches, 1);
+    assert_eq!(s.stats().slides, 1);
+    assert_eq!(s.branch(), Branch::Blended);
+    assert!(s.y()[0].abs() < 1e-6, "{}", s.y()[0]);
+    assert!(
+        s.stats().accepted + s.stats().rejected < 2000,
+        "{:?}",
+        s.stats()
+    );
 }

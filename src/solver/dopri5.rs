@@ -3,8 +3,18 @@
 //! Coefficients: Dormand & Prince (1980); dense output and step-size selection follow Hairer,
 //! Nørsett & Wanner, *Solving ODEs I*, §II.4-II.6 (`DOPRI5`). This is the method of MATLAB's
 //! `ode45`, which the thesis used (§3.1).
+//!
+//! On a [`SwitchedSystem`] ([`Dopri5::step_switched`]) every step is taken on one branch. A
+//! trial whose switching component changes sign (at its end, or inside it on the dense output)
+//! is not judged by its error estimate, which the jump would spoil: the crossing is located on
+//! the trial's interpolant of that component, and the step is redone to end there; the end is
+//! then placed on the surface on that (smooth) step's own interpolant, and the integration
+//! restarts on the other branch with a fresh first stage. Where the other branch points back at
+//! the surface (both sides push the state onto it: sliding) the system's own switch takes over
+//! until the state leaves the surface's neighbourhood.
 
 use super::OdeSystem;
+use super::switch::{Branch, SwitchedSystem};
 use thiserror::Error;
 
 /// Why an integration stopped before its end time.
@@ -52,8 +62,15 @@ impl Default for Dopri5Options {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct SolverStats {
     pub accepted: u64,
+    /// Attempts thrown away: by the error estimate, or because they crossed a switch (then
+    /// redone to end at it).
     pub rejected: u64,
     pub evaluations: u64,
+    /// Switches located and restarted from ([`Dopri5::step_switched`]).
+    pub switches: u64,
+    /// Of those, the ones where the motion slides on the surface (the system's own switch
+    /// took over).
+    pub slides: u64,
 }
 
 const C2: f64 = 1.0 / 5.0;
@@ -93,6 +110,85 @@ const D5: f64 = 701980252875.0 / 199316789632.0;
 const D6: f64 = -1453857185.0 / 822651844.0;
 const D7: f64 = 69997945.0 / 29380423.0;
 
+/// The fraction of the switch's band a step on the system's own switch may cross.
+const BAND_STEP: f64 = 0.1;
+/// Crossings located per call of [`Dopri5::step_switched`] before the step is taken as it comes.
+const MAX_CUTS: u32 = 4;
+/// A redone step whose end falls short of the surface by at most this fraction of its length is
+/// moved onto it by a first-order Taylor step (its error is the square of that, negligible).
+const TAYLOR_REACH: f64 = 1e-6;
+/// A crossing inside the last this fraction of a redone step is placed on that step's own
+/// interpolant rather than by another redo.
+const END_ZONE: f64 = 1e-3;
+
+/// The stages of one attempted step.
+struct Trial<const N: usize> {
+    /// k2 … k7 (k1 is the integrator's own).
+    k: [[f64; N]; 6],
+    y5: [f64; N],
+}
+
+/// The right-hand side as the step loop sees it: a plain system ignores the branch and has no
+/// anchor.
+trait Field<const N: usize> {
+    type Anchor: Copy;
+    fn anchor(&self, t: f64, y: &[f64; N]) -> Self::Anchor;
+    fn eval(&self, branch: Branch, a: &Self::Anchor, t: f64, y: &[f64; N], dy: &mut [f64; N]);
+    fn switch(&self) -> Option<usize>;
+    fn settled(&self, y: &[f64; N]) -> Option<Branch>;
+    fn band(&self, y: &[f64; N]) -> f64;
+    fn crosses_cleanly(&self, y: &[f64; N], before: f64, after: f64) -> bool;
+}
+
+struct Plain<'a, S>(&'a S);
+
+impl<const N: usize, S: OdeSystem<N>> Field<N> for Plain<'_, S> {
+    type Anchor = ();
+    fn anchor(&self, _: f64, _: &[f64; N]) {}
+    #[inline]
+    fn eval(&self, _: Branch, _: &(), t: f64, y: &[f64; N], dy: &mut [f64; N]) {
+        self.0.rhs(t, y, dy)
+    }
+    fn switch(&self) -> Option<usize> {
+        None
+    }
+    fn settled(&self, _: &[f64; N]) -> Option<Branch> {
+        None
+    }
+    fn band(&self, _: &[f64; N]) -> f64 {
+        0.0
+    }
+    fn crosses_cleanly(&self, _: &[f64; N], _: f64, _: f64) -> bool {
+        true
+    }
+}
+
+struct Switched<'a, S>(&'a S);
+
+impl<const N: usize, S: SwitchedSystem<N>> Field<N> for Switched<'_, S> {
+    type Anchor = S::Anchor;
+    #[inline]
+    fn anchor(&self, t: f64, y: &[f64; N]) -> S::Anchor {
+        self.0.anchor(t, y)
+    }
+    #[inline]
+    fn eval(&self, branch: Branch, a: &S::Anchor, t: f64, y: &[f64; N], dy: &mut [f64; N]) {
+        self.0.rhs_on(branch, a, t, y, dy)
+    }
+    fn switch(&self) -> Option<usize> {
+        Some(S::SWITCH)
+    }
+    fn settled(&self, y: &[f64; N]) -> Option<Branch> {
+        self.0.settled(y)
+    }
+    fn band(&self, y: &[f64; N]) -> f64 {
+        self.0.band(y)
+    }
+    fn crosses_cleanly(&self, y: &[f64; N], before: f64, after: f64) -> bool {
+        self.0.crosses_cleanly(y, before, after)
+    }
+}
+
 /// The integrator's state between steps. Advance with [`Dopri5::step`]; after each accepted step
 /// [`Dopri5::interpolate`] evaluates the dense output anywhere in `[t_prev, t]`.
 #[derive(Debug, Clone)]
@@ -108,13 +204,31 @@ pub struct Dopri5<const N: usize> {
     cont: [[f64; N]; 5],
     stats: SolverStats,
     reject_last: bool,
+    /// The branch the steps are taken on ([`Self::step_switched`]; `Blended` otherwise).
+    branch: Branch,
 }
 
 impl<const N: usize> Dopri5<N> {
     /// Starts at `(t0, y0)`, evaluating the right-hand side once (twice more if it chooses `h0`).
     pub fn new<S: OdeSystem<N>>(sys: &S, t0: f64, y0: [f64; N], opts: Dopri5Options) -> Self {
+        Self::start(&Plain(sys), t0, y0, opts)
+    }
+
+    /// [`Self::new`] for a switched system: the first branch is the one the system's own switch
+    /// has settled on at `y0` (`Blended` if none yet); advance with [`Self::step_switched`].
+    pub fn new_switched<S: SwitchedSystem<N>>(
+        sys: &S,
+        t0: f64,
+        y0: [f64; N],
+        opts: Dopri5Options,
+    ) -> Self {
+        Self::start(&Switched(sys), t0, y0, opts)
+    }
+
+    fn start<F: Field<N>>(f: &F, t0: f64, y0: [f64; N], opts: Dopri5Options) -> Self {
         let mut k1 = [0.0; N];
-        sys.rhs(t0, &y0, &mut k1);
+        let branch = f.settled(&y0).unwrap_or(Branch::Blended);
+        f.eval(branch, &f.anchor(t0, &y0), t0, &y0, &mut k1);
         let mut s = Self {
             opts,
             t: t0,
@@ -129,9 +243,10 @@ impl<const N: usize> Dopri5<N> {
                 ..Default::default()
             },
             reject_last: false,
+            branch,
         };
         if s.h <= 0.0 {
-            s.h = s.initial_step(sys);
+            s.h = s.initial_step(f);
         }
         s
     }
@@ -149,7 +264,7 @@ impl<const N: usize> Dopri5<N> {
     }
 
     /// Hairer's `hinit`: a first step from the size of y, f and an estimate of y''.
-    fn initial_step<S: OdeSystem<N>>(&mut self, sys: &S) -> f64 {
+    fn initial_step<F: Field<N>>(&mut self, f: &F) -> f64 {
         let (mut d0, mut d1) = (0.0, 0.0);
         for i in 0..N {
             let sk = self.scale(self.y[i], self.y[i]);
@@ -168,7 +283,13 @@ impl<const N: usize> Dopri5<N> {
             y1[i] = self.y[i] + h0 * self.k1[i];
         }
         let mut f1 = [0.0; N];
-        sys.rhs(self.t + h0, &y1, &mut f1);
+        f.eval(
+            self.branch,
+            &f.anchor(self.t, &self.y),
+            self.t + h0,
+            &y1,
+            &mut f1,
+        );
         self.stats.evaluations += 1;
         let mut d2 = 0.0;
         for i in 0..N {
@@ -184,16 +305,128 @@ impl<const N: usize> Dopri5<N> {
         (100.0 * h0).min(h1).min(self.h_max())
     }
 
+    /// The six stages of a step of `h` from the current point ending at `t_new`, on the
+    /// current branch.
+    fn attempt<F: Field<N>>(
+        &mut self,
+        f: &F,
+        a: &F::Anchor,
+        h: f64,
+        t_new: f64,
+        tr: &mut Trial<N>,
+    ) {
+        let (t, y, k1, b) = (self.t, &self.y, &self.k1, self.branch);
+        let mut yt = [0.0; N];
+        let [k2, k3, k4, k5, k6, k7] = &mut tr.k;
+        for i in 0..N {
+            yt[i] = y[i] + h * A21 * k1[i];
+        }
+        f.eval(b, a, t + C2 * h, &yt, k2);
+        for i in 0..N {
+            yt[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i]);
+        }
+        f.eval(b, a, t + C3 * h, &yt, k3);
+        for i in 0..N {
+            yt[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
+        }
+        f.eval(b, a, t + C4 * h, &yt, k4);
+        for i in 0..N {
+            yt[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
+        }
+        f.eval(b, a, t + C5 * h, &yt, k5);
+        for i in 0..N {
+            yt[i] =
+                y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+        }
+        f.eval(b, a, t_new, &yt, k6);
+        for i in 0..N {
+            tr.y5[i] =
+                y[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
+        }
+        f.eval(b, a, t_new, &tr.y5, k7);
+        self.stats.evaluations += 6;
+    }
+
+    /// The error estimate of a trial (scaled RMS), None if the trial is not finite.
+    fn error(&self, h: f64, tr: &Trial<N>) -> Option<f64> {
+        let (y, k1) = (&self.y, &self.k1);
+        let [_, k3, k4, k5, k6, k7] = &tr.k;
+        let mut err = 0.0;
+        let mut finite = true;
+        for i in 0..N {
+            let e =
+                h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+            let sk = self.scale(y[i], tr.y5[i]);
+            err += (e / sk).powi(2);
+            finite &= tr.y5[i].is_finite() && k7[i].is_finite();
+        }
+        let err = (err / N as f64).sqrt();
+        (finite && err.is_finite()).then_some(err)
+    }
+
+    /// The dense-output coefficients of component `i` of a trial of `h`.
+    fn dense(&self, h: f64, tr: &Trial<N>, i: usize) -> [f64; 5] {
+        let (y, k1) = (&self.y, &self.k1);
+        let [_, k3, k4, k5, k6, k7] = &tr.k;
+        let ydiff = tr.y5[i] - y[i];
+        let bspl = h * k1[i] - ydiff;
+        [
+            y[i],
+            ydiff,
+            bspl,
+            ydiff - h * k7[i] - bspl,
+            h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]),
+        ]
+    }
+
+    /// Makes a trial the current step.
+    fn accept(&mut self, h: f64, t_new: f64, tr: &Trial<N>) {
+        for i in 0..N {
+            let c = self.dense(h, tr, i);
+            for (j, cj) in c.into_iter().enumerate() {
+                self.cont[j][i] = cj;
+            }
+        }
+        self.t_prev = self.t;
+        self.h_prev = t_new - self.t;
+        self.t = t_new;
+        self.y = tr.y5;
+        self.k1 = tr.k[5];
+        self.stats.accepted += 1;
+    }
+
     /// Takes one accepted step, never past `t_end`. Rejected attempts are retried inside.
     pub fn step<S: OdeSystem<N>>(&mut self, sys: &S, t_end: f64) -> Result<(), SolverError> {
-        let mut k2 = [0.0; N];
-        let mut k3 = [0.0; N];
-        let mut k4 = [0.0; N];
-        let mut k5 = [0.0; N];
-        let mut k6 = [0.0; N];
-        let mut k7 = [0.0; N];
-        let mut yt = [0.0; N];
-        let mut y5 = [0.0; N];
+        self.advance(&Plain(sys), t_end)
+    }
+
+    /// [`Self::step`] on a switched system: the step ends early where it meets the switching
+    /// surface, and the next starts on the other branch (see the module documentation).
+    pub fn step_switched<S: SwitchedSystem<N>>(
+        &mut self,
+        sys: &S,
+        t_end: f64,
+    ) -> Result<(), SolverError> {
+        self.advance(&Switched(sys), t_end)
+    }
+
+    fn advance<F: Field<N>>(&mut self, f: &F, t_end: f64) -> Result<(), SolverError> {
+        let mut tr = Trial {
+            k: [[0.0; N]; 6],
+            y5: [0.0; N],
+        };
+        // A located crossing: the step to retry, and how many were located in this call.
+        let mut cut: Option<f64> = None;
+        let mut cuts = 0u32;
+        // The controller's step when a crossing was found (the redone step's own is no guide).
+        let mut resume = self.h;
+        let anchor = f.anchor(self.t, &self.y);
+        if let (Some(k), Branch::Above | Branch::Below) = (f.switch(), self.branch)
+            && self.branch.sign() * self.y[k] < 0.0
+        {
+            // A crossing that could not be located (see MAX_CUTS) was stepped over.
+            self.switch_branch(f, &anchor, false);
+        }
         loop {
             let steps = self.stats.accepted + self.stats.rejected;
             if steps >= self.opts.max_steps {
@@ -203,91 +436,67 @@ impl<const N: usize> Dopri5<N> {
                 });
             }
             let h_min = self.opts.h_min_rel * (self.t.abs() + 1.0);
-            let mut h = self.h.min(self.h_max());
             let remaining = t_end - self.t;
-            let last = h >= remaining * (1.0 - 1e-12);
-            if last {
-                h = remaining;
-            } else if h < h_min {
-                return Err(SolverError::StepSizeTooSmall {
-                    t: self.t,
-                    h,
-                    h_min,
-                });
-            }
-            let (t, y, k1) = (self.t, &self.y, &self.k1);
-            for i in 0..N {
-                yt[i] = y[i] + h * A21 * k1[i];
-            }
-            sys.rhs(t + C2 * h, &yt, &mut k2);
-            for i in 0..N {
-                yt[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i]);
-            }
-            sys.rhs(t + C3 * h, &yt, &mut k3);
-            for i in 0..N {
-                yt[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
-            }
-            sys.rhs(t + C4 * h, &yt, &mut k4);
-            for i in 0..N {
-                yt[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
-            }
-            sys.rhs(t + C5 * h, &yt, &mut k5);
-            for i in 0..N {
-                yt[i] = y[i]
-                    + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
-            }
+            let (h, last) = match cut {
+                Some(hc) => (hc, false),
+                None => {
+                    let h = self.h.min(self.h_max()).min(self.band_step(f));
+                    let last = h >= remaining * (1.0 - 1e-12);
+                    if !last && h < h_min {
+                        return Err(SolverError::StepSizeTooSmall {
+                            t: self.t,
+                            h,
+                            h_min,
+                        });
+                    }
+                    if last { (remaining, true) } else { (h, false) }
+                }
+            };
+            let t = self.t;
             let t_new = if last { t_end } else { t + h };
-            sys.rhs(t_new, &yt, &mut k6);
-            for i in 0..N {
-                y5[i] = y[i]
-                    + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
-            }
-            sys.rhs(t_new, &y5, &mut k7);
-            self.stats.evaluations += 6;
-
-            let mut err = 0.0;
-            let mut finite = true;
-            for i in 0..N {
-                let e = h
-                    * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
-                let sk = self.scale(y[i], y5[i]);
-                err += (e / sk).powi(2);
-                finite &= y5[i].is_finite() && k7[i].is_finite();
-            }
-            let err = (err / N as f64).sqrt();
-            if !finite || !err.is_finite() {
+            self.attempt(f, &anchor, h, t_new, &mut tr);
+            let Some(err) = self.error(h, &tr) else {
                 // Shrink hard and retry; a state that stays non-finite ends in StepSizeTooSmall.
                 self.stats.rejected += 1;
                 if h <= h_min {
                     return Err(SolverError::NonFinite { t });
                 }
+                cut = None;
                 self.h = h * 0.1;
                 self.reject_last = true;
                 continue;
+            };
+            if let (Some(k), Branch::Above | Branch::Below) = (f.switch(), self.branch) {
+                let sigma = self.branch.sign();
+                let p = self.dense(h, &tr, k);
+                if let Some(s) = first_crossing(&p, sigma) {
+                    let placeable = cut.is_some() && s > 1.0 - END_ZONE;
+                    if !placeable && cuts < MAX_CUTS {
+                        if cut.is_none() {
+                            resume = self.h.min(self.h_max());
+                        }
+                        self.stats.rejected += 1;
+                        cuts += 1;
+                        if s * h < h_min {
+                            // The surface is where the step starts (the last step, already
+                            // handed out, is not gone back on): switch here.
+                            self.switch_branch(f, &anchor, false);
+                            cut = None;
+                        } else {
+                            cut = Some(s * h);
+                        }
+                        continue;
+                    }
+                }
             }
             if err <= 1.0 {
-                // Dense output coefficients for [t, t_new].
-                for i in 0..N {
-                    let ydiff = y5[i] - y[i];
-                    let bspl = h * k1[i] - ydiff;
-                    self.cont[0][i] = y[i];
-                    self.cont[1][i] = ydiff;
-                    self.cont[2][i] = bspl;
-                    self.cont[3][i] = ydiff - h * k7[i] - bspl;
-                    self.cont[4][i] = h
-                        * (D1 * k1[i]
-                            + D3 * k3[i]
-                            + D4 * k4[i]
-                            + D5 * k5[i]
-                            + D6 * k6[i]
-                            + D7 * k7[i]);
+                self.accept(h, t_new, &tr);
+                if cut.is_some() {
+                    self.h = resume;
+                    self.reject_last = false;
+                    self.place_on_surface(f);
+                    return Ok(());
                 }
-                self.t_prev = t;
-                self.h_prev = t_new - t;
-                self.t = t_new;
-                self.y = y5;
-                self.k1 = k7;
-                self.stats.accepted += 1;
                 let mut fac = 0.9 * err.max(1e-10).powf(-0.2);
                 fac = fac.clamp(0.2, 10.0);
                 if self.reject_last {
@@ -297,12 +506,128 @@ impl<const N: usize> Dopri5<N> {
                 // Keep the proposed step for the next call even if this one was cut at t_end.
                 let base = if last { self.h.max(h) } else { h };
                 self.h = (base * fac).min(self.h_max());
+                if self.branch == Branch::Blended
+                    && let Some(b) = f.settled(&self.y)
+                {
+                    // The system's switch equals this branch here: the first stage stands.
+                    self.branch = b;
+                }
                 return Ok(());
             }
             self.stats.rejected += 1;
             self.reject_last = true;
+            cut = None;
             self.h = h * (0.9 * err.powf(-0.2)).max(0.2);
         }
+    }
+
+    /// Inside the switch's band on the system's own switch, a step may cross at most
+    /// [`BAND_STEP`] of the band at the present rate, so that no step jumps the band's
+    /// transition unseen.
+    fn band_step<F: Field<N>>(&self, f: &F) -> f64 {
+        let Some(k) = f.switch() else {
+            return f64::INFINITY;
+        };
+        if self.branch != Branch::Blended {
+            return f64::INFINITY;
+        }
+        let b = f.band(&self.y);
+        let rate = self.k1[k].abs();
+        if !(b > 0.0) || self.y[k].abs() > b || !(rate > 0.0) {
+            return f64::INFINITY;
+        }
+        BAND_STEP * b / rate
+    }
+
+    /// After a redone step that ends at or next to the switching surface: moves its end onto
+    /// the surface and switches branch; an end that is still short of it is left as it is (the
+    /// next step crosses and is redone again).
+    fn place_on_surface<F: Field<N>>(&mut self, f: &F) {
+        let Some(k) = f.switch() else { return };
+        let sigma = self.branch.sign();
+        let g = self.y[k];
+        if sigma * g <= 0.0 {
+            // At or past the surface: the root on this step's own interpolant.
+            let p: [f64; 5] = std::array::from_fn(|j| self.cont[j][k]);
+            let s = root_in(&p, sigma, 0.0, 1.0).unwrap_or(1.0);
+            let t_star = self.t_prev + s * self.h_prev;
+            let mut y = [0.0; N];
+            self.interpolate(t_star, &mut y);
+            self.t = t_star;
+            self.y = y;
+        } else {
+            let dt = -g / self.k1[k];
+            if !(dt > 0.0 && dt <= TAYLOR_REACH * self.h_prev) {
+                return;
+            }
+            for i in 0..N {
+                self.y[i] += dt * self.k1[i];
+            }
+            self.t += dt;
+        }
+        self.y[k] = 0.0;
+        let anchor = f.anchor(self.t, &self.y);
+        self.switch_branch(f, &anchor, true);
+    }
+
+    /// Restarts on the other branch at the current point (on the surface). Where the other
+    /// branch points back at the surface (sliding), or the system's band would move this
+    /// crossing ([`SwitchedSystem::crosses_cleanly`]), it goes back instead to where the last
+    /// step entered the band, and goes on from there on the system's own switch.
+    fn switch_branch<F: Field<N>>(&mut self, f: &F, a: &F::Anchor, may_go_back: bool) {
+        let Some(k) = f.switch() else { return };
+        let next = self.branch.other();
+        let mut dy = [0.0; N];
+        f.eval(next, a, self.t, &self.y, &mut dy);
+        self.stats.evaluations += 1;
+        self.stats.switches += 1;
+        let (before, after) = (self.k1[k], dy[k]);
+        if after * next.sign() > 0.0 && f.crosses_cleanly(&self.y, before, after) {
+            self.branch = next;
+            self.k1 = dy;
+            return;
+        }
+        self.stats.slides += 1;
+        if may_go_back {
+            self.back_to_band_edge(f, k);
+        }
+        self.branch = Branch::Blended;
+        let a = f.anchor(self.t, &self.y);
+        f.eval(Branch::Blended, &a, self.t, &self.y, &mut self.k1);
+        self.stats.evaluations += 1;
+    }
+
+    /// Moves the current point back along the last step's dense output to where it entered
+    /// the switch's band, σg = band (to the step's start if it began inside it).
+    fn back_to_band_edge<F: Field<N>>(&mut self, f: &F, k: usize) {
+        if self.h_prev == 0.0 || self.branch == Branch::Blended {
+            return;
+        }
+        let sigma = self.branch.sign();
+        let mut y = [0.0; N];
+        let outside = |me: &Self, t: f64, y: &mut [f64; N]| {
+            me.interpolate(t, y);
+            sigma * y[k] - f.band(y)
+        };
+        let (mut a, mut b) = (self.t_prev, self.t);
+        if outside(self, a, &mut y) <= 0.0 {
+            b = a;
+        } else {
+            for _ in 0..60 {
+                let m = 0.5 * (a + b);
+                if !(m > a && m < b) {
+                    break;
+                }
+                if outside(self, m, &mut y) > 0.0 {
+                    a = m;
+                } else {
+                    b = m;
+                }
+            }
+        }
+        self.interpolate(b, &mut y);
+        self.t = b;
+        self.y = y;
     }
 
     /// Changes the tolerances from the next step on (the step-size controller adapts).
@@ -331,6 +656,10 @@ impl<const N: usize> Dopri5<N> {
     pub fn stats(&self) -> SolverStats {
         self.stats
     }
+    /// The branch the next step is taken on.
+    pub fn branch(&self) -> Branch {
+        self.branch
+    }
 
     /// Dense output at `t` in `[t_prev, t]` (4th order, continuous across steps).
     pub fn interpolate(&self, t: f64, out: &mut [f64; N]) {
@@ -339,10 +668,76 @@ impl<const N: usize> Dopri5<N> {
             return;
         }
         let s = (t - self.t_prev) / self.h_prev;
-        let s1 = 1.0 - s;
         let c = &self.cont;
         for i in 0..N {
-            out[i] = c[0][i] + s * (c[1][i] + s1 * (c[2][i] + s * (c[3][i] + s1 * c[4][i])));
+            out[i] = quartic([c[0][i], c[1][i], c[2][i], c[3][i], c[4][i]], s);
         }
     }
+}
+
+/// Hairer's dense-output polynomial at s ∈ [0, 1].
+#[inline]
+fn quartic(c: [f64; 5], s: f64) -> f64 {
+    let s1 = 1.0 - s;
+    c[0] + s * (c[1] + s1 * (c[2] + s * (c[3] + s1 * c[4])))
+}
+
+/// Where the interpolant `p` of the switching component first leaves the side of sign `sigma`
+/// inside the step (s ∈ (0, 1]), or None. It is looked at on a grid of quarters, so a dip
+/// across and back within a quarter of a step goes unseen.
+fn first_crossing(p: &[f64; 5], sigma: f64) -> Option<f64> {
+    if sigma * p[0] < 0.0 {
+        return None;
+    }
+    let mut a = 0.0;
+    for s in [0.25, 0.5, 0.75, 1.0] {
+        if sigma * quartic(*p, s) < 0.0 {
+            return root_in(p, sigma, a, s);
+        }
+        a = s;
+    }
+    None
+}
+
+/// The root of `p` in [a, b], where σp(a) ≥ 0 > σp(b) (or ≤ 0 at b), by the Illinois variant of
+/// regula falsi.
+fn root_in(p: &[f64; 5], sigma: f64, mut a: f64, mut b: f64) -> Option<f64> {
+    let (mut fa, mut fb) = (sigma * quartic(*p, a), sigma * quartic(*p, b));
+    if fa < 0.0 || fb > 0.0 {
+        return None;
+    }
+    if fb == 0.0 {
+        return Some(b);
+    }
+    let mut side = 0;
+    for _ in 0..60 {
+        let m = if fa - fb != 0.0 {
+            (a * fb - b * fa) / (fb - fa)
+        } else {
+            0.5 * (a + b)
+        };
+        if !(m > a && m < b) || b - a < 1e-15 {
+            break;
+        }
+        let fm = sigma * quartic(*p, m);
+        if fm < 0.0 {
+            b = m;
+            fb = fm;
+            if side == -1 {
+                fa *= 0.5;
+            }
+            side = -1;
+        } else if fm > 0.0 {
+            a = m;
+            fa = fm;
+            if side == 1 {
+                fb *= 0.5;
+            }
+            side = 1;
+        } else {
+            return Some(m);
+        }
+    }
+    // The end on the far side: a step to it has crossed, or just reached, the surface.
+    Some(b)
 }
