@@ -24,22 +24,24 @@ fn main() {
         h_max: 0.05,
         ..Default::default()
     };
-    let mut s = Dopri5::new(&model, 0.0, model.rest_state(), opts);
+    let mut s = Dopri5::new_switched(&model, 0.0, model.rest_state(), opts);
     let mut rejected = 0;
-    println!("t_hat,h,rejected_before,omega_y,omega_z,phi_rate");
+    println!("t_hat,h,rejected_before,omega_x,omega_y,omega_z,phi_rate,switches");
     while s.t() < 31.0 {
-        s.step(&model, 31.0).unwrap();
+        s.step_switched(&model, 31.0).unwrap();
         let st = s.stats();
         if s.t() > 30.0 {
             let y = s.y();
             println!(
-                "{:.6},{:.3e},{},{:.3},{:.3},{:.3}",
+                "{:.6},{:.3e},{},{:.3},{:.3},{:.3},{:.3},{}",
                 s.t(),
                 s.t() - s.t_prev(),
                 st.rejected - rejected,
+                y[3],
                 y[4],
                 y[5],
-                WingModel::stroke_rate(y)
+                WingModel::stroke_rate(y),
+                st.switches
             );
         }
         rejected = st.rejected;

@@ -2,6 +2,7 @@
 //! the adaptive solver, keep what the analysis needs. Pure: a model and options in, a
 //! [`Trajectory`] out.
 
+use crate::model::lift_switch::Regularised;
 use crate::model::{STATE_LEN, State, WingModel};
 use crate::solver::{Dopri5, Dopri5Options, SolverError, SolverStats};
 use serde::{Deserialize, Serialize};
@@ -53,6 +54,10 @@ pub struct RunOptions {
     pub divergence_limit: f64,
     /// Keep uniform samples of the whole run (for a time series), not only the window.
     pub keep_transient: bool,
+    /// Locate the lift switch (ω_z = 0) and restart on its far side, instead of stepping
+    /// through the regularised switch (docs/model.md §7): off by default, since it moves the
+    /// answers of the violent cases by up to 5e-4 (measured over the default sweep).
+    pub locate_switch: bool,
 }
 
 impl Default for RunOptions {
@@ -69,6 +74,7 @@ impl Default for RunOptions {
             angle_limit: FRAC_PI_2,
             divergence_limit: f64::INFINITY,
             keep_transient: false,
+            locate_switch: false,
         }
     }
 }
@@ -141,7 +147,12 @@ pub fn run(model: &WingModel, opts: &RunOptions) -> Trajectory {
         ..Default::default()
     };
     let y0 = model.rest_state();
-    let mut solver = Dopri5::new(model, 0.0, y0, sopts);
+    let regularised = Regularised(model);
+    let mut solver = if opts.locate_switch {
+        Dopri5::new_switched(model, 0.0, y0, sopts)
+    } else {
+        Dopri5::new_switched(&regularised, 0.0, y0, sopts)
+    };
     let sample_start = if opts.keep_transient { 0.0 } else { t_eval };
     let mut traj = Trajectory {
         samples: Vec::with_capacity(((t_end - sample_start) / dt) as usize + 2),
@@ -169,7 +180,12 @@ pub fn run(model: &WingModel, opts: &RunOptions) -> Trajectory {
             switched = true;
         }
         let stop = if switched { t_end } else { t_eval };
-        if let Err(e) = solver.step(model, stop) {
+        let stepped = if opts.locate_switch {
+            solver.step_switched(model, stop)
+        } else {
+            solver.step_switched(&regularised, stop)
+        };
+        if let Err(e) = stepped {
             traj.outcome = Outcome::Stalled {
                 t: model.seconds(solver.t()),
                 reason: match e {

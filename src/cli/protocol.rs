@@ -32,6 +32,10 @@ pub struct ProtocolArgs {
     /// Means over time (default) or over the solver's output points (MATLAB-style).
     #[arg(long, value_parser = parse_averaging)]
     pub averaging: Option<Averaging>,
+    /// Locate the lift switch (ω_z = 0) and restart on its far side instead of stepping through
+    /// the regularised switch (docs/model.md §7; moves the violent cases' answers).
+    #[arg(long)]
+    pub locate_switch: bool,
 }
 
 pub fn parse_chord(s: &str) -> Result<ChordReading, String> {
@@ -82,6 +86,9 @@ impl ProtocolArgs {
         }
         if let Some(v) = self.averaging {
             run.averaging = v;
+        }
+        if self.locate_switch {
+            run.locate_switch = true;
         }
         adjust(&mut params);
         params.validate().context("invalid parameters")?;

@@ -76,6 +76,9 @@ impl LiftSide {
     }
 }
 
+/// tanh x = ±1 to double precision beyond |x| = this: the edge of the regularised switch's band.
+const SATURATED: f64 = 20.0;
+
 /// Direction convention for the translational lift (eq. 2.40).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
@@ -203,7 +206,7 @@ impl AeroModel {
         } else if self.switch_width > 0.0 {
             // tanh(±20) = ±1 to double precision: skip the division and the call where it is
             // saturated (x > 20 ⇔ |ω_z| > 20 δ W).
-            let band = 20.0 * self.switch_width * w;
+            let band = SATURATED * self.switch_width * w;
             if wz > band {
                 1.0
             } else if wz < -band {
@@ -222,6 +225,12 @@ impl AeroModel {
             LiftDirection::Physical => s,
             LiftDirection::AsPrinted => -s,
         }
+    }
+
+    /// The half-width in ω_z of the band around ω_z = 0 (any units, as ω_x, ω_z) outside which
+    /// the regularised switch is exact: tanh(ω_z / (δ W)) = ±1 to double precision.
+    pub fn switch_band(&self, wx: f64, wz: f64) -> f64 {
+        SATURATED * self.switch_width * wx.hypot(wz)
     }
 
     /// Loads for wing-frame angular velocity `omega` (rad/s), closed form.

@@ -249,6 +249,14 @@ impl WingModel {
         (lift, torque * (dy[0] * self.frequency()))
     }
 
+    /// The state derivative (as [`OdeSystem::rhs`]'s) for `drive` = cos(2π t̂), `trig` = the
+    /// sines and cosines of θ = `y[1]` and ψ = `y[2]`, and the lift on `side` ([`LiftSide`]):
+    /// the adaptive solver's evaluation on a branch of the lift switch (`model::lift_switch`).
+    #[inline]
+    pub fn rhs_on(&self, drive: f64, y: &State, trig: &Trig, dy: &mut State, side: LiftSide) {
+        self.evaluate(drive, y, trig, dy, side);
+    }
+
     /// F_Z (2.85, N) and the actuator torque M_max cos 2πft (N m): the two figures the wingbeat
     /// means need, shared by [`Self::outputs`] and [`Self::lift_and_input_power`].
     fn lift_and_input_torque(&self, t_hat: f64, axes: &JointAxes, aero: &AeroLoads) -> (f64, f64) {

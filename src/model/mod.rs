@@ -4,13 +4,15 @@
 //! - [`kinematics`]: Euler angles, rotation matrices, angular velocity (§2.1);
 //! - [`aero`]: quasi-steady blade-element aerodynamics (§2.4);
 //! - [`dynamics`]: springs, input torque, gravity, Euler's equations, lift and power (§2.2, 2.5-2.8);
-//! - [`coefficients`]: k̂φ, k̂θ, k̂ψ, M̂max (§2.6).
+//! - [`coefficients`]: k̂φ, k̂θ, k̂ψ, M̂max (§2.6);
+//! - [`lift_switch`]: the lift's switch at ω_z = 0 (2.41) for an integrator that locates it.
 
 pub mod aero;
 pub mod coefficients;
 pub mod dickinson;
 pub mod dynamics;
 pub mod kinematics;
+pub mod lift_switch;
 pub mod morphology;
 
 pub use aero::{AeroConstants, AeroLoads, AeroModel, LiftDirection};

@@ -1,0 +1,102 @@
+//! The wing as a switched system: the translational lift changes side where ω_z changes sign
+//! (2.41; docs/model.md §7). Each branch holds the lift on one side whatever the sign of ω_z,
+//! so an adaptive integrator can step up to the switch on one branch, place it, and restart on
+//! the other ([`crate::solver::Dopri5::step_switched`]); the blended right-hand side is the
+//! model's own (regularised) switch, for the start from rest and for motion that slides along
+//! ω_z = 0.
+//!
+//! A step's evaluations share its start's sines and cosines: those of θ and ψ are carried to
+//! each stage by the angle-sum formulas with series ([`Trig::advanced`]), and the drive's phase
+//! is rotated likewise, as the real-time stepper does; to rounding, the same numbers as
+//! computing them afresh, for a fraction of the time.
+
+use super::aero::LiftSide;
+use super::dynamics::{State, WingModel, drive_phase};
+use super::kinematics::{Trig, small_sin_cosm1};
+use crate::solver::{Branch, SwitchedSystem};
+use std::f64::consts::TAU;
+
+/// The index of ω̂_z in the state (eq. 3.2).
+const OMEGA_Z: usize = 5;
+
+/// The wing on its own regularised switch throughout, with the step-sharing evaluations: an
+/// integrator never leaves [`Branch::Blended`] on it (its band is unbounded), so it steps as on
+/// the plain right-hand side, as fast as on the branches.
+#[derive(Debug, Clone, Copy)]
+pub struct Regularised<'a>(pub &'a WingModel);
+
+impl SwitchedSystem<6> for Regularised<'_> {
+    const SWITCH: usize = OMEGA_Z;
+    type Anchor = StepStart;
+
+    fn anchor(&self, t: f64, y: &State) -> StepStart {
+        SwitchedSystem::anchor(self.0, t, y)
+    }
+
+    #[inline]
+    fn rhs_on(&self, _: Branch, a: &StepStart, t: f64, y: &State, dy: &mut State) {
+        SwitchedSystem::rhs_on(self.0, Branch::Blended, a, t, y, dy)
+    }
+
+    fn band(&self, _: &State) -> f64 {
+        f64::INFINITY
+    }
+}
+
+/// The largest shift of a crossing, relative to W, taken as an exact switch (see
+/// `crosses_cleanly`): far below what the 1e-6 tolerance of the protocol resolves.
+const CLEAN_SHIFT: f64 = 1e-8;
+
+/// A step's start: its time, angles, their sines and cosines, and the drive's phase.
+#[derive(Debug, Clone, Copy)]
+pub struct StepStart {
+    t: f64,
+    theta: f64,
+    psi: f64,
+    trig: Trig,
+    /// cos 2πt̂, sin 2πt̂.
+    phase: (f64, f64),
+}
+
+impl SwitchedSystem<6> for WingModel {
+    const SWITCH: usize = OMEGA_Z;
+    type Anchor = StepStart;
+
+    fn anchor(&self, t: f64, y: &State) -> StepStart {
+        let (s, c) = (TAU * t).sin_cos();
+        StepStart {
+            t,
+            theta: y[1],
+            psi: y[2],
+            trig: Trig::new(y[1], y[2]),
+            phase: (c, s),
+        }
+    }
+
+    #[inline]
+    fn rhs_on(&self, branch: Branch, a: &StepStart, t: f64, y: &State, dy: &mut State) {
+        let trig = a.trig.advanced(y[1] - a.theta, y[2] - a.psi, y[1], y[2]);
+        let drive = match small_sin_cosm1(TAU * (t - a.t)) {
+            Some((s, cm1)) => a.phase.0 + (a.phase.0 * cm1 - a.phase.1 * s),
+            None => drive_phase(t),
+        };
+        let side = match branch {
+            Branch::Blended => LiftSide::FromState,
+            Branch::Above => LiftSide::Positive,
+            Branch::Below => LiftSide::Negative,
+        };
+        WingModel::rhs_on(self, drive, y, &trig, dy, side);
+    }
+
+    /// Through the band the regularised switch moves the crossing by about ½ ln 2 · δW ·
+    /// (Δω̇_z)² / |ω̇_z,before ω̇_z,after| (ω_z taken linear on either side: the time the blend
+    /// gains on one side and loses on the other); exact where that is below 1e-8 of W.
+    fn crosses_cleanly(&self, _y: &State, before: f64, after: f64) -> bool {
+        let r = (before - after).powi(2) / (before * after).abs();
+        0.5 * std::f64::consts::LN_2 * self.aero().switch_width * r <= CLEAN_SHIFT
+    }
+
+    fn band(&self, y: &State) -> f64 {
+        self.aero().switch_band(y[3], y[OMEGA_Z])
+    }
+}
