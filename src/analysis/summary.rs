@@ -6,7 +6,7 @@ use super::fourier::{self, FourierSeries};
 use super::pattern::{self, Pattern};
 use super::protocol::{Averaging, Outcome, RunOptions, Trajectory};
 use super::wingbeat::StrokeCycle;
-use crate::model::{Coefficients, STATE_LEN, State, WingModel, WingOutputs};
+use crate::model::{Coefficients, PowerFigures, STATE_LEN, State, WingModel, WingOutputs};
 use serde::Serialize;
 
 /// Relative recurrence below which the motion counts as periodic (see `pattern::period`).
@@ -101,6 +101,40 @@ pub struct RunSummary {
     pub solver: SolverWork,
 }
 
+/// Running sums of the window's figures, in sample order (as the means always were).
+#[derive(Default)]
+struct Sums {
+    n: usize,
+    lift: f64,
+    input: f64,
+    input_mech: f64,
+    abs_input_mech: f64,
+    aero: f64,
+    spring: f64,
+    gravity: f64,
+}
+
+impl Sums {
+    fn add(&mut self, o: &PowerFigures) {
+        self.n += 1;
+        self.lift += o.lift;
+        self.input += o.input_power;
+        self.input_mech += o.input_power_mech;
+        self.abs_input_mech += o.input_power_mech.abs();
+        self.aero += o.aero_power;
+        self.spring += o.spring_power;
+        self.gravity += o.gravity_power;
+    }
+
+    fn mean(&self, sum: f64) -> f64 {
+        if self.n == 0 {
+            f64::NAN
+        } else {
+            sum / self.n as f64
+        }
+    }
+}
+
 fn wrap_deg(a: f64) -> f64 {
     let w = (a + 180.0).rem_euclid(360.0) - 180.0;
     if w == -180.0 { 180.0 } else { w }
@@ -109,50 +143,68 @@ fn wrap_deg(a: f64) -> f64 {
 /// Analyses a trajectory. For a run that did not complete, the window is what was reached.
 pub fn analyse(model: &WingModel, traj: &Trajectory, opts: &RunOptions) -> RunSummary {
     let (w0, w1) = traj.window;
-    let window: Vec<&(f64, State)> = traj
-        .samples
-        .iter()
-        .filter(|(t, _)| *t >= w0 - 1e-12 && *t < w1 - 1e-9)
-        .collect();
-    let t: Vec<f64> = window.iter().map(|(t, _)| *t).collect();
-    let outs: Vec<WingOutputs> = window.iter().map(|(t, y)| model.outputs(*t, y)).collect();
-
-    let mean = |v: &mut dyn Iterator<Item = f64>| {
-        let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
-        if n == 0 { f64::NAN } else { s / n as f64 }
+    let window: &[(f64, State)] = {
+        let a = traj.samples.partition_point(|(t, _)| *t < w0 - 1e-12);
+        let b = a + traj.samples[a..].partition_point(|(t, _)| *t < w1 - 1e-9);
+        &traj.samples[a..b]
     };
+    let t: Vec<f64> = window.iter().map(|(t, _)| *t).collect();
+
+    // One pass: the means (as sums), the angle columns, their ranges and the rates' peaks.
+    let mut sums = Sums::default();
+    let mut lo: State = [f64::INFINITY; STATE_LEN];
+    let mut hi: State = [f64::NEG_INFINITY; STATE_LEN];
+    let mut peak: State = [0.0; STATE_LEN];
+    let (mut phi, mut theta, mut psi) = (
+        Vec::with_capacity(window.len()),
+        Vec::with_capacity(window.len()),
+        Vec::with_capacity(window.len()),
+    );
+    let mut ke_start = f64::NAN;
+    for (i, (ti, y)) in window.iter().enumerate() {
+        let o = model.power_figures(*ti, y);
+        if i == 0 {
+            ke_start = o.kinetic_energy;
+        }
+        sums.add(&o);
+        for k in 0..STATE_LEN {
+            lo[k] = lo[k].min(y[k]);
+            hi[k] = hi[k].max(y[k]);
+            peak[k] = peak[k].max(y[k].abs());
+        }
+        phi.push(y[0]);
+        theta.push(y[1]);
+        psi.push(y[2]);
+    }
     let (lift, p_in) = match opts.averaging {
-        Averaging::Time => (
-            mean(&mut outs.iter().map(|o| o.lift)),
-            mean(&mut outs.iter().map(|o| o.input_power)),
-        ),
+        Averaging::Time => (sums.mean(sums.lift), sums.mean(sums.input)),
         Averaging::SolverPoints => {
-            let pts: Vec<WingOutputs> = traj
-                .solver_points
-                .iter()
-                .map(|(t, y)| model.outputs(*t, y))
-                .collect();
-            (
-                mean(&mut pts.iter().map(|o| o.lift)),
-                mean(&mut pts.iter().map(|o| o.input_power)),
-            )
+            let (mut l, mut p) = (0.0, 0.0);
+            for (t, y) in &traj.solver_points {
+                let (li, pi) = model.lift_and_input_power(*t, y);
+                l += li;
+                p += pi;
+            }
+            let n = traj.solver_points.len();
+            if n == 0 {
+                (f64::NAN, f64::NAN)
+            } else {
+                (l / n as f64, p / n as f64)
+            }
         }
     };
     let half_weight = 0.5 * model.params().insect.insect_mass * model.params().insect.gravity;
 
-    let col = |k: usize| -> Vec<f64> { window.iter().map(|(_, y)| y[k]).collect() };
-    let (phi, theta, psi) = (col(0), col(1), col(2));
-    let max = |v: &[f64]| v.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    let min = |v: &[f64]| v.iter().cloned().fold(f64::INFINITY, f64::min);
+    let max = |k: usize| hi[k];
+    let min = |k: usize| lo[k];
 
     // Scales for the recurrence test: each angle's amplitude (at least 1°), each rate's peak.
     let mut scale: State = [0.0; STATE_LEN];
     for (k, s) in scale.iter_mut().enumerate() {
-        let c = col(k);
         *s = if k < 3 {
-            (0.5 * (max(&c) - min(&c))).max(1f64.to_radians())
+            (0.5 * (max(k) - min(k))).max(1f64.to_radians())
         } else {
-            c.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-3)
+            peak[k].max(1e-3)
         };
     }
     let beats = opts.eval_beats as usize;
@@ -168,26 +220,25 @@ pub fn analyse(model: &WingModel, traj: &Trajectory, opts: &RunOptions) -> RunSu
     let whole = w0.fract() == 0.0 && !t.is_empty() && t.len() % per_beat == 0;
     let grid = (period == Some(1) && whole).then(|| fourier::PeriodicGrid::new(per_beat));
     let fit = |q: &[f64]| match &grid {
-        Some(g) => g.fit(q, g.response_multiple(q)),
+        Some(g) => g.fit_response(q),
         None => fourier::fit(&t, q, fourier::response_frequency(&t, q)),
     };
     let (f_phi, f_theta, f_psi) = (fit(&phi), fit(&theta), fit(&psi));
     let pat = pattern::classify(period, f_phi.frequency, f_theta.frequency);
 
     // Power balance over the window.
-    let ke = |i: usize| outs.get(i).map(|o| o.kinetic_energy).unwrap_or(f64::NAN);
     let span_s = model.seconds(w1 - w0);
     let end_ke = traj
         .period_states
         .get(opts.beats as usize)
-        .map(|y| model.outputs(w1, y).kinetic_energy)
+        .map(|y| model.power_figures(w1, y).kinetic_energy)
         .unwrap_or(f64::NAN);
-    let pb_in = mean(&mut outs.iter().map(|o| o.input_power_mech));
-    let pb_aero = mean(&mut outs.iter().map(|o| o.aero_power));
-    let pb_spring = mean(&mut outs.iter().map(|o| o.spring_power));
-    let pb_grav = mean(&mut outs.iter().map(|o| o.gravity_power));
-    let ke_rate = (end_ke - ke(0)) / span_s;
-    let abs_in = mean(&mut outs.iter().map(|o| o.input_power_mech.abs()));
+    let pb_in = sums.mean(sums.input_mech);
+    let pb_aero = sums.mean(sums.aero);
+    let pb_spring = sums.mean(sums.spring);
+    let pb_grav = sums.mean(sums.gravity);
+    let ke_rate = (end_ke - ke_start) / span_s;
+    let abs_in = sums.mean(sums.abs_input_mech);
     let power = PowerBalance {
         input_w: pb_in,
         aero_w: pb_aero,
@@ -204,11 +255,7 @@ pub fn analyse(model: &WingModel, traj: &Trajectory, opts: &RunOptions) -> RunSu
     } else {
         Some(cycles.iter().map(|(a, b)| b - a).sum::<f64>() / cycles.len() as f64)
     };
-    let all = phi
-        .iter()
-        .chain(&theta)
-        .chain(&psi)
-        .fold(0.0f64, |m, x| m.max(x.abs()));
+    let all = peak[0].max(peak[1]).max(peak[2]);
     let fs = FourierSet {
         phi: (&f_phi).into(),
         theta: (&f_theta).into(),
@@ -221,15 +268,15 @@ pub fn analyse(model: &WingModel, traj: &Trajectory, opts: &RunOptions) -> RunSu
         power_loading_s_per_m: lift / p_in,
         mean_lift_n: lift,
         mean_input_power_w: p_in,
-        phi_max_deg: max(&phi).to_degrees(),
-        phi_min_deg: min(&phi).to_degrees(),
-        theta_max_deg: max(&theta).to_degrees(),
-        theta_min_deg: min(&theta).to_degrees(),
-        psi_max_deg: max(&psi).to_degrees(),
-        psi_min_deg: min(&psi).to_degrees(),
-        stroke_amplitude_deg: 0.5 * (max(&phi) - min(&phi)).to_degrees(),
-        rotation_amplitude_deg: 0.5 * (max(&psi) - min(&psi)).to_degrees(),
-        deviation_amplitude_deg: 0.5 * (max(&theta) - min(&theta)).to_degrees(),
+        phi_max_deg: max(0).to_degrees(),
+        phi_min_deg: min(0).to_degrees(),
+        theta_max_deg: max(1).to_degrees(),
+        theta_min_deg: min(1).to_degrees(),
+        psi_max_deg: max(2).to_degrees(),
+        psi_min_deg: min(2).to_degrees(),
+        stroke_amplitude_deg: 0.5 * (max(0) - min(0)).to_degrees(),
+        rotation_amplitude_deg: 0.5 * (max(2) - min(2)).to_degrees(),
+        deviation_amplitude_deg: 0.5 * (max(1) - min(1)).to_degrees(),
         within_physical_range: all <= opts.angle_limit,
         beta_theta_deg: wrap_deg(fs.theta.phase_deg[0] - fs.phi.phase_deg[0]),
         beta_psi_deg: wrap_deg(fs.psi.phase_deg[0] - fs.phi.phase_deg[0]),

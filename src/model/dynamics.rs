@@ -56,6 +56,19 @@ pub struct WingOutputs {
     pub kinetic_energy: f64,
 }
 
+/// What the window's means and power balance take from each sample ([`WingModel::power_figures`]),
+/// SI: the fields of [`WingOutputs`] of the same names.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PowerFigures {
+    pub lift: f64,
+    pub input_power: f64,
+    pub input_power_mech: f64,
+    pub aero_power: f64,
+    pub spring_power: f64,
+    pub gravity_power: f64,
+    pub kinetic_energy: f64,
+}
+
 /// The wing: parameters turned into the constants of the state equations. A pure value:
 /// cloning it is cheap and it can be shared between threads.
 #[derive(Debug, Clone, Copy)]
@@ -329,6 +342,34 @@ impl WingModel {
             aero_power: aero.moment().dot(&omega),
             spring_power: spring.dot(&omega),
             gravity_power: gravity.dot(&omega),
+            kinetic_energy: 0.5 * omega.dot(&i_omega),
+        }
+    }
+
+    /// The figures the window's means and power balance need at (t̂, y), SI: the same numbers
+    /// as [`Self::outputs`]'s, bit for bit, without the body-frame forces and the rest.
+    pub fn power_figures(&self, t_hat: f64, y: &State) -> PowerFigures {
+        let f = self.frequency();
+        let trig = Trig::new(y[1], y[2]);
+        let mut dy = [0.0; STATE_LEN];
+        let drive = drive_phase(t_hat);
+        let (axes, aero) = self.evaluate(drive, y, &trig, &mut dy, LiftSide::FromState);
+        let omega = Vector3::new(y[3], y[4], y[5]) * f;
+        let to_si = 1.0 / self.torque_scale;
+        let (lift, input_torque) = self.lift_and_torque_at(drive, &axes, &aero);
+        let inertia = &self.inertia;
+        let i_omega = Vector3::new(
+            inertia.ixx * omega.x,
+            inertia.iyy * omega.y + inertia.iyz * omega.z,
+            inertia.iyz * omega.y + inertia.izz * omega.z,
+        );
+        PowerFigures {
+            lift,
+            input_power: input_torque * (dy[0] * f),
+            input_power_mech: (self.input_torque_at(drive, &axes) * to_si).dot(&omega),
+            aero_power: aero.moment().dot(&omega),
+            spring_power: (self.spring_torque(y, &axes) * to_si).dot(&omega),
+            gravity_power: self.gravity_torque_si(&axes).dot(&omega),
             kinetic_energy: 0.5 * omega.dot(&i_omega),
         }
     }

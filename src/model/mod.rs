@@ -17,7 +17,7 @@ pub mod morphology;
 
 pub use aero::{AeroConstants, AeroLoads, AeroModel, LiftDirection};
 pub use coefficients::{CoefficientBounds, CoefficientError, Coefficients};
-pub use dynamics::{STATE_LEN, State, WingModel, WingOutputs};
+pub use dynamics::{PowerFigures, STATE_LEN, State, WingModel, WingOutputs};
 pub use morphology::{
     BetaChord, ChordMoments, ChordReading, Inertia, InertiaReading, Morphology, TABLE_2_1_INERTIA,
 };
