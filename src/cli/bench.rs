@@ -46,7 +46,13 @@ pub fn run(args: Args) -> Result<()> {
     let integ: Vec<f64> = (0..runs)
         .map(|_| time(&|| drop(black_box(protocol::run(&model, &opts)))))
         .collect();
-    let y = traj.samples[traj.samples.len() / 3].1;
+    let anal: Vec<f64> = (0..runs)
+        .map(|_| time(&|| drop(black_box(analysis::summary::analyse(&model, &traj, &opts)))))
+        .collect();
+    let y = traj
+        .samples
+        .get(traj.samples.len() / 3)
+        .map_or_else(|| model.rest_state(), |s| s.1);
     let n_eval = 200_000;
     let per_eval: Vec<f64> = (0..5)
         .map(|_| {
@@ -59,7 +65,8 @@ pub fn run(args: Args) -> Result<()> {
             }) / n_eval as f64
         })
         .collect();
-    let (t_full, t_int, t_eval) = (median(full), median(integ), median(per_eval));
+    let (t_full, t_int, t_anal, t_eval) =
+        (median(full), median(integ), median(anal), median(per_eval));
     let st = traj.stats;
     if args.json {
         let v = json!({
@@ -69,9 +76,12 @@ pub fn run(args: Args) -> Result<()> {
             "runs": runs,
             "simulate_s": t_full,
             "integrate_s": t_int,
+            "analyse_s": t_anal,
             "steps": st.accepted,
             "rejected": st.rejected,
             "evaluations": st.evaluations,
+            "switches": st.switches,
+            "slides": st.slides,
             "rhs_eval_s": t_eval,
             "integrate_per_eval_s": t_int / st.evaluations as f64,
             "lift_to_weight": summary.lift_to_weight,
@@ -92,8 +102,16 @@ pub fn run(args: Args) -> Result<()> {
             t_int * 1e3
         );
         println!(
+            "  analysis alone                     {:8.3} ms",
+            t_anal * 1e3
+        );
+        println!(
             "  solver work                        {} steps, {} rejected, {} evaluations",
             st.accepted, st.rejected, st.evaluations
+        );
+        println!(
+            "  lift switches located              {} ({} sliding)",
+            st.switches, st.slides
         );
         println!(
             "  one derivative evaluation          {:8.1} ns",
