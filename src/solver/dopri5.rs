@@ -533,10 +533,12 @@ impl<const N: usize> Dopri5<N> {
         }
         let b = f.band(&self.y);
         let rate = self.k1[k].abs();
-        if !(b > 0.0) || self.y[k].abs() > b || !(rate > 0.0) {
-            return f64::INFINITY;
+        let inside = b > 0.0 && self.y[k].abs() <= b && rate > 0.0;
+        if inside {
+            BAND_STEP * b / rate
+        } else {
+            f64::INFINITY
         }
-        BAND_STEP * b / rate
     }
 
     /// After a redone step that ends at or next to the switching surface: moves its end onto
