@@ -12,6 +12,7 @@ w_hat = w / f (wing-frame angular velocity), torques divided by I_xx f^2.
 Usage:
     python benches/scipy_baseline.py [--case r3|r1|r2|r4|a3|b3] [--k-phi K] [--k-theta K]
         [--k-psi K] [--m-max M] [--chord inertia-implied|printed-r1] [--json] [--compare-rust]
+        [--rust-runs N] [--random N [--seed S]]
 """
 
 import argparse
@@ -270,13 +271,54 @@ def time_rhs(rhs, y, t=35.3, calls=20000):
     return 1e6 * best / calls
 
 
-def rust_summary(coeffs, chord):
+def rust_command(coeffs, chord):
     repo = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     exe = os.path.join(repo, "target", "release", "flapwing")
-    cmd = [exe, "simulate", "--json", "--k-phi", repr(coeffs[0]), "--k-theta", repr(coeffs[1]),
-           "--k-psi", repr(coeffs[2]), "--m-max", repr(coeffs[3]), "--chord-model", chord]
-    out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+    return [exe, "simulate", "--json", "--k-phi", repr(coeffs[0]), "--k-theta", repr(coeffs[1]),
+            "--k-psi", repr(coeffs[2]), "--m-max", repr(coeffs[3]), "--chord-model", chord]
+
+
+def rust_summary(coeffs, chord):
+    out = subprocess.run(rust_command(coeffs, chord), check=True, capture_output=True,
+                         text=True).stdout
     return json.loads(out)
+
+
+def time_rust(coeffs, chord, runs):
+    """Median wall seconds of the whole `flapwing simulate --json` process over `runs` runs."""
+    cmd = rust_command(coeffs, chord)
+    walls = []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        subprocess.run(cmd, check=True, capture_output=True)
+        walls.append(time.perf_counter() - t0)
+    walls.sort()
+    return walls[len(walls) // 2]
+
+
+def random_cases(n, seed):
+    """n cases drawn uniformly from Table 4.1's category-B box (M_max = 21)."""
+    rng = np.random.default_rng(seed)
+    return [(float(rng.uniform(20, 200)), float(rng.uniform(30, 7000)),
+             float(rng.uniform(2, 50)), 21.0) for _ in range(n)]
+
+
+def compare_random(n, seed, chord, runs):
+    """SciPy against the whole Rust process, case by case, on a random sample of the box."""
+    ratios = []
+    for i, coeffs in enumerate(random_cases(n, seed)):
+        res, _, _ = simulate(coeffs, chord)
+        rs = rust_summary(coeffs, chord)
+        wall = time_rust(coeffs, chord, runs)
+        ratio = res["wall_total_s"] / wall
+        ratios.append(ratio)
+        d = abs(rs["lift_to_weight"] / res["lift_to_weight"] - 1.0)
+        print(f"random {i:2d} k = {coeffs[0]:6.2f} {coeffs[1]:7.1f} {coeffs[2]:5.2f}: "
+              f"SciPy {res['wall_total_s']:.3f} s, flapwing {1e3 * wall:.1f} ms (whole process), "
+              f"ratio {ratio:.0f}; L rel. diff {d:.1e} ({rs['pattern']})", flush=True)
+    ratios.sort()
+    print(f"median ratio over {n} random cases: {ratios[len(ratios) // 2]:.0f} "
+          f"(min {ratios[0]:.0f}, max {ratios[-1]:.0f})")
 
 
 def main(argv=None):
@@ -289,8 +331,18 @@ def main(argv=None):
     ap.add_argument("--chord", choices=["inertia-implied", "printed-r1"], default="inertia-implied")
     ap.add_argument("--json", action="store_true", help="print the result as JSON")
     ap.add_argument("--compare-rust", action="store_true",
-                    help="also run target/release/flapwing and print the relative differences")
+                    help="also run target/release/flapwing, print the relative differences and "
+                         "the ratio of the times (SciPy's run against the whole Rust process)")
+    ap.add_argument("--rust-runs", type=int, default=11,
+                    help="timed runs of the Rust process (the median is used; default 11)")
+    ap.add_argument("--random", type=int, metavar="N",
+                    help="instead of one case: N cases drawn from Table 4.1's category-B box "
+                         "(M_max 21), each against the Rust process")
+    ap.add_argument("--seed", type=int, default=1, help="seed of --random (default 1)")
     args = ap.parse_args(argv)
+    if args.random:
+        compare_random(args.random, args.seed, args.chord, args.rust_runs)
+        return 0
 
     coeffs = list(CASES[args.case])
     for i, key in enumerate(("k_phi", "k_theta", "k_psi", "m_max")):
@@ -312,6 +364,8 @@ def main(argv=None):
         result["rust"]["chord_beta_q"] = rs["model"]["chord_beta_q"]
         result["rel_diff"] = {k: result[k] / rs[k] - 1.0 for k in
                               ("lift_to_weight", "power_loading_s_per_m", "stroke_amplitude_deg")}
+        result["rust"]["wall_process_s"] = time_rust(coeffs, args.chord, args.rust_runs)
+        result["speed_ratio"] = result["wall_total_s"] / result["rust"]["wall_process_s"]
 
     if args.json:
         print(json.dumps(result, indent=2, sort_keys=True))
@@ -340,6 +394,8 @@ def main(argv=None):
         print(f"relative differences: L {rd['lift_to_weight']:+.2e}, "
               f"PL {rd['power_loading_s_per_m']:+.2e}, "
               f"amplitude {rd['stroke_amplitude_deg']:+.2e}")
+        print(f"flapwing simulate --json, whole process: {1e3 * rs['wall_process_s']:.1f} ms "
+              f"(median of {args.rust_runs}); SciPy's run / that = {result['speed_ratio']:.0f}")
     return 0
 
 
