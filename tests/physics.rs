@@ -265,5 +265,18 @@ fn lean_lift_and_power_equal_the_full_outputs() {
         let (lift, power) = model.lift_and_input_power(t, &y);
         assert_eq!(lift.to_bits(), o.lift.to_bits());
         assert_eq!(power.to_bits(), o.input_power.to_bits());
+        // The analysis's figures too.
+        let p = model.power_figures(t, &y);
+        for (a, b) in [
+            (p.lift, o.lift),
+            (p.input_power, o.input_power),
+            (p.input_power_mech, o.input_power_mech),
+            (p.aero_power, o.aero_power),
+            (p.spring_power, o.spring_power),
+            (p.gravity_power, o.gravity_power),
+            (p.kinetic_energy, o.kinetic_energy),
+        ] {
+            assert_eq!(a.to_bits(), b.to_bits());
+        }
     }
 }

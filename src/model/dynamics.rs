@@ -317,12 +317,6 @@ impl WingModel {
         let rbw = kinematics::body_from_wing_trig(y[0], &trig);
         let force = aero.force();
         let (lift, input_torque) = self.lift_and_input_torque(t_hat, &axes, &aero);
-        let inertia = &self.inertia;
-        let i_omega = Vector3::new(
-            inertia.ixx * omega.x,
-            inertia.iyy * omega.y + inertia.iyz * omega.z,
-            inertia.iyz * omega.y + inertia.izz * omega.z,
-        );
         WingOutputs {
             time: t_hat / f,
             angles,
@@ -342,8 +336,19 @@ impl WingModel {
             aero_power: aero.moment().dot(&omega),
             spring_power: spring.dot(&omega),
             gravity_power: gravity.dot(&omega),
-            kinetic_energy: 0.5 * omega.dot(&i_omega),
+            kinetic_energy: self.kinetic_energy(&omega),
         }
+    }
+
+    /// ½ ωᵀ I ω for ω in rad/s, J.
+    fn kinetic_energy(&self, omega: &Vector3<f64>) -> f64 {
+        let inertia = &self.inertia;
+        let i_omega = Vector3::new(
+            inertia.ixx * omega.x,
+            inertia.iyy * omega.y + inertia.iyz * omega.z,
+            inertia.iyz * omega.y + inertia.izz * omega.z,
+        );
+        0.5 * omega.dot(&i_omega)
     }
 
     /// The figures the window's means and power balance need at (t̂, y), SI: the same numbers
@@ -357,12 +362,6 @@ impl WingModel {
         let omega = Vector3::new(y[3], y[4], y[5]) * f;
         let to_si = 1.0 / self.torque_scale;
         let (lift, input_torque) = self.lift_and_torque_at(drive, &axes, &aero);
-        let inertia = &self.inertia;
-        let i_omega = Vector3::new(
-            inertia.ixx * omega.x,
-            inertia.iyy * omega.y + inertia.iyz * omega.z,
-            inertia.iyz * omega.y + inertia.izz * omega.z,
-        );
         PowerFigures {
             lift,
             input_power: input_torque * (dy[0] * f),
@@ -370,7 +369,7 @@ impl WingModel {
             aero_power: aero.moment().dot(&omega),
             spring_power: (self.spring_torque(y, &axes) * to_si).dot(&omega),
             gravity_power: self.gravity_torque_si(&axes).dot(&omega),
-            kinetic_energy: 0.5 * omega.dot(&i_omega),
+            kinetic_energy: self.kinetic_energy(&omega),
         }
     }
 
