@@ -56,7 +56,9 @@ pub struct RunOptions {
     pub keep_transient: bool,
     /// Locate the lift switch (ω_z = 0) and restart on its far side, instead of stepping
     /// through the regularised switch (docs/model.md §7): off by default, since it moves the
-    /// answers of the violent cases by up to 5e-4 (measured over the default sweep).
+    /// answers of the violent cases by up to 5e-4 (measured over the default sweep). Written
+    /// out only when on, so the options' JSON (in recordings) is what it was.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub locate_switch: bool,
 }
 
@@ -207,12 +209,24 @@ pub fn run(model: &WingModel, opts: &RunOptions) -> Trajectory {
             };
             break;
         }
-        // Stroke minima: φ̇ from − to + inside the step, located on the dense output.
+        // Stroke minima: φ̇ from − to + inside the step, located by bisection on the dense output.
         // f(t, y) at the step's end is the solver's next first stage: φ̇ is its first component.
         let rate1 = solver.dy()[0];
         if rate_prev < 0.0 && rate1 >= 0.0 {
-            traj.stroke_minima
-                .push(stroke_minimum(&solver, (t0, rate_prev), (t1, rate1)));
+            let (mut a, mut b) = (t0, t1);
+            for _ in 0..50 {
+                let m = 0.5 * (a + b);
+                solver.interpolate(m, &mut buf);
+                if WingModel::stroke_rate(&buf) < 0.0 {
+                    a = m;
+                } else {
+                    b = m;
+                }
+                if b - a < 1e-12 {
+                    break;
+                }
+            }
+            traj.stroke_minima.push(0.5 * (a + b));
         }
         rate_prev = rate1;
         // Uniform samples.
@@ -244,44 +258,6 @@ pub fn run(model: &WingModel, opts: &RunOptions) -> Trajectory {
     }
     traj.stats = solver.stats();
     traj
-}
-
-/// Where φ̇ crosses from − to + between `a` and `b` (times with the rates there) on the last
-/// step's dense output: regula falsi, Illinois variant, to 1e-12 of a drive period.
-fn stroke_minimum(solver: &Dopri5<STATE_LEN>, a: (f64, f64), b: (f64, f64)) -> f64 {
-    let ((mut ta, mut ra), (mut tb, mut rb)) = (a, b);
-    let mut buf: State = [0.0; STATE_LEN];
-    let mut kept = 0i8;
-    for _ in 0..100 {
-        if tb - ta < 1e-12 {
-            break;
-        }
-        let secant = (ta * rb - tb * ra) / (rb - ra);
-        let m = if secant > ta && secant < tb {
-            secant
-        } else {
-            0.5 * (ta + tb)
-        };
-        solver.interpolate(m, &mut buf);
-        let r = WingModel::stroke_rate(&buf);
-        if r < 0.0 {
-            (ta, ra) = (m, r);
-            if kept == 1 {
-                rb *= 0.5;
-            }
-            kept = 1;
-        } else {
-            (tb, rb) = (m, r);
-            if kept == -1 {
-                ra *= 0.5;
-            }
-            kept = -1;
-        }
-        if r == 0.0 {
-            return m;
-        }
-    }
-    0.5 * (ta + tb)
 }
 
 fn diverged(y: &State, limit: f64) -> Option<(&'static str, f64)> {

@@ -13,29 +13,29 @@
 use super::aero::LiftSide;
 use super::dynamics::{State, WingModel, drive_phase};
 use super::kinematics::{Trig, small_sin_cosm1};
-use crate::solver::{Branch, SwitchedSystem};
+use crate::solver::{Branch, OdeSystem, SwitchedSystem};
 use std::f64::consts::TAU;
 
 /// The index of ω̂_z in the state (eq. 3.2).
 const OMEGA_Z: usize = 5;
 
-/// The wing on its own regularised switch throughout, with the step-sharing evaluations: an
-/// integrator never leaves [`Branch::Blended`] on it (its band is unbounded), so it steps as on
-/// the plain right-hand side, as fast as on the branches.
+/// The wing on its own regularised switch throughout, evaluated as [`OdeSystem::rhs`] does
+/// (sines and cosines from libm at every stage): an integrator never leaves
+/// [`Branch::Blended`] on it (its band is unbounded), so it takes exactly the steps the plain
+/// right-hand side gets, to the bit (the protocol's default: its answers and the recordings made
+/// from them stay what they were).
 #[derive(Debug, Clone, Copy)]
 pub struct Regularised<'a>(pub &'a WingModel);
 
 impl SwitchedSystem<6> for Regularised<'_> {
     const SWITCH: usize = OMEGA_Z;
-    type Anchor = StepStart;
+    type Anchor = ();
 
-    fn anchor(&self, t: f64, y: &State) -> StepStart {
-        SwitchedSystem::anchor(self.0, t, y)
-    }
+    fn anchor(&self, _: f64, _: &State) {}
 
     #[inline]
-    fn rhs_on(&self, _: Branch, a: &StepStart, t: f64, y: &State, dy: &mut State) {
-        SwitchedSystem::rhs_on(self.0, Branch::Blended, a, t, y, dy)
+    fn rhs_on(&self, _: Branch, _: &(), t: f64, y: &State, dy: &mut State) {
+        self.0.rhs(t, y, dy)
     }
 
     fn band(&self, _: &State) -> f64 {
