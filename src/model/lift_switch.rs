@@ -13,29 +13,29 @@
 use super::aero::LiftSide;
 use super::dynamics::{State, WingModel, drive_phase};
 use super::kinematics::{Trig, small_sin_cosm1};
-use crate::solver::{Branch, OdeSystem, SwitchedSystem};
+use crate::solver::{Branch, SwitchedSystem};
 use std::f64::consts::TAU;
 
 /// The index of ω̂_z in the state (eq. 3.2).
 const OMEGA_Z: usize = 5;
 
-/// The wing on its own regularised switch throughout, evaluated as [`OdeSystem::rhs`] does
-/// (sines and cosines from libm at every stage): an integrator never leaves
-/// [`Branch::Blended`] on it (its band is unbounded), so it takes exactly the steps the plain
-/// right-hand side gets, to the bit (the protocol's default: its answers and the recordings made
-/// from them stay what they were).
+/// The wing on its own regularised switch throughout (the protocol's default): an integrator
+/// never leaves [`Branch::Blended`] on it (its band is unbounded). Its steps share their
+/// start's trigonometry ([`StepStart`]), as on the branches.
 #[derive(Debug, Clone, Copy)]
 pub struct Regularised<'a>(pub &'a WingModel);
 
 impl SwitchedSystem<6> for Regularised<'_> {
     const SWITCH: usize = OMEGA_Z;
-    type Anchor = ();
+    type Anchor = StepStart;
 
-    fn anchor(&self, _: f64, _: &State) {}
+    fn anchor(&self, t: f64, y: &State) -> StepStart {
+        StepStart::at(t, y)
+    }
 
     #[inline]
-    fn rhs_on(&self, _: Branch, _: &(), t: f64, y: &State, dy: &mut State) {
-        self.0.rhs(t, y, dy)
+    fn rhs_on(&self, _: Branch, a: &StepStart, t: f64, y: &State, dy: &mut State) {
+        a.evaluate(self.0, t, y, dy, LiftSide::FromState);
     }
 
     fn band(&self, _: &State) -> f64 {
@@ -58,13 +58,10 @@ pub struct StepStart {
     phase: (f64, f64),
 }
 
-impl SwitchedSystem<6> for WingModel {
-    const SWITCH: usize = OMEGA_Z;
-    type Anchor = StepStart;
-
-    fn anchor(&self, t: f64, y: &State) -> StepStart {
+impl StepStart {
+    fn at(t: f64, y: &State) -> Self {
         let (s, c) = (TAU * t).sin_cos();
-        StepStart {
+        Self {
             t,
             theta: y[1],
             psi: y[2],
@@ -73,19 +70,36 @@ impl SwitchedSystem<6> for WingModel {
         }
     }
 
+    /// The wing's derivative at (t, y), a stage of the step starting here.
     #[inline]
-    fn rhs_on(&self, branch: Branch, a: &StepStart, t: f64, y: &State, dy: &mut State) {
-        let trig = a.trig.advanced(y[1] - a.theta, y[2] - a.psi, y[1], y[2]);
-        let drive = match small_sin_cosm1(TAU * (t - a.t)) {
-            Some((s, cm1)) => a.phase.0 + (a.phase.0 * cm1 - a.phase.1 * s),
+    fn evaluate(&self, model: &WingModel, t: f64, y: &State, dy: &mut State, side: LiftSide) {
+        let trig = self
+            .trig
+            .advanced(y[1] - self.theta, y[2] - self.psi, y[1], y[2]);
+        let drive = match small_sin_cosm1(TAU * (t - self.t)) {
+            Some((s, cm1)) => self.phase.0 + (self.phase.0 * cm1 - self.phase.1 * s),
             None => drive_phase(t),
         };
+        model.rhs_on(drive, y, &trig, dy, side);
+    }
+}
+
+impl SwitchedSystem<6> for WingModel {
+    const SWITCH: usize = OMEGA_Z;
+    type Anchor = StepStart;
+
+    fn anchor(&self, t: f64, y: &State) -> StepStart {
+        StepStart::at(t, y)
+    }
+
+    #[inline]
+    fn rhs_on(&self, branch: Branch, a: &StepStart, t: f64, y: &State, dy: &mut State) {
         let side = match branch {
             Branch::Blended => LiftSide::FromState,
             Branch::Above => LiftSide::Positive,
             Branch::Below => LiftSide::Negative,
         };
-        WingModel::rhs_on(self, drive, y, &trig, dy, side);
+        a.evaluate(self, t, y, dy, side);
     }
 
     /// Through the band the regularised switch moves the crossing by about ½ ln 2 · δW ·
