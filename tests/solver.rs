@@ -333,3 +333,85 @@ fn a_switch_that_both_sides_push_onto_slides_on_the_blended_switch() {
         s.stats()
     );
 }
+
+fn run_switched<const N: usize, S: SwitchedSystem<N>>(
+    sys: &S,
+    y0: [f64; N],
+    t_end: f64,
+    opts: Dopri5Options,
+) -> Dopri5<N> {
+    let mut s = Dopri5::new_switched(sys, 0.0, y0, opts);
+    while s.t() < t_end {
+        s.step_switched(sys, t_end).unwrap();
+    }
+    s
+}
+
+/// g' = −1, y' = J tanh(g / δ): one turn of a steep switch, at t = g(0).
+struct Ramp {
+    jump: f64,
+    delta: f64,
+    resolve: bool,
+}
+
+impl SwitchedSystem<2> for Ramp {
+    const SWITCH: usize = 1;
+    type Anchor = ();
+    fn anchor(&self, _: f64, _: &[f64; 2]) {}
+    fn rhs_on(&self, _: Branch, _: &(), _t: f64, y: &[f64; 2], dy: &mut [f64; 2]) {
+        dy[0] = self.jump * (y[1] / self.delta).tanh();
+        dy[1] = -1.0;
+    }
+    fn band(&self, _: &[f64; 2]) -> f64 {
+        f64::INFINITY
+    }
+    fn transition_width(&self, _: &[f64; 2]) -> f64 {
+        if self.resolve { self.delta } else { 0.0 }
+    }
+}
+
+#[test]
+fn steps_resolve_a_steep_switch_instead_of_striding_over_it() {
+    // One turn of a narrow switch (δ = 1e-6), met at 400 phases of the step sequence. Stepping
+    // blind, the rejections shrink a step that straddles the turn until its error estimate
+    // passes, and where the turn falls between the stages at 3/10 and 4/5 of the step the
+    // estimate (from the same stages) is about a hundredth of the error: the accepted step is
+    // off by hundreds of tolerances. Told the width, the integrator stops short of the turn
+    // and crosses it in strides of a few widths: the error stays at the tolerance's order, for
+    // half the evaluations.
+    let ln_cosh = |x: f64| x.abs() + (-2.0 * x.abs()).exp().ln_1p() - std::f64::consts::LN_2;
+    let (jump, delta) = (1.0, 1e-6);
+    for rtol in [1e-5, 1e-6, 1e-7] {
+        let scan = |resolve: bool| {
+            let (mut worst, mut evals) = (0.0f64, 0);
+            for i in 0..400 {
+                let g0 = 1.0 + f64::from(i) / 400.0;
+                let t_end = g0 + 1.0;
+                let exact = jump * delta * (ln_cosh(g0 / delta) - ln_cosh((g0 - t_end) / delta));
+                let opts = Dopri5Options {
+                    rtol,
+                    atol: rtol * 1e-3,
+                    ..Default::default()
+                };
+                let s = run_switched(
+                    &Ramp {
+                        jump,
+                        delta,
+                        resolve,
+                    },
+                    [0.0, g0],
+                    t_end,
+                    opts,
+                );
+                worst = worst.max((s.y()[0] - exact).abs() / rtol);
+                evals += s.stats().evaluations;
+            }
+            (worst, evals)
+        };
+        let (resolved, blind) = (scan(true), scan(false));
+        eprintln!("rtol {rtol:e}: worst error / rtol resolved {resolved:?}, blind {blind:?}");
+        assert!(resolved.0 < 50.0, "{resolved:?}");
+        assert!(blind.0 > 10.0 * resolved.0, "{blind:?}");
+        assert!(resolved.1 < blind.1, "{resolved:?} {blind:?}");
+    }
+}

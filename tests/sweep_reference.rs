@@ -2,7 +2,7 @@
 //! changes (tests/data/sweep-reference.csv): pattern, L and PL at the default tolerance and
 //! converged (rtol 1e-9). The accuracy of the periodic cases, measured against the converged
 //! answers, must not be worse than the old default's: no more cases off by over 1e-6, a median
-//! no larger, no case off by more than twice the old worst. (The old default answers are
+//! no larger, no case off by more than twice the old worst; and it keeps this release's gain. (The old default answers are
 //! themselves up to 1.2e-5 from the converged ones, so a change of the step sequence alone
 //! moves some by more than 1e-6: agreement with them is counted, not asked; docs/model.md §7.)
 //! Erratic cases are counted, not compared: their means change by O(1) with any perturbation.
@@ -123,6 +123,11 @@ fn every_periodic_case_of_the_default_sweep_keeps_its_answer() {
         worst_now.0 <= 2.0 * worst_old,
         "worst {worst_now:?}, was {worst_old:e}"
     );
+    // Since the steps resolve the lift switch's turn (docs/model.md §7) the default is more
+    // accurate than the old one: 20 cases over 1e-6, median 1.41e-7 (measured 2026-12-17).
+    // Bounds with some room, so that a change losing that shows here.
+    assert!(over_now <= 30, "{over_now} cases over {TOL:e}");
+    assert!(median_now <= 1.6e-7, "median {median_now:e}");
     // Borderline cases may change pattern with any perturbation (rtol 1e-9 moves three).
     assert!(flipped.len() <= 10, "{flipped:?}");
 }

@@ -20,8 +20,9 @@ use std::f64::consts::TAU;
 const OMEGA_Z: usize = 5;
 
 /// The wing on its own regularised switch throughout (the protocol's default): an integrator
-/// never leaves [`Branch::Blended`] on it (its band is unbounded). Its steps share their
-/// start's trigonometry ([`StepStart`]), as on the branches.
+/// never leaves [`Branch::Blended`] on it (its band is unbounded), and holds its steps near
+/// ω_z = 0 to the switch's width δW ([`SwitchedSystem::transition_width`]), so that none jumps
+/// the turn of the lift unseen (docs/model.md §7).
 #[derive(Debug, Clone, Copy)]
 pub struct Regularised<'a>(pub &'a WingModel);
 
@@ -40,6 +41,10 @@ impl SwitchedSystem<6> for Regularised<'_> {
 
     fn band(&self, _: &State) -> f64 {
         f64::INFINITY
+    }
+
+    fn transition_width(&self, y: &State) -> f64 {
+        self.0.aero().switch_width * y[3].hypot(y[OMEGA_Z])
     }
 }
 

@@ -121,6 +121,12 @@ const TAYLOR_REACH: f64 = 1e-6;
 /// interpolant rather than by another redo.
 const END_ZONE: f64 = 1e-3;
 
+/// The core of a switch's transition: |g| < this many transition widths (tanh 6 = 1 − 1.2e-5;
+/// beyond it the turn is smooth on the scale of a step and the error estimate sees it).
+const CORE: f64 = 6.0;
+/// How far, in transition widths, a step on the system's own switch may move g inside the core.
+const CORE_STRIDE: f64 = 2.0;
+
 /// The stages of one attempted step.
 struct Trial<const N: usize> {
     /// k2 … k7 (k1 is the integrator's own).
@@ -138,6 +144,7 @@ trait Field<const N: usize> {
     fn settled(&self, y: &[f64; N]) -> Option<Branch>;
     fn band(&self, y: &[f64; N]) -> f64;
     fn crosses_cleanly(&self, y: &[f64; N], before: f64, after: f64) -> bool;
+    fn transition_width(&self, y: &[f64; N]) -> f64;
 }
 
 struct Plain<'a, S>(&'a S);
@@ -160,6 +167,9 @@ impl<const N: usize, S: OdeSystem<N>> Field<N> for Plain<'_, S> {
     }
     fn crosses_cleanly(&self, _: &[f64; N], _: f64, _: f64) -> bool {
         true
+    }
+    fn transition_width(&self, _: &[f64; N]) -> f64 {
+        0.0
     }
 }
 
@@ -187,6 +197,9 @@ impl<const N: usize, S: SwitchedSystem<N>> Field<N> for Switched<'_, S> {
     fn crosses_cleanly(&self, y: &[f64; N], before: f64, after: f64) -> bool {
         self.0.crosses_cleanly(y, before, after)
     }
+    fn transition_width(&self, y: &[f64; N]) -> f64 {
+        self.0.transition_width(y)
+    }
 }
 
 /// The integrator's state between steps. Advance with [`Dopri5::step`]; after each accepted step
@@ -206,6 +219,9 @@ pub struct Dopri5<const N: usize> {
     reject_last: bool,
     /// The branch the steps are taken on ([`Self::step_switched`]; `Blended` otherwise).
     branch: Branch,
+    /// The controller's step when the steps entered a transition's core, to resume with on
+    /// leaving it (the core's small steps say nothing about the steps outside).
+    before_core: Option<f64>,
 }
 
 impl<const N: usize> Dopri5<N> {
@@ -244,6 +260,7 @@ impl<const N: usize> Dopri5<N> {
             },
             reject_last: false,
             branch,
+            before_core: None,
         };
         if s.h <= 0.0 {
             s.h = s.initial_step(f);
@@ -440,7 +457,11 @@ impl<const N: usize> Dopri5<N> {
             let (h, last) = match cut {
                 Some(hc) => (hc, false),
                 None => {
-                    let h = self.h.min(self.h_max()).min(self.band_step(f));
+                    let core = self.core_step(f);
+                    if core < self.h && self.before_core.is_none() {
+                        self.before_core = Some(self.h);
+                    }
+                    let h = self.h.min(self.h_max()).min(self.band_step(f)).min(core);
                     let last = h >= remaining * (1.0 - 1e-12);
                     if !last && h < h_min {
                         return Err(SolverError::StepSizeTooSmall {
@@ -466,6 +487,14 @@ impl<const N: usize> Dopri5<N> {
                 self.reject_last = true;
                 continue;
             };
+            if cut.is_none()
+                && let Some(s) = self.core_overrun(f, h, &tr)
+            {
+                // Redone to end where it met the core, or in a shorter stride through it.
+                self.stats.rejected += 1;
+                self.h = s * h;
+                continue;
+            }
             if let (Some(k), Branch::Above | Branch::Below) = (f.switch(), self.branch) {
                 let sigma = self.branch.sign();
                 let p = self.dense(h, &tr, k);
@@ -506,6 +535,12 @@ impl<const N: usize> Dopri5<N> {
                 // Keep the proposed step for the next call even if this one was cut at t_end.
                 let base = if last { self.h.max(h) } else { h };
                 self.h = (base * fac).min(self.h_max());
+                if let Some(before) = self.before_core
+                    && self.core_step(f).is_infinite()
+                {
+                    self.h = self.h.max(before);
+                    self.before_core = None;
+                }
                 if self.branch == Branch::Blended
                     && let Some(b) = f.settled(&self.y)
                 {
@@ -539,6 +574,66 @@ impl<const N: usize> Dopri5<N> {
         } else {
             f64::INFINITY
         }
+    }
+
+    /// On the system's own switch, near its transition (see [`SwitchedSystem::transition_width`]):
+    /// the longest step that moves g, at its present rate, no further than [`CORE_STRIDE`]
+    /// widths into the core |g| < [`CORE`] widths (or, inside it, [`CORE_STRIDE`] widths);
+    /// infinite outside the core and moving away from it, or anywhere on a branch.
+    fn core_step<F: Field<N>>(&self, f: &F) -> f64 {
+        let Some(k) = f.switch() else {
+            return f64::INFINITY;
+        };
+        let w = f.transition_width(&self.y);
+        if self.branch != Branch::Blended || w.is_nan() || w <= 0.0 {
+            return f64::INFINITY;
+        }
+        let (x, rate) = (self.y[k] / w, self.k1[k] / w);
+        let inward = x * rate < 0.0;
+        if rate == 0.0 || (x.abs() >= CORE && !inward) {
+            return f64::INFINITY;
+        }
+        let approach = if inward {
+            (x.abs() - CORE).max(0.0)
+        } else {
+            0.0
+        };
+        (approach + CORE_STRIDE) / rate.abs()
+    }
+
+    /// Whether a trial on the system's own switch strode through the transition's core further
+    /// than [`CORE_STRIDE`] allows (by half again: the rate is taken at the start), judged on
+    /// its interpolant of g at quarter steps: then the fraction of the trial to redo, ending
+    /// where it entered the core if it started outside it.
+    fn core_overrun<F: Field<N>>(&self, f: &F, h: f64, tr: &Trial<N>) -> Option<f64> {
+        let k = f.switch()?;
+        let w = f.transition_width(&self.y);
+        if self.branch != Branch::Blended || w.is_nan() || w <= 0.0 {
+            return None;
+        }
+        let p = self.dense(h, tr, k);
+        let x0 = self.y[k] / w;
+        let (mut lo, mut hi) = (x0, x0);
+        let mut deep_at = None;
+        for s in [0.25, 0.5, 0.75, 1.0] {
+            let x = quartic(p, s) / w;
+            lo = lo.min(x);
+            hi = hi.max(x);
+            let stride = hi.min(CORE) - lo.max(-CORE);
+            if stride > 1.5 * CORE_STRIDE {
+                deep_at = Some(s);
+                break;
+            }
+        }
+        let s_deep = deep_at?;
+        if x0.abs() < CORE {
+            return Some((CORE_STRIDE / (hi - lo)).clamp(0.05, 0.5) * s_deep);
+        }
+        // From outside: the entry, |g| = CORE w on the side it started.
+        let sigma = x0.signum();
+        let edge = [p[0] - sigma * CORE * w, p[1], p[2], p[3], p[4]];
+        let s = root_in(&edge, sigma, 0.0, s_deep).unwrap_or(0.5 * s_deep);
+        Some(s.max(1e-3))
     }
 
     /// After a redone step that ends at or next to the switching surface: moves its end onto

@@ -76,6 +76,16 @@ pub trait SwitchedSystem<const N: usize> {
         true
     }
 
+    /// The width, in g, over which `Blended` turns from one branch to the other at `y` (δW for a
+    /// switch regularised as tanh(g / δW)); 0 for an exact switch. Steps on `Blended` are held
+    /// to a fraction of it near g = 0 ([`crate::solver::Dopri5`]'s transition core), so that no
+    /// step jumps the turn with its stages on either side of it, where the error estimate does
+    /// not see the jump.
+    fn transition_width(&self, y: &[f64; N]) -> f64 {
+        let _ = y;
+        0.0
+    }
+
     /// The branch that `Blended` equals exactly at `y` (outside the band), or None.
     fn settled(&self, y: &[f64; N]) -> Option<Branch> {
         let g = y[Self::SWITCH];
