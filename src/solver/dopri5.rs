@@ -526,7 +526,7 @@ impl<const N: usize> Dopri5<N> {
                     self.place_on_surface(f);
                     return Ok(());
                 }
-                let mut fac = 0.9 * err.max(1e-10).powf(-0.2);
+                let mut fac = 0.9 * inverse_fifth_root(err.max(1e-10));
                 fac = fac.clamp(0.2, 10.0);
                 if self.reject_last {
                     fac = fac.min(1.0);
@@ -552,7 +552,7 @@ impl<const N: usize> Dopri5<N> {
             self.stats.rejected += 1;
             self.reject_last = true;
             cut = None;
-            self.h = h * (0.9 * err.powf(-0.2)).max(0.2);
+            self.h = h * (0.9 * inverse_fifth_root(err)).max(0.2);
         }
     }
 
@@ -772,6 +772,24 @@ impl<const N: usize> Dopri5<N> {
     }
 }
 
+/// x^(−1/5) for x > 0 (the step-size controller's factor) to 1e-14: an estimate from the
+/// bits (within 8 %) refined by Newton's iteration for y⁻⁵ = x; `powf` cost a twentieth of
+/// the wing's integration.
+#[inline]
+fn inverse_fifth_root(x: f64) -> f64 {
+    if !(x.is_finite() && x > 0.0) {
+        return x.powf(-0.2);
+    }
+    // bits(y) ≈ (6/5) bits(1) − bits(x) / 5: within 10 % of the root.
+    let one = 1.0f64.to_bits();
+    let mut y = f64::from_bits(one + (one / 5) - x.to_bits() / 5);
+    for _ in 0..5 {
+        let y2 = y * y;
+        y *= 1.2 - 0.2 * x * (y2 * y2 * y);
+    }
+    y
+}
+
 /// Hairer's dense-output polynomial at s ∈ [0, 1].
 #[inline]
 fn quartic(c: [f64; 5], s: f64) -> f64 {
@@ -837,4 +855,24 @@ fn root_in(p: &[f64; 5], sigma: f64, mut a: f64, mut b: f64) -> Option<f64> {
     }
     // The end on the far side: a step to it has crossed, or just reached, the surface.
     Some(b)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_fifth_root_is_powf_to_1e_14() {
+        let mut x: f64 = 1e-300;
+        while x < 1e300 {
+            for m in [1.0, 1.37, 2.9, 7.77] {
+                let v = x * m;
+                let want = v.powf(-0.2);
+                assert!((inverse_fifth_root(v) / want - 1.0).abs() < 1e-14, "{v:e}");
+            }
+            x *= 10.0;
+        }
+        assert!(inverse_fifth_root(f64::INFINITY) == 0.0);
+        assert!(inverse_fifth_root(0.0).is_infinite());
+    }
 }
