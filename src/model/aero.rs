@@ -16,6 +16,7 @@ pub use super::dickinson::{drag_coefficient, lift_coefficient};
 
 /// Chordwise centre of pressure as a fraction of the local chord behind the leading edge,
 /// eq. 2.51 with α in radians (in degrees it would leave the chord; docs/model.md §4).
+#[inline(always)]
 pub fn cop_fraction(alpha: f64) -> f64 {
     0.82 / PI * alpha.abs() + 0.05
 }
@@ -129,10 +130,12 @@ pub struct AeroLoads {
 
 impl AeroLoads {
     /// F_aero = F_tran + F_rot (2.32).
+    #[inline]
     pub fn force(&self) -> Vector3<f64> {
         self.force_tran + self.force_rot
     }
     /// M_aero = M_tran + M_rd (2.66).
+    #[inline(always)]
     pub fn moment(&self) -> Vector3<f64> {
         self.moment_tran + self.moment_rd
     }
@@ -198,6 +201,7 @@ impl AeroModel {
     }
 
     /// sign(ω_z), exact or regularised; it selects the lift side (2.41: v_x = −r ω_z).
+    #[inline(always)]
     fn lift_side(&self, wz: f64, w: f64, side: LiftSide) -> f64 {
         let s = if side == LiftSide::Positive {
             1.0
@@ -246,7 +250,7 @@ impl AeroModel {
     }
 
     /// [`Self::loads`] with the lift side given (see [`LiftSide`]).
-    #[inline]
+    #[inline(always)]
     pub fn loads_on(&self, omega: &Vector3<f64>, side: LiftSide) -> AeroLoads {
         let (wx, wy, wz) = (omega.x, omega.y, omega.z);
         let rd = -wy.abs() * wy;

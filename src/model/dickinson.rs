@@ -80,6 +80,7 @@ pub struct AngleTable {
 static TABLE: LazyLock<AngleTable> = LazyLock::new(AngleTable::build);
 
 /// The shared table (built on first use, no allocation).
+#[inline(always)]
 pub fn table() -> &'static AngleTable {
     &TABLE
 }
@@ -122,7 +123,7 @@ impl AngleTable {
     }
 
     /// (α, C_L, C_D) for the wing-frame angular velocity components ω_x, ω_z, not both zero.
-    #[inline]
+    #[inline(always)]
     pub fn at(&self, wx: f64, wz: f64) -> (f64, f64, f64) {
         let (ax, az) = (wx.abs(), wz.abs());
         let octant = match (az <= ax, wx >= 0.0) {

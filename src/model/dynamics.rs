@@ -171,6 +171,7 @@ impl WingModel {
 
     /// Spring torque in the wing frame, internal units: −(k̂φ φ e_z'' + k̂θ θ e_x' + k̂ψ ψ e_y)
     /// (2.11-2.14 with the restoring sign, docs/model.md §5).
+    #[inline(always)]
     fn spring_torque(&self, y: &State, axes: &JointAxes) -> Vector3<f64> {
         let c = &self.params.coefficients;
         -(c.k_phi * y[0] * axes.stroke
@@ -184,12 +185,13 @@ impl WingModel {
     }
 
     /// [`Self::input_torque`] for a precomputed `drive` = cos(2π t̂).
-    #[inline]
+    #[inline(always)]
     fn input_torque_at(&self, drive: f64, axes: &JointAxes) -> Vector3<f64> {
         TAU * self.params.coefficients.m_max * drive * axes.stroke
     }
 
     /// Gravity torque r_g × F_g with F_g = −m_w g e_Z (2.67-2.69, docs/model.md §6), SI.
+    #[inline(always)]
     fn gravity_torque_si(&self, axes: &JointAxes) -> Vector3<f64> {
         if !self.params.options.gravity {
             return Vector3::zeros();
@@ -199,6 +201,7 @@ impl WingModel {
         r_g.cross(&(-self.wing_weight * axes.stroke))
     }
 
+    #[inline(always)]
     fn aero_loads_si(&self, omega_si: &Vector3<f64>, side: LiftSide) -> AeroLoads {
         if self.params.options.aerodynamics {
             self.aero.loads_on(omega_si, side)
@@ -208,6 +211,7 @@ impl WingModel {
     }
 
     /// ω̂' from J ω̂' = M̂ − ω̂ × J ω̂ (2.78-2.80).
+    #[inline(always)]
     fn angular_acceleration(&self, w: &Vector3<f64>, m: &Vector3<f64>) -> Vector3<f64> {
         let rhs = m - w.cross(&(self.j * w));
         let inv = &self.jyz_inv;
@@ -221,7 +225,7 @@ impl WingModel {
     /// The state derivative for `drive` = cos(2π t̂), `trig` = the sines and cosines of
     /// θ = y[1], ψ = y[2] and the lift on `side`, with the pieces it was built from: the joint
     /// axes and the aerodynamic loads (SI).
-    #[inline]
+    #[inline(always)]
     fn evaluate(
         &self,
         drive: f64,
@@ -265,7 +269,7 @@ impl WingModel {
     /// The state derivative (as [`OdeSystem::rhs`]'s) for `drive` = cos(2π t̂), `trig` = the
     /// sines and cosines of θ = `y[1]` and ψ = `y[2]`, and the lift on `side` ([`LiftSide`]):
     /// the adaptive solver's evaluation on a branch of the lift switch (`model::lift_switch`).
-    #[inline]
+    #[inline(always)]
     pub fn rhs_on(&self, drive: f64, y: &State, trig: &Trig, dy: &mut State, side: LiftSide) {
         self.evaluate(drive, y, trig, dy, side);
     }
@@ -341,6 +345,7 @@ impl WingModel {
     }
 
     /// ½ ωᵀ I ω for ω in rad/s, J.
+    #[inline]
     fn kinetic_energy(&self, omega: &Vector3<f64>) -> f64 {
         let inertia = &self.inertia;
         let i_omega = Vector3::new(

@@ -72,7 +72,7 @@ impl JointAxes {
     }
 
     /// Axes from precomputed sines and cosines.
-    #[inline]
+    #[inline(always)]
     pub fn from_trig(t: &Trig) -> Self {
         let (st, ct, sp, cp) = (t.st, t.ct, t.sp, t.cp);
         Self {
@@ -104,7 +104,7 @@ impl Trig {
     /// with sin d and cos d − 1 from their Taylor series (exact to rounding for |d| ≤
     /// [`SMALL_ANGLE`]); `theta`, `psi` are the new angles, used as they are beyond that. An
     /// integrator's stages move the angles by much less than that from the step's start.
-    #[inline]
+    #[inline(always)]
     pub fn advanced(&self, d_theta: f64, d_psi: f64, theta: f64, psi: f64) -> Self {
         let (st, ct) = match small_sin_cosm1(d_theta) {
             Some((s, cm1)) => (
@@ -129,7 +129,7 @@ pub const SMALL_ANGLE: f64 = 0.5;
 
 /// (sin d, cos d − 1) for |d| ≤ [`SMALL_ANGLE`]: Taylor series to d¹³ and d¹⁴, whose next terms
 /// are below 3e-17 and 1e-18 there (half an ulp of sin d and of 1 − cos d).
-#[inline]
+#[inline(always)]
 pub fn small_sin_cosm1(d: f64) -> Option<(f64, f64)> {
     if d.is_nan() || d.abs() > SMALL_ANGLE {
         return None;
@@ -181,7 +181,7 @@ pub fn rates_from_omega(theta: f64, psi: f64, omega: &Vector3<f64>) -> EulerAngl
 }
 
 /// [`rates_from_omega`] with precomputed sines and cosines.
-#[inline]
+#[inline(always)]
 pub fn rates_from_omega_trig(t: &Trig, omega: &Vector3<f64>) -> EulerAngles {
     let (st, ct, sp, cp) = (t.st, t.ct, t.sp, t.cp);
     let phi = (omega.z * cp - omega.x * sp) / ct;

@@ -44,7 +44,7 @@ impl SwitchedSystem<6> for Regularised<'_> {
     }
 
     fn transition_width(&self, y: &State) -> f64 {
-        self.0.aero().switch_width * y[3].hypot(y[OMEGA_Z])
+        self.0.aero().switch_width * (y[3] * y[3] + y[OMEGA_Z] * y[OMEGA_Z]).sqrt()
     }
 }
 
