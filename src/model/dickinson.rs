@@ -99,6 +99,7 @@ impl AngleTable {
 
     fn build() -> Self {
         let mut coef = [[[0.0; TERMS]; FUNCTIONS]; PIECES];
+        let basis = chebyshev_basis();
         let half = 0.5 / PIECES as f64;
         for (i, piece) in coef.iter_mut().enumerate() {
             let centre = (2 * i + 1) as f64 * half;
@@ -115,7 +116,7 @@ impl AngleTable {
                 }
             }
             for (f, out) in piece.iter_mut().enumerate() {
-                *out = monomial(&chebyshev(&values[f]));
+                *out = monomial(&chebyshev(&values[f], &basis));
                 out[0] += at_centre[f];
             }
         }
@@ -154,17 +155,25 @@ fn horner(c: &[f64; TERMS], s: f64) -> f64 {
 }
 
 /// Chebyshev coefficients of the interpolant through values at the first-kind points.
-fn chebyshev(values: &[f64; TERMS]) -> [f64; TERMS] {
+/// `basis` holds cos(π k (j + ½) / n), row k, column j ([`chebyshev_basis`]).
+fn chebyshev(values: &[f64; TERMS], basis: &[[f64; TERMS]; TERMS]) -> [f64; TERMS] {
     let n = TERMS as f64;
     let mut c = [0.0; TERMS];
-    for (k, ck) in c.iter_mut().enumerate() {
+    for ((k, ck), row) in c.iter_mut().enumerate().zip(basis) {
         let mut sum = 0.0;
-        for (j, v) in values.iter().enumerate() {
-            sum += v * (PI * k as f64 * (j as f64 + 0.5) / n).cos();
+        for (v, b) in values.iter().zip(row) {
+            sum += v * b;
         }
         *ck = sum * if k == 0 { 1.0 / n } else { 2.0 / n };
     }
     c
+}
+
+/// The cosines of [`chebyshev`], taken once for the whole table (the build's cost was theirs:
+/// 18 000 calls, at the process's first evaluation).
+fn chebyshev_basis() -> [[f64; TERMS]; TERMS] {
+    let n = TERMS as f64;
+    std::array::from_fn(|k| std::array::from_fn(|j| (PI * k as f64 * (j as f64 + 0.5) / n).cos()))
 }
 
 /// Σ c_k T_k(s) as monomial coefficients in s.
