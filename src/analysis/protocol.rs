@@ -116,7 +116,8 @@ impl Outcome {
 pub struct Trajectory {
     /// Uniform samples t̂ = k / samples_per_beat (from 0, or from the window start).
     pub samples: Vec<(f64, State)>,
-    /// Solver output points inside the window (Refine = 4), for [`Averaging::SolverPoints`].
+    /// Solver output points inside the window (Refine = 4), kept only for
+    /// [`Averaging::SolverPoints`] (empty otherwise).
     pub solver_points: Vec<(f64, State)>,
     /// Times t̂ of the stroke-angle minima (φ̇ crossing from − to +), located on the dense output.
     pub stroke_minima: Vec<f64>,
@@ -170,7 +171,8 @@ pub fn run(model: &WingModel, opts: &RunOptions) -> Trajectory {
         traj.samples.push((0.0, y0));
         k_next = 1;
     }
-    if t_eval <= 0.0 {
+    let solver_points = opts.averaging == Averaging::SolverPoints;
+    if solver_points && t_eval <= 0.0 {
         traj.solver_points.push((0.0, y0));
     }
     let mut next_period = 1u32;
@@ -209,24 +211,12 @@ pub fn run(model: &WingModel, opts: &RunOptions) -> Trajectory {
             };
             break;
         }
-        // Stroke minima: φ̇ from − to + inside the step, located by bisection on the dense output.
+        // Stroke minima: φ̇ from − to + inside the step, located on the dense output.
         // f(t, y) at the step's end is the solver's next first stage: φ̇ is its first component.
         let rate1 = solver.dy()[0];
         if rate_prev < 0.0 && rate1 >= 0.0 {
-            let (mut a, mut b) = (t0, t1);
-            for _ in 0..50 {
-                let m = 0.5 * (a + b);
-                solver.interpolate(m, &mut buf);
-                if WingModel::stroke_rate(&buf) < 0.0 {
-                    a = m;
-                } else {
-                    b = m;
-                }
-                if b - a < 1e-12 {
-                    break;
-                }
-            }
-            traj.stroke_minima.push(0.5 * (a + b));
+            traj.stroke_minima
+                .push(stroke_minimum(&solver, (t0, rate_prev), (t1, rate1)));
         }
         rate_prev = rate1;
         // Uniform samples.
@@ -245,8 +235,8 @@ pub fn run(model: &WingModel, opts: &RunOptions) -> Trajectory {
             traj.period_states.push(buf);
             next_period += 1;
         }
-        // Solver output points (Refine = 4) inside the window.
-        if t1 >= t_eval {
+        // Solver output points (Refine = 4) inside the window, for the means that take them.
+        if solver_points && t1 >= t_eval {
             for j in 1..=REFINE {
                 let tj = t0 + (t1 - t0) * j as f64 / REFINE as f64;
                 if tj >= t_eval {
@@ -258,6 +248,45 @@ pub fn run(model: &WingModel, opts: &RunOptions) -> Trajectory {
     }
     traj.stats = solver.stats();
     traj
+}
+
+/// Where φ̇ crosses from − to + between `a` and `b` (times with the rates there) on the last
+/// step's dense output: regula falsi, Illinois variant, to 1e-12 of a drive period (a dozen
+/// evaluations of the interpolant where bisection took forty).
+fn stroke_minimum(solver: &Dopri5<STATE_LEN>, a: (f64, f64), b: (f64, f64)) -> f64 {
+    let ((mut ta, mut ra), (mut tb, mut rb)) = (a, b);
+    let mut buf: State = [0.0; STATE_LEN];
+    let mut kept = 0i8;
+    for _ in 0..100 {
+        if tb - ta < 1e-12 {
+            break;
+        }
+        let secant = (ta * rb - tb * ra) / (rb - ra);
+        let m = if secant > ta && secant < tb {
+            secant
+        } else {
+            0.5 * (ta + tb)
+        };
+        solver.interpolate(m, &mut buf);
+        let r = WingModel::stroke_rate(&buf);
+        if r == 0.0 {
+            return m;
+        }
+        if r < 0.0 {
+            (ta, ra) = (m, r);
+            if kept == 1 {
+                rb *= 0.5;
+            }
+            kept = 1;
+        } else {
+            (tb, rb) = (m, r);
+            if kept == -1 {
+                ra *= 0.5;
+            }
+            kept = -1;
+        }
+    }
+    0.5 * (ta + tb)
 }
 
 fn diverged(y: &State, limit: f64) -> Option<(&'static str, f64)> {
