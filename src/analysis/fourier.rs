@@ -301,47 +301,78 @@ impl PeriodicGrid {
         self.sin.len()
     }
 
-    /// (Σ q sin, Σ q cos) × 2/N at harmonic m of the drive frequency. The phase index walks by
-    /// m modulo P without a division; the sums run in sample order.
-    fn coefficients(&self, q: &[f64], m: usize) -> (f64, f64) {
+    /// The samples folded onto one period: the sum of those at each phase n mod P. Every sum
+    /// the transform takes over the samples is one over the fold (the basis repeats each
+    /// period), P terms instead of one per sample.
+    fn fold(&self, q: &[f64]) -> Vec<f64> {
+        let mut folded = vec![0.0; self.period()];
+        for chunk in q.chunks(self.period()) {
+            for (f, &x) in folded.iter_mut().zip(chunk) {
+                *f += x;
+            }
+        }
+        folded
+    }
+
+    /// (Σ q sin, Σ q cos) × 2/N at harmonic m of the drive frequency, from the fold of N
+    /// samples. The phase index walks by m modulo P without a division.
+    fn coefficients(&self, folded: &[f64], n: usize, m: usize) -> (f64, f64) {
         let p = self.period();
         let step = m % p;
         let (mut s, mut c) = (0.0, 0.0);
         let mut idx = 0usize;
-        for &qi in q {
-            s += qi * self.sin[idx];
-            c += qi * self.cos[idx];
+        for &f in folded {
+            s += f * self.sin[idx];
+            c += f * self.cos[idx];
             idx += step;
             if idx >= p {
                 idx -= p;
             }
         }
-        let k = 2.0 / q.len().max(1) as f64;
+        let k = 2.0 / n.max(1) as f64;
         (s * k, c * k)
     }
 
     /// Amplitude of harmonic m of the drive frequency.
     pub fn amplitude(&self, q: &[f64], m: usize) -> f64 {
-        let (s, c) = self.coefficients(q, m);
+        let (s, c) = self.coefficients(&self.fold(q), q.len(), m);
         s.hypot(c)
     }
 
     /// The multiple k = 1..=4 of the drive frequency carrying the largest amplitude: the
     /// response frequency of a motion that repeats every drive period.
     pub fn response_multiple(&self, q: &[f64]) -> usize {
+        self.response_of(&self.fold(q), q.len())
+    }
+
+    fn response_of(&self, folded: &[f64], n: usize) -> usize {
         (1..=4)
-            .map(|k| (k, self.amplitude(q, k)))
+            .map(|k| {
+                let (s, c) = self.coefficients(folded, n, k);
+                (k, s.hypot(c))
+            })
             .fold((1, -1.0), |best, x| if x.1 > best.1 { x } else { best })
             .0
     }
 
     /// Fit at frequency k 2π (harmonics k, 2k, 3k of the drive).
     pub fn fit(&self, q: &[f64], k: usize) -> FourierSeries {
+        self.fit_folded(q, &self.fold(q), k)
+    }
+
+    /// [`Self::fit`] at [`Self::response_multiple`], folding the samples once.
+    pub fn fit_response(&self, q: &[f64]) -> FourierSeries {
+        let folded = self.fold(q);
+        let k = self.response_of(&folded, q.len());
+        self.fit_folded(q, &folded, k)
+    }
+
+    fn fit_folded(&self, q: &[f64], folded: &[f64], k: usize) -> FourierSeries {
         let n = q.len().max(1) as f64;
-        let a0 = q.iter().sum::<f64>() / n;
+        let a0 = folded.iter().sum::<f64>() / n;
         let mut sc = [(0.0, 0.0); HARMONICS];
         for (i, v) in sc.iter_mut().enumerate() {
-            *v = self.coefficients(q, k * (i + 1));
+            *v = self.coefficients(folded, q.len(), k * (i + 1));
         }
         let mut out = FourierSeries::from_coefficients(TAU * k as f64, a0, sc);
         // The fitted series repeats every period: its values at the P phases, then the
@@ -365,11 +396,6 @@ impl PeriodicGrid {
         }
         out.residual_rms = (ss / n).sqrt();
         out
-    }
-
-    /// [`Self::fit`] at [`Self::response_multiple`].
-    pub fn fit_response(&self, q: &[f64]) -> FourierSeries {
-        self.fit(q, self.response_multiple(q))
     }
 }
 
