@@ -2,15 +2,19 @@
 //! part: a counting global allocator counts what the thread under test allocates
 //! - while the engine steps through wingbeats, accepted and rejected commands, a model swap, a
 //!   reset and a divergence;
-//! - while the node's loop (`ros::runtime::Loop`, the real-time thread without DDS) runs, at
-//!   real time and free-running, with controls arriving and its rings drained.
+//! - while the node's loop (`realtime::runtime::Loop`, the real-time thread without DDS) runs, at
+//!   real time and free-running, with controls arriving (some refused by the real-time
+//!   budget) and its rings drained.
 //!
 //! Everything is built before counting starts, as the node builds it before the loop starts.
 
+use flapwing::config::parameters::{self, Value};
 use flapwing::model::{CoefficientBounds, Coefficients, WingModel, WingParameters};
+use flapwing::realtime::budget::StepCost;
+use flapwing::realtime::control::{Change, Control};
 use flapwing::realtime::pacing::Rate;
+use flapwing::realtime::runtime::{Loop, LoopConfig, Telemetry};
 use flapwing::realtime::{Engine, EngineConfig, StepEvent};
-use flapwing::ros::runtime::{Control, Loop, LoopConfig, Telemetry};
 use std::alloc::{GlobalAlloc, Layout, System};
 
 mod common;
@@ -144,6 +148,12 @@ fn the_engine_never_allocates_after_construction() {
 fn run_loop(rate: Rate, wall: Duration) -> (u64, u64) {
     let engine = Engine::new(model(b3()), EngineConfig::default());
     let telemetry = Arc::new(Telemetry::default());
+    // A slow machine's step cost (until the loop measures its own): at real time the 1 kHz
+    // change and the stiff springs below are over the budget, refused without allocating.
+    telemetry.set_step_cost(StepCost {
+        ns_per_step: 10_000.0,
+        substeps: 1,
+    });
     let stop = Arc::new(AtomicBool::new(false));
     let config = LoopConfig::new(rate, 1000.0);
     let (l, mut ctl, mut out) = Loop::new(engine, config, telemetry, stop.clone());
@@ -152,17 +162,24 @@ fn run_loop(rate: Rate, wall: Duration) -> (u64, u64) {
         k_theta: -1.0,
         ..b3()
     };
+    let stiff = Coefficients {
+        k_theta: 50_000.0,
+        ..b3()
+    };
+    let setting = |name, v| parameters::setting(name, &Value::Double(v)).expect("setting");
     let controls = [
-        Control::Coefficients(Coefficients::default()),
-        Control::Coefficients(bad),
-        Control::Model {
-            model: model(b3()),
-            parameter: "k_psi",
-        },
-        Control::Pause { ticket: 1 },
-        Control::Resume { ticket: 2 },
-        Control::Reset { ticket: 3 },
-    ];
+        Change::Command(Coefficients::default()),
+        Change::Command(bad),
+        Change::Command(stiff),
+        Change::Parameter(setting("flap_frequency", 1000.0)),
+        Change::Command(Coefficients::default()),
+        Change::Parameter(setting("k_psi", 11.31)),
+        Change::Parameter(setting("air_density", 1.2)),
+        Change::Pause,
+        Change::Resume,
+        Change::Reset,
+    ]
+    .map(|change| Control { ticket: 1, change });
     let start = std::time::Instant::now();
     let mut next = controls.iter();
     let (mut samples, mut wingbeats, mut statuses) = (0u64, 0u64, 0u64);
@@ -187,7 +204,7 @@ fn run_loop(rate: Rate, wall: Duration) -> (u64, u64) {
         samples > 0 && wingbeats > 0,
         "{samples} samples, {wingbeats} wingbeats"
     );
-    assert!(statuses >= 5, "{statuses} statuses for 6 controls");
+    assert!(statuses >= 9, "{statuses} statuses for 10 controls");
     (n, engine.step_index())
 }
 

@@ -1,12 +1,20 @@
-//! The real-time loop thread: it owns the [`Engine`], ticks about every millisecond
-//! (`std::thread::sleep` to the next tick), applies the controls it finds in its ring at the tick
-//! boundary, runs the steps due ([`pacing::steps_due`], batch capped), and pushes decimated
-//! samples, completed wingbeats (figures and samples: the publisher side fits them,
-//! [`wingbeat_ring`](super::wingbeat_ring)) and command statuses into preallocated rings. It never blocks,
-//! never allocates, does no I/O and takes no lock: what does not fit in a ring is counted.
+//! The node's real-time loop thread: it owns the [`Engine`] (and so everything in force), ticks
+//! about every millisecond (`std::thread::sleep` to the next tick), applies the controls it finds
+//! in its ring at the tick boundary, each as a delta to what is in force then
+//! ([`control`](super::control)), runs the steps due ([`pacing::steps_due`], batch capped), and
+//! pushes decimated samples, completed wingbeats (figures and samples: the publisher side fits
+//! them, [`wingbeat_ring`](super::wingbeat_ring), at most
+//! [`WINGBEATS_PER_SECOND`](super::ceiling::WINGBEATS_PER_SECOND) a second) and statuses into
+//! preallocated rings, and times its own stepping ([`Telemetry::step_cost`]). It never blocks,
+//! does no I/O, takes no lock and allocates nothing, except the message of a parameter change
+//! the model itself rejects (the controller checks each change before it is sent, so only one
+//! that raced another change gets that far): what does not fit in a ring is counted.
 
+use super::budget::{self, StepCost, StepTimer};
+use super::ceiling::EventCeiling;
+use super::control::{Change, Control, Rejection, Source, StatusEvent};
 use super::wingbeat_ring::{WingbeatReceiver, WingbeatSender, wingbeat_ring};
-use crate::model::{CoefficientError, Coefficients, WingModel};
+use crate::config::parameters::{self, Setting};
 use crate::realtime::pacing::{self, LoopStats, Rate};
 use crate::realtime::{Engine, Sample, StepEvent};
 use rtrb::{Consumer, Producer, RingBuffer};
@@ -14,70 +22,11 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-/// What the ROS side asks of the loop; applied at the next step boundary. The model travels by
-/// value (the ring's slots are preallocated): nothing is allocated or freed on the loop thread.
-#[allow(clippy::large_enum_variant)]
-#[derive(Debug, Clone, Copy)]
-pub enum Control {
-    /// New coefficients from `~/command` (validated by [`Engine::apply`]).
-    Coefficients(Coefficients),
-    /// A model rebuilt after a parameter change (swapped in by [`Engine::replace_model`]).
-    Model {
-        model: WingModel,
-        parameter: &'static str,
-    },
-    Reset {
-        ticket: u64,
-    },
-    Pause {
-        ticket: u64,
-    },
-    Resume {
-        ticket: u64,
-    },
-}
-
 /// A value with the wall-clock time (ns since the Unix epoch) at which the loop produced it.
 #[derive(Debug, Clone, Copy)]
 pub struct Stamped<T> {
     pub stamp_ns: i64,
     pub value: T,
-}
-
-/// Where a coefficient change came from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Source {
-    Command,
-    Parameter(&'static str),
-    /// `~/reset`, `~/pause` or `~/resume` (the name).
-    Service(&'static str),
-    /// Not a control: the state diverged (this angle) and the wing was reset to rest.
-    Divergence(&'static str),
-}
-
-impl Source {
-    /// The `CommandStatus.source` value.
-    pub fn name(self) -> &'static str {
-        match self {
-            Source::Command => "command",
-            Source::Parameter(_) => "parameter",
-            Source::Service(s) => s,
-            Source::Divergence(_) => "divergence",
-        }
-    }
-}
-
-/// The outcome of one control that changes the wing.
-#[derive(Debug, Clone)]
-pub struct StatusEvent {
-    pub stamp_ns: i64,
-    pub source: Source,
-    /// None: accepted.
-    pub error: Option<CoefficientError>,
-    /// Step at which it took effect (accepted) or was rejected.
-    pub step: u64,
-    /// Coefficients in force afterwards.
-    pub coefficients: Coefficients,
 }
 
 fn f64_store(a: &AtomicU64, v: f64) {
@@ -99,6 +48,8 @@ pub struct Telemetry {
     pub divergences: AtomicU64,
     pub samples_dropped: AtomicU64,
     pub wingbeats_dropped: AtomicU64,
+    /// Wingbeats not handed out: over the ceiling on summaries per second.
+    pub wingbeats_thinned: AtomicU64,
     pub statuses_dropped: AtomicU64,
     /// Times the loop fell so far behind that it gave up the backlog.
     pub rebases: AtomicU64,
@@ -109,8 +60,9 @@ pub struct Telemetry {
     pub jitter_max_us: AtomicU64,
     /// Simulated seconds integrated so far.
     pub sim_seconds: AtomicU64,
-    /// Last control ticket handled (reset/pause/resume).
-    pub acked_ticket: AtomicU64,
+    /// Wall ns per step the loop measured (f64 bits; 0: not yet), at `step_substeps` substeps.
+    pub step_ns: AtomicU64,
+    pub step_substeps: AtomicU64,
     pub paused: AtomicBool,
     pub running: AtomicBool,
 }
@@ -128,6 +80,19 @@ impl Telemetry {
     }
     pub fn get(a: &AtomicU64) -> u64 {
         a.load(Ordering::Relaxed)
+    }
+    /// What a step costs the loop, as last measured (None: not yet).
+    pub fn step_cost(&self) -> Option<StepCost> {
+        let ns = f64_load(&self.step_ns);
+        (ns > 0.0).then(|| StepCost {
+            ns_per_step: ns,
+            substeps: self.step_substeps.load(Ordering::Relaxed) as u32,
+        })
+    }
+    pub fn set_step_cost(&self, c: StepCost) {
+        self.step_substeps
+            .store(u64::from(c.substeps), Ordering::Relaxed);
+        f64_store(&self.step_ns, c.ns_per_step);
     }
 }
 
@@ -206,6 +171,11 @@ pub struct Loop {
     batch: usize,
     last_publish: Instant,
     sim_seconds: f64,
+    /// The stepping time measured for [`Telemetry::step_cost`].
+    timer: StepTimer,
+    /// At most [`WINGBEATS_PER_SECOND`](crate::realtime::ceiling::WINGBEATS_PER_SECOND)
+    /// wingbeats handed out per second.
+    ceiling: EventCeiling,
 }
 
 /// Steps per wall second of `engine` at `rate` (None: unpaced).
@@ -269,6 +239,8 @@ impl Loop {
             batch: free_running_batch(engine_steps_per_beat),
             last_publish: now,
             sim_seconds: 0.0,
+            timer: StepTimer::default(),
+            ceiling: EventCeiling::wingbeats(),
         };
         let outputs = LoopOutputs {
             samples: s_rx,
@@ -287,13 +259,14 @@ impl Loop {
         self.t0_wall_ns + self.t0.elapsed().as_nanos() as i64
     }
 
-    fn status(&mut self, source: Source, error: Option<CoefficientError>, step: u64) {
+    fn status(&mut self, ticket: u64, source: Source, error: Option<Rejection>, step: u64) {
         let ev = StatusEvent {
+            ticket,
             stamp_ns: self.wall_ns(),
             source,
             error,
             step,
-            coefficients: self.engine.coefficients(),
+            params: *self.engine.model().params(),
         };
         if self.statuses.push(ev).is_err() {
             self.telemetry
@@ -302,56 +275,88 @@ impl Loop {
         }
     }
 
+    /// Whether the loop can integrate `model` in real time at its last measured step cost
+    /// (the controller checked the change already; this catches one that raced another).
+    fn fits(&self, model: &crate::model::WingModel) -> Result<(), Rejection> {
+        let steps_per_beat = self.engine.config().steps_per_beat;
+        budget::check(
+            model,
+            self.config.rate,
+            steps_per_beat,
+            self.telemetry.step_cost(),
+        )
+        .map_err(Rejection::Budget)
+    }
+
+    /// A parameter set in the parameters in force, their model rebuilt and swapped in.
+    fn set_parameter(&mut self, setting: Setting) -> Result<u64, Rejection> {
+        let mut next = *self.engine.model().params();
+        setting.apply(&mut next);
+        let model = parameters::build_model(&next, &self.engine.config().bounds, setting.name())?;
+        self.fits(&model)?;
+        Ok(self.engine.replace_model(model)?)
+    }
+
+    /// The four coefficients put in force, if the loop can integrate them in real time (stiffer
+    /// springs take more substeps).
+    fn set_coefficients(&mut self, c: crate::model::Coefficients) -> Result<u64, Rejection> {
+        c.validate_within(&self.engine.config().bounds)?;
+        let mut model = *self.engine.model();
+        if model.set_coefficients(c).is_ok() {
+            self.fits(&model)?;
+        }
+        Ok(self.engine.apply(c)?)
+    }
+
     /// Applies one control; true if the pacing clock must be rebased.
     fn handle(&mut self, c: Control) -> bool {
-        match c {
-            Control::Coefficients(c) => {
-                match self.engine.apply(c) {
-                    Ok(step) => self.status(Source::Command, None, step),
+        let ticket = c.ticket;
+        match c.change {
+            Change::Command(c) => {
+                match self.set_coefficients(c) {
+                    Ok(step) => self.status(ticket, Source::Command, None, step),
                     Err(e) => {
                         let step = self.engine.step_index();
-                        self.status(Source::Command, Some(e), step)
+                        self.status(ticket, Source::Command, Some(e), step)
                     }
                 }
                 false
             }
-            Control::Model { model, parameter } => {
-                match self.engine.replace_model(model) {
+            Change::Parameter(setting) => {
+                let source = Source::Parameter(setting.name());
+                match self.set_parameter(setting) {
                     Ok(step) => {
-                        self.status(Source::Parameter(parameter), None, step);
+                        self.status(ticket, source, None, step);
                         if let Some(r) = step_rate(&self.engine, self.config.rate) {
                             self.decimation = decimation(r, self.config.publish_rate);
                         }
                     }
                     Err(e) => {
                         let step = self.engine.step_index();
-                        self.status(Source::Parameter(parameter), Some(e), step)
+                        self.status(ticket, source, Some(e), step)
                     }
                 }
                 true
             }
-            Control::Reset { ticket } => {
+            Change::Reset => {
                 self.engine.reset();
                 self.telemetry.wingbeats.store(0, Ordering::Relaxed);
                 let step = self.engine.step_index();
-                self.status(Source::Service("reset"), None, step);
-                self.telemetry.acked_ticket.store(ticket, Ordering::Release);
+                self.status(ticket, Source::Service("reset"), None, step);
                 true
             }
-            Control::Pause { ticket } => {
+            Change::Pause => {
                 self.paused = true;
                 self.telemetry.paused.store(true, Ordering::Relaxed);
                 let step = self.engine.step_index();
-                self.status(Source::Service("pause"), None, step);
-                self.telemetry.acked_ticket.store(ticket, Ordering::Release);
+                self.status(ticket, Source::Service("pause"), None, step);
                 false
             }
-            Control::Resume { ticket } => {
+            Change::Resume => {
                 self.paused = false;
                 self.telemetry.paused.store(false, Ordering::Relaxed);
                 let step = self.engine.step_index();
-                self.status(Source::Service("resume"), None, step);
-                self.telemetry.acked_ticket.store(ticket, Ordering::Release);
+                self.status(ticket, Source::Service("resume"), None, step);
                 true
             }
         }
@@ -379,8 +384,15 @@ impl Loop {
                     .wingbeats_total
                     .fetch_add(1, Ordering::Relaxed);
                 let stamp = self.wall_ns();
-                let samples = self.engine.completed_samples();
-                if self.wingbeats.push(stamp, w, samples).is_err() {
+                if !self.ceiling.admit(stamp) {
+                    self.telemetry
+                        .wingbeats_thinned
+                        .fetch_add(1, Ordering::Relaxed);
+                } else if self
+                    .wingbeats
+                    .push(stamp, w, self.engine.completed_samples())
+                    .is_err()
+                {
                     self.telemetry
                         .wingbeats_dropped
                         .fetch_add(1, Ordering::Relaxed);
@@ -390,7 +402,7 @@ impl Loop {
                 self.telemetry.divergences.fetch_add(1, Ordering::Relaxed);
                 self.telemetry.wingbeats.store(0, Ordering::Relaxed);
                 // Reported on ~/command_status too (and counted on /diagnostics).
-                self.status(Source::Divergence(angle), None, step);
+                self.status(0, Source::Divergence(angle), None, step);
             }
         }
         if decimate {
@@ -430,6 +442,7 @@ impl Loop {
                 base_steps = self.engine.step_index();
             }
 
+            let (stepping, steps_before) = (Instant::now(), self.engine.step_index());
             if !self.paused {
                 match self.config.rate {
                     Rate::Factor(_) => {
@@ -488,6 +501,11 @@ impl Loop {
                 }
             }
 
+            let stepped = self.engine.step_index() - steps_before;
+            if stepped > 0 {
+                self.timer
+                    .record(stepping.elapsed().as_nanos() as u64, stepped);
+            }
             let t = &self.telemetry;
             t.steps.store(self.engine.step_index(), Ordering::Relaxed);
             t.overruns.store(self.stats.overruns, Ordering::Relaxed);
@@ -497,6 +515,12 @@ impl Loop {
                 last_percentiles = start;
                 f64_store(&t.jitter_p50_us, self.stats.percentile(0.5));
                 f64_store(&t.jitter_p99_us, self.stats.percentile(0.99));
+                if let Some(ns_per_step) = self.timer.take() {
+                    t.set_step_cost(StepCost {
+                        ns_per_step,
+                        substeps: self.engine.substeps(),
+                    });
+                }
             }
 
             let now = Instant::now();
@@ -521,7 +545,7 @@ impl Loop {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::WingParameters;
+    use crate::model::{Coefficients, WingModel, WingParameters};
     use crate::realtime::EngineConfig;
 
     /// The loop at R3 with a 1 ms tick, with its control producer, outputs, telemetry and stop.
@@ -577,18 +601,25 @@ mod tests {
             k_theta: -1.0,
             ..Coefficients::default()
         };
-        ctl.push(Control::Coefficients(bad)).expect("push");
-        ctl.push(Control::Coefficients(Coefficients::default()))
-            .expect("push");
+        let command = |ticket, c| Control {
+            ticket,
+            change: Change::Command(c),
+        };
+        ctl.push(command(1, bad)).expect("push");
+        ctl.push(command(2, Coefficients::default())).expect("push");
         let h = std::thread::spawn(move || l.run());
         std::thread::sleep(Duration::from_millis(300));
         stop.store(true, Ordering::Relaxed);
         let (engine, _) = h.join().expect("join");
         assert!(engine.step_index() > 1000, "{}", engine.step_index());
         let s1 = out.statuses.pop().expect("status");
-        assert_eq!(s1.error.as_ref().map(|e| e.field()), Some("k_theta"));
+        assert!(
+            matches!(&s1.error, Some(Rejection::Coefficient(e)) if e.field() == "k_theta"),
+            "{s1:?}"
+        );
         let s2 = out.statuses.pop().expect("status");
         assert!(s2.error.is_none());
+        assert_eq!((s1.ticket, s2.ticket), (1, 2));
         assert!(out.samples.slots() > 10);
         assert!(out.wingbeats.len() > 5);
     }
@@ -599,28 +630,29 @@ mod tests {
     fn free_running_waits_for_the_publisher_instead_of_dropping() {
         let (l, _ctl, mut out, telemetry, stop) = default_loop(Rate::Max);
         let h = std::thread::spawn(move || l.run());
-        // Free-running, WINGBEAT_RING wingbeats take well under a second; wait until the loop
-        // has stopped on the full ring (bounded: 60 s).
+        // Free-running, WINGBEAT_RING wingbeats under the ceiling on summaries per second take
+        // about half a second; wait until the loop has stopped on the full ring (bounded: 60 s).
         let t0 = Instant::now();
         while Telemetry::get(&telemetry.backpressure) == 0 && t0.elapsed() < Duration::from_secs(60)
         {
             std::thread::sleep(Duration::from_millis(10));
         }
-        let held = Telemetry::get(&telemetry.wingbeats_total);
+        // Handed out: the wingbeats under the ceiling on summaries per second.
+        let handed = || {
+            Telemetry::get(&telemetry.wingbeats_total)
+                - Telemetry::get(&telemetry.wingbeats_thinned)
+        };
+        let held = handed();
         assert!(
             Telemetry::get(&telemetry.backpressure) > 0,
             "no backpressure after {held} wingbeats"
         );
         std::thread::sleep(Duration::from_millis(100));
-        assert_eq!(
-            Telemetry::get(&telemetry.wingbeats_total),
-            held,
-            "stepped on with a full ring"
-        );
+        assert_eq!(handed(), held, "stepped on with a full ring");
         assert_eq!(
             out.wingbeats.len() as u64,
             held,
-            "every wingbeat is in the ring"
+            "every wingbeat handed out is in the ring"
         );
         // Draining fits each wingbeat, so the loop may go on meanwhile: at least `held` come out.
         let mut drained = 0;
@@ -630,21 +662,109 @@ mod tests {
         assert!(drained >= held, "{drained} of {held}");
         // Drained: it goes on.
         let t1 = Instant::now();
-        while Telemetry::get(&telemetry.wingbeats_total) == held
-            && t1.elapsed() < Duration::from_secs(60)
-        {
+        while handed() == held && t1.elapsed() < Duration::from_secs(60) {
             std::thread::sleep(Duration::from_millis(10));
         }
         stop.store(true, Ordering::Relaxed);
         h.join().expect("join");
-        assert!(
-            Telemetry::get(&telemetry.wingbeats_total) > held,
-            "did not resume"
-        );
+        assert!(handed() > held, "did not resume");
         assert_eq!(Telemetry::get(&telemetry.wingbeats_dropped), 0);
         assert!(
             held as usize >= WINGBEAT_RING - MAX_BATCH,
             "stopped early: {held}"
         );
+    }
+
+    /// Free-running, drained: the wingbeats handed out keep under the ceiling in every second
+    /// (their stamps are the times the ceiling admitted), and the loop measures its step cost.
+    #[test]
+    fn free_running_hands_out_at_most_the_ceiling_per_second() {
+        let (l, _ctl, mut out, telemetry, stop) = default_loop(Rate::Max);
+        let h = std::thread::spawn(move || l.run());
+        let mut stamps = Vec::new();
+        let t0 = Instant::now();
+        // At least 1.5 s (the ceiling binds over more than one window), and until the loop has
+        // measured its step cost (bounded: 60 s, a machine too loaded to run the loop at all).
+        while t0.elapsed() < Duration::from_millis(1500)
+            || (telemetry.step_cost().is_none() && t0.elapsed() < Duration::from_secs(60))
+        {
+            while let Some(w) = out.wingbeats.pop() {
+                stamps.push(w.stamp_ns);
+            }
+            while out.samples.pop().is_ok() {}
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        stop.store(true, Ordering::Relaxed);
+        h.join().expect("join");
+        let ceiling = crate::realtime::ceiling::WINGBEATS_PER_SECOND;
+        for (i, &t) in stamps.iter().enumerate() {
+            let n = stamps[i..]
+                .iter()
+                .take_while(|&&u| u < t + 1_000_000_000)
+                .count();
+            assert!(n <= ceiling, "{n} wingbeats in the second from {t}");
+        }
+        let total = Telemetry::get(&telemetry.wingbeats_total);
+        let thinned = Telemetry::get(&telemetry.wingbeats_thinned);
+        assert!(stamps.len() as u64 <= total - thinned);
+        let cost = telemetry.step_cost().expect("measured");
+        assert!(cost.ns_per_step > 0.0 && cost.substeps >= 1, "{cost:?}");
+    }
+
+    /// A change the loop could not integrate in real time is refused by the loop itself (here
+    /// it reached the loop without the controller's check, as one that raced another would):
+    /// a frequency, and stiffer springs that take more substeps; a change that fits is taken.
+    #[test]
+    fn the_loop_refuses_what_it_cannot_integrate_in_real_time() {
+        let (l, mut ctl, mut out, telemetry, stop) = default_loop(Rate::Factor(1.0));
+        // A slow machine: 10 µs a step, 100 000 steps/s, half of it usable. R3 at real time
+        // needs 28 800.
+        telemetry.set_step_cost(StepCost {
+            ns_per_step: 10_000.0,
+            substeps: 1,
+        });
+        let setting = |name, v| parameters::setting(name, &parameters::Value::Double(v));
+        let stiff = Coefficients {
+            k_theta: 50_000.0,
+            ..Coefficients::default()
+        };
+        for (ticket, change) in [
+            (
+                1,
+                Change::Parameter(setting("flap_frequency", 1000.0).expect("1 kHz")),
+            ),
+            (2, Change::Command(stiff)),
+            (
+                3,
+                Change::Parameter(setting("flap_frequency", 200.0).expect("200 Hz")),
+            ),
+        ] {
+            ctl.push(Control { ticket, change }).expect("push");
+        }
+        let h = std::thread::spawn(move || l.run());
+        let mut statuses = Vec::new();
+        let t0 = Instant::now();
+        while statuses.len() < 3 && t0.elapsed() < Duration::from_secs(60) {
+            while let Ok(st) = out.statuses.pop() {
+                statuses.push(st);
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        stop.store(true, Ordering::Relaxed);
+        let (engine, _) = h.join().expect("join");
+        assert_eq!(statuses.len(), 3, "{statuses:?}");
+        let Some(Rejection::Budget(e)) = &statuses[0].error else {
+            panic!("{:?}", statuses[0]);
+        };
+        assert_eq!((e.needed, e.frequency), (120_000.0, 1000.0));
+        assert!(e.to_string().starts_with("needs 120000 steps/s"), "{e}");
+        let Some(Rejection::Budget(e)) = &statuses[1].error else {
+            panic!("{:?}", statuses[1]);
+        };
+        assert!(e.substeps > 1, "{e:?}");
+        assert_eq!(statuses[1].coefficients(), Coefficients::default());
+        assert!(statuses[2].accepted(), "{:?}", statuses[2]);
+        assert_eq!(engine.model().frequency(), 200.0);
+        assert_eq!(engine.coefficients(), Coefficients::default());
     }
 }
