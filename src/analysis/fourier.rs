@@ -403,23 +403,44 @@ impl PeriodicGrid {
 /// a sin wt + b cos wt to q − mean(q) (unbiased for a pure sinusoid, unlike the periodogram).
 /// Uniform samples t₀ + n dt; sin/cos by rotation, one complex multiplication per sample.
 fn uniform_amplitude(t0: f64, dt: f64, q: &[f64], mean: f64, w: f64) -> f64 {
+    uniform_amplitudes(t0, dt, [q], [mean], w)[0]
+}
+
+/// [`uniform_amplitude`] of several signals on the same samples at once: the rotation and the
+/// basis's sums are shared, each signal's are its own, in the same order (the same bits as one
+/// signal at a time).
+fn uniform_amplitudes<const K: usize>(
+    t0: f64,
+    dt: f64,
+    q: [&[f64]; K],
+    mean: [f64; K],
+    w: f64,
+) -> [f64; K] {
+    let n = q.iter().map(|q| q.len()).min().unwrap_or(0);
     let (ds, dc) = (w * dt).sin_cos();
     let (mut sn, mut cs) = (w * t0).sin_cos();
-    let (mut ss, mut sc, mut cc, mut qs, mut qc) = (0.0, 0.0, 0.0, 0.0, 0.0);
-    for &qi in q {
-        let d = qi - mean;
+    let (mut ss, mut sc, mut cc) = (0.0, 0.0, 0.0);
+    let (mut qs, mut qc) = ([0.0; K], [0.0; K]);
+    // Sample i of every signal in one iteration: an index, not K zipped iterators.
+    #[allow(clippy::needless_range_loop)]
+    for i in 0..n {
         ss += sn * sn;
         sc += sn * cs;
         cc += cs * cs;
-        qs += d * sn;
-        qc += d * cs;
+        for k in 0..K {
+            let d = q[k][i] - mean[k];
+            qs[k] += d * sn;
+            qc[k] += d * cs;
+        }
         (sn, cs) = (sn * dc + cs * ds, cs * dc - sn * ds);
     }
     let det = ss * cc - sc * sc;
-    if det.abs() < 1e-300 {
-        return 0.0;
-    }
-    ((cc * qs - sc * qc) / det).hypot((ss * qc - sc * qs) / det)
+    std::array::from_fn(|k| {
+        if det.abs() < 1e-300 {
+            return 0.0;
+        }
+        ((cc * qs[k] - sc * qc[k]) / det).hypot((ss * qc[k] - sc * qs[k]) / det)
+    })
 }
 
 /// The response frequency of a motion that is not periodic at the drive period: the peak of
@@ -428,40 +449,56 @@ fn uniform_amplitude(t0: f64, dt: f64, q: &[f64], mean: f64, w: f64) -> f64 {
 /// search uses at most 64 samples per drive period (the band ends far below their Nyquist
 /// frequency).
 pub fn response_frequency(t: &[f64], q: &[f64]) -> f64 {
+    response_frequencies(t, [q])[0]
+}
+
+/// [`response_frequency`] of several signals sampled at the same `t` (the three angles): one
+/// scan of the spectrum serves them all, each peak refined on its own; the same numbers as one
+/// signal at a time, for about half the work of the scan.
+pub fn response_frequencies<const K: usize>(t: &[f64], q: [&[f64]; K]) -> [f64; K] {
     if t.len() < 8 {
-        return TAU;
+        return [TAU; K];
     }
     let span = t[t.len() - 1] - t[0];
     let per_beat = (t.len() - 1) as f64 / span.max(1e-9);
     let stride = ((per_beat / 64.0).floor() as usize).max(1);
-    let qs: Vec<f64> = q.iter().step_by(stride).copied().collect();
+    let qs: [Vec<f64>; K] = q.map(|q| q.iter().step_by(stride).copied().collect());
     let (t0, dt) = (t[0], (t[1] - t[0]) * stride as f64);
-    let mean = qs.iter().sum::<f64>() / qs.len() as f64;
-    let amp = |w: f64| uniform_amplitude(t0, dt, &qs, mean, w);
+    let mean: [f64; K] = std::array::from_fn(|k| qs[k].iter().sum::<f64>() / qs[k].len() as f64);
+    let signals: [&[f64]; K] = std::array::from_fn(|k| qs[k].as_slice());
     let step = TAU / span.max(1.0) / 8.0;
     let (lo, hi) = (0.25 * TAU, 4.25 * TAU);
-    let mut best = (lo, 0.0);
+    let mut best = [(lo, 0.0); K];
     let mut w = lo;
     while w <= hi {
-        let a = amp(w);
-        if a > best.1 {
-            best = (w, a);
+        let a = uniform_amplitudes(t0, dt, signals, mean, w);
+        for (b, a) in best.iter_mut().zip(a) {
+            if a > b.1 {
+                *b = (w, a);
+            }
         }
         w += step;
     }
-    let (mut a, mut b) = (best.0 - step, best.0 + step);
+    std::array::from_fn(|k| {
+        let amp = |w: f64| uniform_amplitude(t0, dt, signals[k], mean[k], w);
+        golden_peak(amp, best[k].0 - step, best[k].0 + step)
+    })
+}
+
+/// The maximum of `f` in [a, b] by golden section, 30 reductions.
+fn golden_peak(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
     let g = 0.5 * (5f64.sqrt() - 1.0);
     let (mut x1, mut x2) = (b - g * (b - a), a + g * (b - a));
-    let (mut f1, mut f2) = (amp(x1), amp(x2));
+    let (mut f1, mut f2) = (f(x1), f(x2));
     for _ in 0..30 {
         if f1 > f2 {
             (b, x2, f2) = (x2, x1, f1);
             x1 = b - g * (b - a);
-            f1 = amp(x1);
+            f1 = f(x1);
         } else {
             (a, x1, f1) = (x1, x2, f2);
             x2 = a + g * (b - a);
-            f2 = amp(x2);
+            f2 = f(x2);
         }
     }
     0.5 * (a + b)
@@ -608,6 +645,32 @@ mod tests {
         assert!((est - w).abs() < 1e-3 * w, "{est} vs {w}");
         let f = fit(&t, &q, est);
         assert!((f.amplitude[0] - 0.5).abs() < 1e-3);
+    }
+
+    #[test]
+    fn one_scan_for_three_signals_finds_what_three_scans_find_bit_for_bit() {
+        let t: Vec<f64> = (0..5120).map(|n| 30.0 + n as f64 / 512.0).collect();
+        let line = |w: f64, a: f64, p: f64| -> Vec<f64> {
+            t.iter()
+                .map(|&x| a * (w * x + p).sin() + 0.2 * a * (2.0 * w * x).cos())
+                .collect()
+        };
+        let (q1, q2, q3) = (
+            line(1.37 * TAU, 0.5, 0.2),
+            line(0.61 * TAU, 2.0, -1.0),
+            line(3.9 * TAU, 0.05, 2.5),
+        );
+        let together = response_frequencies(&t, [&q1, &q2, &q3]);
+        let alone = [q1, q2, q3].map(|q| response_frequency(&t, &q));
+        assert_eq!(together.map(f64::to_bits), alone.map(f64::to_bits));
+        // Each its own line (they lie 0.76 and more apart; a low one leaks into its mirror).
+        for (w, want) in together.iter().zip([1.37, 0.61, 3.9]) {
+            assert!(
+                (w - want * TAU).abs() < 1e-2 * want * TAU,
+                "{w} vs {}",
+                want * TAU
+            );
+        }
     }
 
     #[test]

@@ -219,11 +219,23 @@ pub fn analyse(model: &WingModel, traj: &Trajectory, opts: &RunOptions) -> RunSu
     let per_beat = opts.samples_per_beat.max(1) as usize;
     let whole = w0.fract() == 0.0 && !t.is_empty() && t.len().is_multiple_of(per_beat);
     let grid = (period == Some(1) && whole).then(|| fourier::PeriodicGrid::new(per_beat));
-    let fit = |q: &[f64]| match &grid {
-        Some(g) => g.fit_response(q),
-        None => fourier::fit(&t, q, fourier::response_frequency(&t, q)),
+    let (f_phi, f_theta, f_psi) = match &grid {
+        Some(g) => (
+            g.fit_response(&phi),
+            g.fit_response(&theta),
+            g.fit_response(&psi),
+        ),
+        None => {
+            // One scan of the spectrum for the three angles (the same numbers as three).
+            let [w_phi, w_theta, w_psi] =
+                fourier::response_frequencies(&t, [&phi[..], &theta[..], &psi[..]]);
+            (
+                fourier::fit(&t, &phi, w_phi),
+                fourier::fit(&t, &theta, w_theta),
+                fourier::fit(&t, &psi, w_psi),
+            )
+        }
     };
-    let (f_phi, f_theta, f_psi) = (fit(&phi), fit(&theta), fit(&psi));
     let pat = pattern::classify(period, f_phi.frequency, f_theta.frequency);
 
     // Power balance over the window.
