@@ -190,7 +190,16 @@ fn damage_anywhere_is_reported_and_never_read_as_data() {
         let region = (seed % 6) as usize;
         let (bytes, at) = damage(&g, &mut rng, region);
         let what = format!("seed {seed}, region {region}, byte {at}");
-        let bag = match Bag::from_bytes(Path::new("damaged.mcap"), bytes) {
+        // Odd seeds read from a file, as the commands do; even ones from memory.
+        let opened = if seed % 2 == 1 {
+            std::fs::create_dir_all(&dir).expect("dir");
+            let file = dir.join("damaged.mcap");
+            std::fs::write(&file, &bytes).expect("write");
+            Bag::open(&file)
+        } else {
+            Bag::from_bytes(Path::new("damaged.mcap"), bytes)
+        };
+        let bag = match opened {
             Ok(bag) => bag,
             Err(e) => {
                 // Not openable at all: the header record was hit, and said so.

@@ -753,6 +753,68 @@ fn messages_outside_chunks_are_read_in_file_order() {
 }
 
 #[test]
+fn chunks_out_of_time_order_come_in_log_time_and_the_section_crc_still_holds() {
+    // One message per chunk, log times falling then rising: the read visits the chunks out of
+    // file order, so the data section's CRC is hashed again at the end instead of on the way.
+    let mut w = mcap::WriteOptions::new()
+        .profile("ros2")
+        .chunk_size(Some(1))
+        .create(Cursor::new(Vec::new()))
+        .expect("writer");
+    let cid = w
+        .add_channel(0, "/raw", "raw", &BTreeMap::new())
+        .expect("channel");
+    w.write_metadata(&mcap::records::Metadata {
+        name: "m".into(),
+        metadata: BTreeMap::from([("key".into(), "value-1".into())]),
+    })
+    .expect("metadata");
+    let times = [50u64, 40, 30, 60, 10, 70];
+    for (i, t) in times.iter().enumerate() {
+        let header = mcap::records::MessageHeader {
+            channel_id: cid,
+            sequence: i as u32,
+            log_time: *t,
+            publish_time: *t,
+        };
+        w.write_to_known_channel(&header, &[i as u8; 16])
+            .expect("write");
+    }
+    w.finish().expect("finish");
+    let bytes = w.into_inner().into_inner();
+    let dir = tmp_dir("out-of-order");
+    let path = dir.join("o.mcap");
+    std::fs::write(&path, &bytes).expect("write");
+    let bag = Bag::open(&path).expect("open");
+    assert!(bag.chunk_count() >= times.len() as u64);
+    let ch = bag.channels().next().expect("channel");
+    assert_eq!((ch.first_log_time, ch.last_log_time), (Some(10), Some(70)));
+    let mut read = bag.messages();
+    let got: Vec<u64> = (&mut read).map(|m| m.expect("message").log_time).collect();
+    assert_eq!(got, [10, 30, 40, 50, 60, 70]);
+    assert_eq!(
+        read.data_section().expect("crc"),
+        flapwing::bag::integrity::CrcCheck::Valid
+    );
+    // A digit of the metadata record changed: every chunk is whole, the section is not.
+    let at = bytes
+        .windows(7)
+        .position(|w| w == b"value-1")
+        .expect("metadata");
+    let mut bad = bytes.clone();
+    bad[at + 6] = b'2';
+    std::fs::write(&path, &bad).expect("write");
+    let bag = Bag::open(&path).expect("open");
+    let mut read = bag.messages();
+    assert_eq!((&mut read).filter(Result::is_ok).count(), times.len());
+    assert!(matches!(
+        read.data_section(),
+        Err(BagError::DataSection { chunks, .. }) if chunks >= 6
+    ));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn bad_files_are_clear_errors_and_never_panic() {
     let e = Bag::open(Path::new("no/such/recording.mcap"))
         .err()

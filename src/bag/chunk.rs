@@ -85,17 +85,17 @@ impl Unpacker {
         Ok(out)
     }
 
-    /// Calls `f` on each record of one chunk (`record` = the whole chunk record, opcode and
-    /// length included), after the chunk's CRC has been checked over all of its uncompressed
+    /// Calls `f` on each record of one chunk (`body`: the chunk record after its opcode and
+    /// length), after the chunk's CRC has been checked over all of its uncompressed
     /// records (unless `check_crc` is false: benchmarks only). A chunk whose writer recorded no
     /// CRC (0) cannot be checked and is read as it is.
     pub fn records(
         &mut self,
-        record: &[u8],
+        body: &[u8],
         check_crc: bool,
         mut f: impl FnMut(records::Record<'_>) -> Result<(), ChunkFault>,
     ) -> Result<(), ChunkFault> {
-        let (header, data) = unpack(record)?;
+        let (header, data) = unpack(body)?;
         let uncompressed = self.decompress(&header, data)?;
         if check_crc && header.uncompressed_crc != 0 {
             let computed = crc32fast::hash(&uncompressed);
@@ -121,14 +121,15 @@ impl Unpacker {
         Ok(())
     }
 
-    /// The message records of one chunk, owned, in file order.
+    /// The message records of one chunk (`body` as for [`Unpacker::records`]), owned, in file
+    /// order.
     pub fn messages(
         &mut self,
-        record: &[u8],
+        body: &[u8],
         check_crc: bool,
     ) -> Result<Vec<(records::MessageHeader, Vec<u8>)>, ChunkFault> {
         let mut out = Vec::new();
-        self.records(record, check_crc, |r| {
+        self.records(body, check_crc, |r| {
             if let records::Record::Message { header, data } = r {
                 out.push((header, data.into_owned()));
             }
@@ -158,12 +159,8 @@ fn lz4_frames(mut src: &[u8], n: usize) -> std::io::Result<Vec<u8>> {
 /// Offset of the compression name's length in a chunk record's body.
 const COMPRESSION_LEN_AT: usize = 8 + 8 + 8 + 4;
 
-/// The header and the compressed data of a chunk record (`record` from its opcode on).
-fn unpack(record: &[u8]) -> Result<(records::ChunkHeader, &[u8]), ChunkFault> {
-    let body = record
-        .get(9..)
-        .filter(|_| record.first() == Some(&op::CHUNK))
-        .ok_or_else(|| ChunkFault::Header("is not a chunk record's".into()))?;
+/// The header and the compressed data of a chunk record's body.
+fn unpack(body: &[u8]) -> Result<(records::ChunkHeader, &[u8]), ChunkFault> {
     // The compression name's length is untrusted: check it against the body before the
     // parser allocates from it.
     let fits = body
@@ -185,17 +182,17 @@ fn unpack(record: &[u8]) -> Result<(records::ChunkHeader, &[u8]), ChunkFault> {
     }
 }
 
-/// The header of a chunk record (`record` from its opcode on).
-pub fn header(record: &[u8]) -> Result<records::ChunkHeader, ChunkFault> {
-    unpack(record).map(|(h, _)| h)
+/// The header of a chunk record's body.
+pub fn header(body: &[u8]) -> Result<records::ChunkHeader, ChunkFault> {
+    unpack(body).map(|(h, _)| h)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// A one-chunk MCAP file, its chunk record and where that record starts.
-    fn one_chunk(compression: Option<mcap::Compression>) -> (Vec<u8>, usize) {
+    /// The body of the one chunk record of a small MCAP file.
+    fn one_chunk(compression: Option<mcap::Compression>) -> Vec<u8> {
         let mut out = std::io::Cursor::new(Vec::new());
         let mut w = mcap::WriteOptions::new()
             .compression(compression)
@@ -219,8 +216,8 @@ mod tests {
         let bytes = out.into_inner();
         let summary = mcap::Summary::read(&bytes).expect("read").expect("summary");
         let c = &summary.chunk_indexes[0];
-        let at = c.chunk_start_offset as usize;
-        (bytes[at..at + c.chunk_length as usize].to_vec(), at)
+        let at = c.chunk_start_offset as usize + 9;
+        bytes[at..at - 9 + c.chunk_length as usize].to_vec()
     }
 
     #[test]
@@ -230,7 +227,7 @@ mod tests {
             Some(mcap::Compression::Zstd),
             Some(mcap::Compression::Lz4),
         ] {
-            let (record, _) = one_chunk(compression);
+            let record = one_chunk(compression);
             let mut u = Unpacker::default();
             let msgs = u.messages(&record, true).expect("whole");
             assert_eq!(msgs.len(), 100, "{compression:?}");
@@ -238,7 +235,7 @@ mod tests {
             let h = header(&record).expect("header");
             // A bit flipped in the uncompressed CRC field: the data are whole, the CRC is not.
             let mut bad = record.clone();
-            bad[9 + 24] ^= 1;
+            bad[24] ^= 1;
             match u.messages(&bad, true) {
                 Err(ChunkFault::Crc { recorded, computed }) => {
                     assert_eq!(computed, h.uncompressed_crc);
@@ -250,21 +247,20 @@ mod tests {
             assert_eq!(u.messages(&bad, false).expect("unchecked").len(), 100);
             // A corrupt uncompressed size is a fault, never an allocation of that size.
             let mut big = record.clone();
-            big[9 + 16..9 + 24].copy_from_slice(&u64::MAX.to_le_bytes());
+            big[16..24].copy_from_slice(&u64::MAX.to_le_bytes());
             assert!(matches!(u.messages(&big, true), Err(ChunkFault::Sizes(_))));
         }
     }
 
     #[test]
     fn a_cut_or_overlong_header_is_a_fault() {
-        let (record, _) = one_chunk(Some(mcap::Compression::Zstd));
+        let record = one_chunk(Some(mcap::Compression::Zstd));
         let mut u = Unpacker::default();
-        for cut in [0, 5, 9, 30, 40] {
+        for cut in [0, 5, 20, 30, 40] {
             assert!(u.messages(&record[..cut], true).is_err(), "cut at {cut}");
         }
         let mut long = record.clone();
-        long[9 + COMPRESSION_LEN_AT..9 + COMPRESSION_LEN_AT + 4]
-            .copy_from_slice(&u32::MAX.to_le_bytes());
+        long[COMPRESSION_LEN_AT..COMPRESSION_LEN_AT + 4].copy_from_slice(&u32::MAX.to_le_bytes());
         assert!(matches!(
             u.messages(&long, true),
             Err(ChunkFault::Header(_))

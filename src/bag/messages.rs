@@ -10,8 +10,9 @@
 use super::BagError;
 use super::chunk;
 use super::integrity::{ChunkFault, CrcCheck, DamagedChunk};
-use super::reader::{Bag, BagMessage, Damage, frame, parse};
-use mcap::records::{self, ChunkIndex, MessageHeader};
+use super::reader::{Bag, BagMessage, Damage, parse};
+use super::source::{Source, Window};
+use mcap::records::{self, ChunkIndex, MessageHeader, op};
 use std::collections::VecDeque;
 
 /// What a read does at a damaged chunk.
@@ -80,7 +81,7 @@ enum Inner<'a> {
         loaded: Vec<Loaded>,
     },
     Linear {
-        pos: usize,
+        pos: u64,
         /// The messages of the chunk being read, in file order.
         pending: VecDeque<(MessageHeader, Vec<u8>)>,
     },
@@ -99,6 +100,46 @@ pub struct Messages<'a> {
     chunks_read: u64,
     chunks_without_crc: u64,
     unpacker: chunk::Unpacker,
+    section: SectionCrc,
+    window: Window<'a>,
+}
+
+/// The data section's CRC, computed as the chunks are read when they come in file order (the
+/// usual file): each chunk record's bytes as read, and the bytes between chunks (message
+/// indexes, metadata) read for it, so that a whole read reads the file once.
+struct SectionCrc {
+    hasher: crc32fast::Hasher,
+    /// Bytes hashed so far: `0..pos`.
+    pos: u64,
+    /// False once a chunk came before `pos` (then the section is hashed again at the end).
+    in_order: bool,
+}
+
+impl SectionCrc {
+    /// The chunk record at `at` (its opcode and length, then `body`).
+    fn feed(&mut self, src: &Source, at: u64, body: &[u8]) {
+        if !self.in_order || at < self.pos || src.hash_into(self.pos, at, &mut self.hasher).is_err()
+        {
+            self.in_order = false;
+            return;
+        }
+        self.hasher.update(&[op::CHUNK]);
+        self.hasher.update(&(body.len() as u64).to_le_bytes());
+        self.hasher.update(body);
+        self.pos = at + 9 + body.len() as u64;
+    }
+
+    /// The CRC of `0..end`: the rest hashed on, or all of it again if the chunks came out of
+    /// order.
+    fn finish(&self, src: &Source, end: u64) -> Result<u32, std::io::Error> {
+        if self.in_order && self.pos <= end {
+            let mut h = self.hasher.clone();
+            src.hash_into(self.pos, end, &mut h)?;
+            Ok(h.finalize())
+        } else {
+            src.crc32(0, end)
+        }
+    }
 }
 
 impl<'a> Messages<'a> {
@@ -113,7 +154,7 @@ impl<'a> Messages<'a> {
             }
         } else {
             Inner::Linear {
-                pos: mcap::MAGIC.len(),
+                pos: mcap::MAGIC.len() as u64,
                 pending: VecDeque::new(),
             }
         };
@@ -126,6 +167,12 @@ impl<'a> Messages<'a> {
             chunks_read: 0,
             chunks_without_crc: 0,
             unpacker: chunk::Unpacker::default(),
+            section: SectionCrc {
+                hasher: crc32fast::Hasher::new(),
+                pos: 0,
+                in_order: true,
+            },
+            window: Window::new(bag.source()),
         }
     }
 
@@ -157,7 +204,15 @@ impl<'a> Messages<'a> {
         if !self.options.check_crcs {
             return Ok(CrcCheck::Unchecked);
         }
-        let crc = self.bag.data_section_crc();
+        let crc = match self.bag.data_section_to_check() {
+            Some((end, Some(recorded))) if matches!(self.inner, Inner::Done) => {
+                match self.section.finish(self.bag.source(), end) {
+                    Ok(computed) => CrcCheck::against(recorded, computed),
+                    Err(_) => CrcCheck::Unreadable,
+                }
+            }
+            _ => self.bag.data_section_crc(),
+        };
         match crc {
             CrcCheck::Invalid { recorded, computed }
                 if self.options.on_damage == OnDamage::Stop && self.skipped.is_empty() =>
@@ -189,8 +244,13 @@ impl<'a> Messages<'a> {
 
     /// The messages of one chunk, checked whole, in log-time order (ties in file order).
     fn load(&mut self, index: &ChunkIndex) -> Result<Loaded, ChunkFault> {
-        let record = self.bag.chunk_record(index)?;
-        let header = chunk::header(record)?;
+        let body = self.bag.chunk_body(index);
+        if let (Ok(b), true) = (&body, self.options.check_crcs) {
+            self.section
+                .feed(self.bag.source(), index.chunk_start_offset, b);
+        }
+        let body = body?;
+        let header = chunk::header(&body)?;
         if (
             &header.compression,
             header.compressed_size,
@@ -210,7 +270,7 @@ impl<'a> Messages<'a> {
                 index.uncompressed_size
             )));
         }
-        let mut messages = self.unpacker.messages(record, self.options.check_crcs)?;
+        let mut messages = self.unpacker.messages(&body, self.options.check_crcs)?;
         if let Some((h, _)) = messages
             .iter()
             .find(|(h, _)| self.bag.channel(h.channel_id).is_none())
@@ -287,12 +347,11 @@ impl<'a> Messages<'a> {
                 return None;
             }
             let at = *pos;
-            let data = bag.bytes();
-            let (opcode, body) = match frame(data, at) {
+            let (opcode, body) = match self.window.record(at) {
                 Ok(f) => f,
                 Err(e) => return Some(Err(BagError::Format(e))),
             };
-            *pos += 9 + body.len();
+            *pos += 9 + body.len() as u64;
             let end = *pos;
             match parse(opcode, body) {
                 Ok(records::Record::Message { header, data }) => {
@@ -302,18 +361,15 @@ impl<'a> Messages<'a> {
                     let index = ChunkIndex {
                         message_start_time: header.message_start_time,
                         message_end_time: header.message_end_time,
-                        chunk_start_offset: at as u64,
-                        chunk_length: (end - at) as u64,
+                        chunk_start_offset: at,
+                        chunk_length: end - at,
                         message_index_offsets: Default::default(),
                         message_index_length: 0,
                         compression: header.compression.clone(),
                         compressed_size: header.compressed_size,
                         uncompressed_size: header.uncompressed_size,
                     };
-                    match self
-                        .unpacker
-                        .messages(&data[at..end], self.options.check_crcs)
-                    {
+                    match self.unpacker.messages(body, self.options.check_crcs) {
                         Ok(msgs) => {
                             self.chunks_read += 1;
                             if let Inner::Linear { pending, .. } = &mut self.inner {

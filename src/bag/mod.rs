@@ -9,8 +9,9 @@
 //! - [`writer`]: the MCAP writer (ros2 profile, lazy channels, timed flushes);
 //! - [`recorder`]: the writer on its own thread, fed by a channel, flushing on a timer;
 //! - [`dynamic`]: schema-driven CDR decoding into a `Value` tree, and its exact re-encoding;
-//! - [`reader`]: opening any MCAP file, finished or crashed; [`scan`]: reading one record by
-//!   record; [`messages`]: its messages, chunk by chunk;
+//! - [`reader`]: opening any MCAP file, finished or crashed; [`summary`]: a finished file's
+//!   end; [`scan`]: reading one record by record; [`messages`]: its messages, chunk by chunk;
+//!   [`source`]: the file's bytes, read a piece at a time (memory bounded by a chunk);
 //! - [`chunk`]: one chunk unpacked and its CRC checked; [`integrity`]: the section CRCs and
 //!   what a damaged chunk is reported as;
 //! - [`inspect`], [`export`], [`repair`]: what the commands of the same names compute;
@@ -34,6 +35,8 @@ pub mod scan;
 pub mod schedule;
 pub mod schema;
 pub mod simulation;
+pub mod source;
+pub mod summary;
 pub mod writer;
 
 use thiserror::Error;

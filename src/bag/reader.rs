@@ -1,25 +1,27 @@
 //! Reading any MCAP file, finished or not: its header, schemas, channels, metadata records and
 //! messages, with where and why reading stopped when the file is damaged.
 //!
-//! A finished file (footer and a complete summary) is opened from its summary alone: no chunk is
-//! decompressed, so `inspect` is fast on large files. Anything else (a recorder killed mid-chunk,
-//! a file cut short by a full disk, a summary written without statistics or indexes) is scanned
-//! record by record from the start, and the scan stops at the first record it cannot read. A
-//! chunk counts whole or not at all (its CRC is checked before its records are used): a crash
-//! loses exactly the open chunk (the writer leaves its lengths as placeholders, unreadable by
-//! any reader), and the closed chunks before it are what [`Bag::messages`] yields.
+//! A finished file (footer and a complete summary) is opened from its end alone
+//! ([`super::summary`]): no chunk is read, so `inspect` is fast on files of any size. Anything
+//! else (a recorder killed mid-chunk, a file cut short by a full disk, a summary that fails its
+//! CRC or lacks statistics or indexes) is scanned record by record from the start
+//! ([`super::scan`]), and the scan stops at the first record it cannot frame. A chunk counts
+//! whole or not at all (its CRC is checked before its records are used): a crash loses exactly
+//! the open chunk, and the closed chunks before it are what [`Bag::messages`] yields.
 //!
-//! Messages come in log-time order for chunked files (every ROS 2 recording) through the mcap
-//! crate's indexed reader, with chunk indexes from the summary or rebuilt by the scan; in file
-//! order for the rare file whose messages sit outside chunks.
+//! The file stays open and is read a piece at a time ([`super::source`]): the memory a read
+//! takes is bounded by the chunks it holds at once (one, for a file whose chunks follow each
+//! other in time), never by the file. Messages come in log-time order for chunked files (every
+//! ROS 2 recording), in file order for the rare file whose messages sit outside chunks.
 
 use super::BagError;
-use super::chunk;
 use super::dynamic::Decoder;
-use super::integrity::{self, ChunkFault, CrcCheck, DamagedChunk};
+use super::integrity::{ChunkFault, CrcCheck, DamagedChunk};
 use super::messages::{Messages, ReadOptions};
 use super::qos::OfferedQos;
 use super::scan::{Scan, scan};
+use super::source::{Source, Window};
+use super::summary::{self, FromSummary};
 use mcap::records::{self, ChunkIndex, MessageHeader, op};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -146,10 +148,11 @@ impl BagMessage<'_> {
     }
 }
 
-/// An MCAP file in memory, opened.
+/// An MCAP file, opened: what its summary (or a scan) says, with the file kept open to read its
+/// chunks from, one at a time.
 pub struct Bag {
     path: PathBuf,
-    data: Vec<u8>,
+    source: Source,
     header: FileHeader,
     schemas: BTreeMap<u16, Arc<SchemaInfo>>,
     channels: BTreeMap<u16, ChannelInfo>,
@@ -174,7 +177,7 @@ pub struct Bag {
     /// Messages outside chunks (read in file order).
     loose_messages: u64,
     /// Offset where a file-order read stops (the data end, or the damage).
-    data_stop: usize,
+    data_stop: u64,
     message_count: u64,
     start: Option<u64>,
     end: Option<u64>,
@@ -341,160 +344,49 @@ fn bad_file(path: &Path, reason: impl Into<String>) -> BagError {
     }
 }
 
-/// The pieces a complete summary provides, or None if it leaves something out (then the file
-/// is scanned instead).
-struct FromSummary {
-    summary: mcap::Summary,
-    metadata: Vec<MetadataRecord>,
-    attachments: Vec<AttachmentRecord>,
-    damaged_attachments: Vec<String>,
-}
-
-fn within(data: &[u8], offset: u64, length: u64) -> bool {
-    offset
-        .checked_add(length)
-        .is_some_and(|end| end <= data.len() as u64)
-}
-
-fn from_summary(data: &[u8], summary: mcap::Summary) -> Option<FromSummary> {
-    let stats = summary.stats.as_ref()?;
-    if stats.message_count > 0 && summary.chunk_indexes.is_empty() {
-        return None; // messages outside chunks, or no chunk index: scan
-    }
-    if stats
-        .channel_message_counts
-        .keys()
-        .any(|id| !summary.channels.contains_key(id))
-    {
-        return None;
-    }
-    if stats.metadata_count as usize != summary.metadata_indexes.len()
-        || stats.attachment_count as usize != summary.attachment_indexes.len()
-    {
-        return None;
-    }
-    for c in &summary.chunk_indexes {
-        let data_offset = c.compressed_data_offset().ok()?;
-        if !within(data, c.chunk_start_offset, c.chunk_length)
-            || !within(data, data_offset, c.compressed_size)
-            || chunk::plausible(&c.compression, c.compressed_size, c.uncompressed_size).is_err()
-            || c.message_index_offsets
-                .values()
-                .any(|&o| o >= data.len() as u64)
-        {
-            return None;
-        }
-    }
-    let mut metadata = Vec::new();
-    for idx in &summary.metadata_indexes {
-        if !within(data, idx.offset, idx.length) {
-            return None;
-        }
-        let m = mcap::read::metadata(data, idx).ok()?;
-        metadata.push(MetadataRecord {
-            name: m.name,
-            entries: m.metadata,
-        });
-    }
-    let mut attachments = Vec::new();
-    let mut damaged_attachments = Vec::new();
-    for idx in &summary.attachment_indexes {
-        if !within(data, idx.offset, idx.length) {
-            return None;
-        }
-        let (opcode, body) = frame(data, idx.offset as usize).ok()?;
-        match parse(opcode, body).ok()? {
-            records::Record::Attachment { header, .. }
-                if integrity::attachment_crc(body).is_invalid() =>
-            {
-                damaged_attachments.push(format!(
-                    "attachment {} at byte {}: its CRC fails",
-                    header.name, idx.offset
-                ))
-            }
-            records::Record::Attachment { header, data, .. } => {
-                attachments.push(AttachmentRecord {
-                    name: header.name,
-                    media_type: header.media_type,
-                    log_time: header.log_time,
-                    create_time: header.create_time,
-                    data: data.into_owned(),
-                })
-            }
-            _ => return None,
-        }
-    }
-    Some(FromSummary {
-        summary,
-        metadata,
-        attachments,
-        damaged_attachments,
-    })
-}
-
-/// First and last log time per channel from the chunks' message indexes; None if a chunk has
-/// none (the times are then unknown without decompressing).
-fn spans_from_indexes(data: &[u8], summary: &mcap::Summary) -> Option<BTreeMap<u16, (u64, u64)>> {
-    let mut spans: BTreeMap<u16, (u64, u64)> = BTreeMap::new();
-    for c in &summary.chunk_indexes {
-        let indexes = summary.read_message_indexes(data, c).ok()?;
-        for (channel, entries) in indexes {
-            for e in entries {
-                let s = spans.entry(channel.id).or_insert((e.log_time, e.log_time));
-                s.0 = s.0.min(e.log_time);
-                s.1 = s.1.max(e.log_time);
-            }
-        }
-    }
-    Some(spans)
-}
-
-/// Offset of the data end record just before the summary (or the footer, in a file without a
-/// summary), if one is there.
-fn data_end_offset(data: &[u8], summary_start: u64) -> Option<u64> {
-    let next = if summary_start == 0 {
-        (data.len() as u64).checked_sub(mcap::MAGIC.len() as u64 + integrity::FOOTER_RECORD)?
-    } else {
-        summary_start
-    };
-    let at = next.checked_sub(integrity::DATA_END_RECORD)?;
-    let (opcode, body) = frame(data, at as usize).ok()?;
-    (opcode == op::DATA_END && body.len() == 4).then_some(at)
-}
-
 impl Bag {
-    /// Reads and opens the file at `path`.
+    /// Opens the file at `path`; its chunks are read from it as they are needed.
     pub fn open(path: &Path) -> Result<Self, BagError> {
-        let data = std::fs::read(path).map_err(|source| BagError::Io {
+        let io = |source| BagError::Io {
             path: path.to_path_buf(),
             source,
-        })?;
-        Self::from_bytes(path, data)
+        };
+        let file = std::fs::File::open(path).map_err(io)?;
+        Self::load(path, Source::file(file).map_err(io)?)
     }
 
     /// Opens an MCAP file already in memory (`path` names it in errors and reports).
     pub fn from_bytes(path: &Path, data: Vec<u8>) -> Result<Self, BagError> {
-        Self::load(path, data)
+        Self::load(path, Source::Memory(data))
     }
 
-    fn load(path: &Path, data: Vec<u8>) -> Result<Self, BagError> {
+    fn load(path: &Path, source: Source) -> Result<Self, BagError> {
         let magic = mcap::MAGIC;
-        if data.len() < magic.len() {
+        let len = source.len();
+        let start = source
+            .read(0, (magic.len() as u64).min(len))
+            .map_err(|source| BagError::Io {
+                path: path.to_path_buf(),
+                source,
+            })?;
+        if start.len() < magic.len() {
             return Err(bad_file(
                 path,
-                if magic.starts_with(&data) {
-                    format!("{} bytes, cut inside the magic", data.len())
+                if magic.starts_with(&start) {
+                    format!("{len} bytes, cut inside the magic")
                 } else {
-                    format!("{} bytes, no MCAP magic", data.len())
+                    format!("{len} bytes, no MCAP magic")
                 },
             ));
         }
-        if !data.starts_with(magic) {
+        if start != magic {
             return Err(bad_file(path, "it does not start with the MCAP magic"));
         }
-        let (opcode, body) = frame(&data, magic.len())
+        let mut window = Window::new(&source);
+        let (opcode, body) = window
+            .record(magic.len() as u64)
             .map_err(|e| bad_file(path, format!("unreadable header record: {e}")))?;
-        let header_end = magic.len() + 9 + body.len();
+        let header_end = magic.len() as u64 + 9 + body.len() as u64;
         let header = match parse(opcode, body) {
             Ok(records::Record::Header(h)) => FileHeader {
                 profile: h.profile,
@@ -511,30 +403,10 @@ impl Bag {
             }
             Err(e) => return Err(bad_file(path, format!("unreadable header record: {e}"))),
         };
+        drop(window);
 
-        let footer = mcap::read::footer(&data).ok();
-        let summary_crc =
-            footer.as_ref().map_or(
-                CrcCheck::NotRecorded,
-                |f| match integrity::summary_crc_range(data.len() as u64, f.summary_start) {
-                    Some(r) => CrcCheck::of(f.summary_crc, &data[r.start as usize..r.end as usize]),
-                    None => CrcCheck::Invalid {
-                        recorded: f.summary_crc,
-                        computed: 0,
-                    },
-                },
-            );
-        let (summary, summary_error) = match (&footer, summary_crc) {
-            (None, _) => (None, None),
-            (Some(_), CrcCheck::Invalid { .. }) => (None, Some(format!("its CRC {summary_crc}"))),
-            (Some(_), _) => match mcap::Summary::read(&data) {
-                Ok(s) => (s, None),
-                Err(e) => (None, Some(e.to_string())),
-            },
-        };
-        let data_end = footer
-            .as_ref()
-            .and_then(|f| data_end_offset(&data, f.summary_start));
+        let end = summary::read_end(&source);
+        let has_footer = end.footer.is_some();
         let mut bag = Self {
             path: path.to_path_buf(),
             header,
@@ -542,17 +414,17 @@ impl Bag {
             channels: BTreeMap::new(),
             metadata: Vec::new(),
             attachments: Vec::new(),
-            has_footer: footer.is_some(),
-            finished: footer.is_some() && summary_error.is_none(),
-            summary_error,
-            summary_crc,
+            has_footer,
+            finished: has_footer && end.summary_error.is_none(),
+            summary_error: end.summary_error,
+            summary_crc: end.summary_crc,
             // A finished file's data end record sits before its summary.
-            data_crc: if footer.is_some() && data_end.is_none() {
+            data_crc: if has_footer && end.data_end.is_none() {
                 CrcCheck::Unreadable
             } else {
                 CrcCheck::Unchecked
             },
-            data_end,
+            data_end: end.data_end,
             damage: None,
             chunks: Vec::new(),
             damaged_chunks: Vec::new(),
@@ -564,19 +436,19 @@ impl Bag {
             message_count: 0,
             start: None,
             end: None,
-            data: Vec::new(),
+            source: Source::Memory(Vec::new()),
         };
-        match summary.and_then(|s| from_summary(&data, s)) {
-            Some(parts) => bag.fill_from_summary(&data, parts),
-            None => bag.fill_from_scan(scan(&data, header_end)),
+        match end.summary {
+            Some(parts) => bag.fill_from_summary(parts, len),
+            None => bag.fill_from_scan(scan(&source, header_end)),
         }
-        bag.data = data;
+        bag.source = source;
         Ok(bag)
     }
 
-    fn fill_from_summary(&mut self, data: &[u8], parts: FromSummary) {
+    fn fill_from_summary(&mut self, parts: FromSummary, len: u64) {
         let s = &parts.summary;
-        let spans = spans_from_indexes(data, s);
+        let spans = parts.spans.as_ref();
         for (id, schema) in &s.schemas {
             self.schemas.insert(
                 *id,
@@ -594,7 +466,7 @@ impl Bag {
             .map(|st| st.channel_message_counts.clone())
             .unwrap_or_default();
         for (id, ch) in &s.channels {
-            let span = spans.as_ref().and_then(|sp| sp.get(id).copied());
+            let span = spans.and_then(|sp| sp.get(id).copied());
             self.channels.insert(
                 *id,
                 ChannelInfo {
@@ -629,7 +501,7 @@ impl Bag {
         self.metadata = parts.metadata;
         self.attachments = parts.attachments;
         self.damaged_attachments = parts.damaged_attachments;
-        self.data_stop = data.len();
+        self.data_stop = len;
     }
 
     fn fill_from_scan(&mut self, s: Scan) {
@@ -674,7 +546,7 @@ impl Bag {
 
     /// File size in bytes.
     pub fn size(&self) -> u64 {
-        self.data.len() as u64
+        self.source.len()
     }
 
     pub fn header(&self) -> &FileHeader {
@@ -784,21 +656,30 @@ impl Bag {
     }
 
     /// The data section's CRC: computed by the scan of a file read record by record, and here,
-    /// over the whole data section, for a finished file opened from its summary.
+    /// over the whole data section (read block by block), for a finished file opened from its
+    /// summary. (A read of every chunk computes it on the way: [`Messages::data_section`].)
     pub fn data_section_crc(&self) -> CrcCheck {
         match (self.data_crc, self.data_end) {
             (CrcCheck::Unchecked, Some(at)) => {
-                let at = at as usize;
-                match frame(&self.data, at).ok().and_then(|(_, b)| b.get(..4)) {
-                    Some(b) => CrcCheck::of(
-                        u32::from_le_bytes([b[0], b[1], b[2], b[3]]),
-                        &self.data[..at],
-                    ),
-                    None => CrcCheck::NotRecorded,
+                match (
+                    summary::data_end_crc(&self.source, at),
+                    self.source.crc32(0, at),
+                ) {
+                    (Some(recorded), Ok(computed)) => CrcCheck::against(recorded, computed),
+                    _ => CrcCheck::Unreadable,
                 }
             }
             (CrcCheck::Unchecked, None) => CrcCheck::NotRecorded,
             (c, _) => c,
+        }
+    }
+
+    /// Where the data section's CRC ends and what it records, when it is still to be computed
+    /// (a finished file opened from its summary).
+    pub(crate) fn data_section_to_check(&self) -> Option<(u64, Option<u32>)> {
+        match (self.data_crc, self.data_end) {
+            (CrcCheck::Unchecked, Some(at)) => Some((at, summary::data_end_crc(&self.source, at))),
+            _ => None,
         }
     }
 
@@ -821,21 +702,36 @@ impl Bag {
         self.loose_messages
     }
 
-    pub(crate) fn data_stop(&self) -> usize {
+    pub(crate) fn data_stop(&self) -> u64 {
         self.data_stop
     }
 
-    pub(crate) fn bytes(&self) -> &[u8] {
-        &self.data
+    pub(crate) fn source(&self) -> &Source {
+        &self.source
     }
 
-    /// The whole record of the chunk `index` points to.
-    pub(crate) fn chunk_record(&self, index: &ChunkIndex) -> Result<&[u8], ChunkFault> {
+    /// The body of the chunk record `index` points to (after its opcode and length, both
+    /// checked against the index).
+    pub(crate) fn chunk_body(&self, index: &ChunkIndex) -> Result<Vec<u8>, ChunkFault> {
         let start = index.chunk_start_offset;
-        start
-            .checked_add(index.chunk_length)
-            .and_then(|end| self.data.get(start as usize..end as usize))
-            .ok_or(ChunkFault::OutOfFile(self.data.len() as u64))
+        let out_of_file = || ChunkFault::OutOfFile(self.source.len());
+        if index.chunk_length < 9 || index.chunk_length > super::source::MAX_RECORD_BYTES {
+            return Err(out_of_file());
+        }
+        let record = self
+            .source
+            .read(start, index.chunk_length)
+            .map_err(|_| out_of_file())?;
+        let mut n = [0u8; 8];
+        n.copy_from_slice(&record[1..9]);
+        if record[0] != op::CHUNK || u64::from_le_bytes(n) != index.chunk_length - 9 {
+            return Err(ChunkFault::Header(
+                "is not a chunk record of the length the chunk index gives".into(),
+            ));
+        }
+        let mut body = record;
+        body.drain(..9);
+        Ok(body)
     }
 
     /// A damaged chunk, described from its index and the message indexes it points to (not
@@ -843,20 +739,13 @@ impl Bag {
     pub(crate) fn describe_chunk(&self, index: &ChunkIndex, fault: ChunkFault) -> DamagedChunk {
         let mut topics = Vec::new();
         let mut messages = Some(0u64);
-        for (&id, &offset) in &index.message_index_offsets {
+        for &id in index.message_index_offsets.keys() {
             if let Some(c) = self.channels.get(&id)
                 && !topics.contains(&c.topic)
             {
                 topics.push(c.topic.clone());
             }
-            let count = frame(&self.data, offset as usize)
-                .ok()
-                .and_then(|(opcode, body)| match parse(opcode, body) {
-                    Ok(records::Record::MessageIndex(m)) if m.channel_id == id => {
-                        Some(m.records.len() as u64)
-                    }
-                    _ => None,
-                });
+            let count = summary::message_index(&self.source, index, id).map(|t| t.len() as u64);
             messages = messages.zip(count).map(|(a, b)| a + b);
         }
         if index.message_index_offsets.is_empty() {

@@ -10,7 +10,8 @@
 
 use super::chunk;
 use super::integrity::{self, ChunkFault, CrcCheck, DamagedChunk};
-use super::reader::{AttachmentRecord, Damage, Defs, MetadataRecord, Tally, frame, op_name, parse};
+use super::reader::{AttachmentRecord, Damage, Defs, MetadataRecord, Tally, op_name, parse};
+use super::source::{Source, Window};
 use mcap::records::{self, ChunkIndex, op};
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -29,7 +30,7 @@ pub(crate) struct Scan {
     pub damaged_chunks: Vec<DamagedChunk>,
     pub damaged_attachments: Vec<String>,
     pub loose: u64,
-    pub data_stop: usize,
+    pub data_stop: u64,
     pub damage: Option<Damage>,
     /// The data section's CRC, if the scan reached the data end record.
     pub data_crc: CrcCheck,
@@ -38,12 +39,12 @@ pub(crate) struct Scan {
 /// Reads one chunk whole: its schemas, channels and per-channel message tallies.
 fn read_chunk(
     unpacker: &mut chunk::Unpacker,
-    record: &[u8],
+    body: &[u8],
     defs: &Defs,
 ) -> Result<(Defs, BTreeMap<u16, Tally>), ChunkFault> {
     let mut defs = defs.clone();
     let mut tallies: BTreeMap<u16, Tally> = BTreeMap::new();
-    unpacker.records(record, true, |r| {
+    unpacker.records(body, true, |r| {
         match r {
             records::Record::Schema { header, data } => {
                 defs.schema(header, &data).map_err(ChunkFault::Records)?
@@ -67,9 +68,9 @@ fn read_chunk(
 
 /// The schemas and channels the summary section repeats, read as far as it is readable: a
 /// cut summary still names the channels that have no message (rosbag2 writes those only there).
-fn summary_defs(data: &[u8], mut pos: usize, defs: &mut Defs) {
-    while pos < data.len() {
-        let Ok((opcode, body)) = frame(data, pos) else {
+fn summary_defs(window: &mut Window, mut pos: u64, end: u64, defs: &mut Defs) {
+    while pos < end {
+        let Ok((opcode, body)) = window.record(pos) else {
             return;
         };
         let added = match parse(opcode, body) {
@@ -81,7 +82,7 @@ fn summary_defs(data: &[u8], mut pos: usize, defs: &mut Defs) {
         if added.is_err() {
             return;
         }
-        pos += 9 + body.len();
+        pos += 9 + body.len() as u64;
     }
 }
 
@@ -90,7 +91,7 @@ impl Scan {
         &mut self,
         header: records::ChunkHeader,
         tallies: BTreeMap<u16, Tally>,
-        at: (usize, usize),
+        at: (u64, u64),
     ) {
         let (pos, next) = at;
         let (mut first, mut last) = (u64::MAX, 0u64);
@@ -110,8 +111,8 @@ impl Scan {
             self.chunks.push(ChunkIndex {
                 message_start_time: first,
                 message_end_time: last,
-                chunk_start_offset: pos as u64,
-                chunk_length: (next - pos) as u64,
+                chunk_start_offset: pos,
+                chunk_length: next - pos,
                 message_index_offsets: BTreeMap::new(),
                 message_index_length: 0,
                 compression: header.compression,
@@ -138,14 +139,14 @@ impl Scan {
 }
 
 fn damaged(
-    pos: usize,
-    next: usize,
+    pos: u64,
+    next: u64,
     header: Option<&records::ChunkHeader>,
     fault: ChunkFault,
 ) -> DamagedChunk {
     DamagedChunk {
-        offset: pos as u64,
-        length: (next - pos) as u64,
+        offset: pos,
+        length: next - pos,
         start_ns: header.map(|h| h.message_start_time),
         end_ns: header.map(|h| h.message_end_time),
         topics: Vec::new(),
@@ -154,21 +155,28 @@ fn damaged(
     }
 }
 
-/// Scans `data` from `start` (the end of the header record).
-pub(crate) fn scan(data: &[u8], start: usize) -> Scan {
+/// Scans `src` from `start` (the end of the header record), hashing every byte on the way for
+/// the data section's CRC.
+pub(crate) fn scan(src: &Source, start: u64) -> Scan {
     let mut s = Scan::default();
     let mut unpacker = chunk::Unpacker::default();
+    let mut window = Window::new(src);
+    let mut hasher = crc32fast::Hasher::new();
+    let len = src.len();
     let mut pos = start;
+    if src.hash_into(0, start, &mut hasher).is_err() {
+        s.data_crc = CrcCheck::Unreadable;
+    }
     // Whether the records since the last chunk follow a damaged one (its message indexes).
     let mut after_damaged = false;
-    let damage = |pos: usize, in_chunk: bool, reason: String| Damage {
-        offset: pos as u64,
+    let damage = |pos: u64, in_chunk: bool, reason: String| Damage {
+        offset: pos,
         in_chunk,
-        unreadable_bytes: (data.len() - pos) as u64,
+        unreadable_bytes: len - pos,
         reason,
     };
     loop {
-        if pos == data.len() {
+        if pos == len {
             s.damage = Some(damage(
                 pos,
                 false,
@@ -178,21 +186,22 @@ pub(crate) fn scan(data: &[u8], start: usize) -> Scan {
             ));
             break;
         }
-        let (opcode, body) = match frame(data, pos) {
+        let (opcode, body) = match window.record(pos) {
             Ok(f) => f,
             Err(reason) => {
-                let in_chunk = data[pos] == op::CHUNK;
+                let in_chunk = src.read(pos, 1).is_ok_and(|b| b[0] == op::CHUNK);
                 s.damage = Some(damage(pos, in_chunk, reason));
                 break;
             }
         };
-        let next = pos + 9 + body.len();
+        let next = pos + 9 + body.len() as u64;
         let record = match parse(opcode, body) {
             Ok(r) => r,
             Err(e) if opcode == op::CHUNK => {
                 let fault = ChunkFault::Header(format!("is unreadable ({e})"));
                 s.damaged_chunks.push(damaged(pos, next, None, fault));
                 after_damaged = true;
+                hash_record(&mut hasher, opcode, body);
                 pos = next;
                 continue;
             }
@@ -207,8 +216,10 @@ pub(crate) fn scan(data: &[u8], start: usize) -> Scan {
         };
         let problem = match record {
             records::Record::DataEnd(end) => {
-                s.data_crc = CrcCheck::of(end.data_section_crc, &data[..pos]);
-                summary_defs(data, next, &mut s.defs);
+                if s.data_crc != CrcCheck::Unreadable {
+                    s.data_crc = CrcCheck::against(end.data_section_crc, hasher.clone().finalize());
+                }
+                summary_defs(&mut window, next, len, &mut s.defs);
                 break;
             }
             records::Record::Footer(_) => break,
@@ -231,7 +242,7 @@ pub(crate) fn scan(data: &[u8], start: usize) -> Scan {
             }
             records::Record::Chunk { header, .. } => {
                 after_damaged = false;
-                match read_chunk(&mut unpacker, &data[pos..next], &s.defs) {
+                match read_chunk(&mut unpacker, body, &s.defs) {
                     Ok((defs, tallies)) => {
                         s.defs = defs;
                         s.add_chunk(header, tallies, (pos, next));
@@ -280,8 +291,16 @@ pub(crate) fn scan(data: &[u8], start: usize) -> Scan {
             s.damage = Some(damage(pos, false, reason));
             break;
         }
+        hash_record(&mut hasher, opcode, body);
         pos = next;
     }
     s.data_stop = pos;
     s
+}
+
+/// Feeds one whole record (opcode, length, body) to the data section's hasher.
+fn hash_record(hasher: &mut crc32fast::Hasher, opcode: u8, body: &[u8]) {
+    hasher.update(&[opcode]);
+    hasher.update(&(body.len() as u64).to_le_bytes());
+    hasher.update(body);
 }
