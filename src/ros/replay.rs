@@ -112,24 +112,29 @@ pub fn run(bag: &Bag, config: &ReplayConfig, stop: &AtomicBool) -> Result<Replay
             }));
         }
     }
-    // Messages of the wanted channels, in log-time order; the window is measured from the
-    // recording's first message, whatever topics are replayed.
-    let mut messages = Vec::new();
+    // A first read checks every CRC (nothing is published from a damaged recording unless
+    // asked) and finds the channels and the first log time in the window, which is measured
+    // from the recording's first message, whatever topics are replayed. Each loop then reads
+    // the file again, a chunk at a time: a recording of hours is never held in memory.
+    let origin = bag.time_span().map(|(a, _)| a).unwrap_or(0);
+    let span = schedule::Span::new(origin, config.start, config.duration);
+    let replayed = |m: &crate::bag::reader::BagMessage| {
+        wanted(m.topic(), &config.topics) && span.contains(m.log_time)
+    };
+    let mut in_window: BTreeMap<u16, &crate::bag::reader::ChannelInfo> = BTreeMap::new();
+    let mut first: Option<u64> = None;
     let mut read = bag.read(config.read);
     for m in &mut read {
         let m = m.map_err(RosError::Recording)?;
-        if wanted(m.topic(), &config.topics) {
-            messages.push(m);
+        if replayed(&m) {
+            in_window.entry(m.channel.id).or_insert(m.channel);
+            first = Some(first.map_or(m.log_time, |f| f.min(m.log_time)));
         }
     }
     let data_section = read.data_section().map_err(RosError::Recording)?;
     let skipped = read.skipped().to_vec();
     let truncated = bag.damage().or(read.lost()).map(|d| d.reason.clone());
-    messages.sort_by_key(|m| m.log_time);
-    let origin = bag.time_span().map(|(a, _)| a).unwrap_or(0);
-    let log_times: Vec<u64> = messages.iter().map(|m| m.log_time).collect();
-    let range = schedule::window(&log_times, origin, config.start, config.duration);
-    let messages = &messages[range];
+    drop(read);
 
     let recorded_node = bag
         .metadata_record(crate::bag::RUN_METADATA)
@@ -153,11 +158,7 @@ pub fn run(bag: &Bag, config: &ReplayConfig, stop: &AtomicBool) -> Result<Replay
 
     // One publisher per channel.
     let mut channels: BTreeMap<u16, Channel> = BTreeMap::new();
-    for m in messages {
-        let ch = m.channel;
-        if channels.contains_key(&ch.id) {
-            continue;
-        }
+    for ch in in_window.values() {
         let decoder = ch.decoder().map_err(bag_error)?;
         let schema = ch.schema_name();
         let parts: Vec<&str> = schema.split('/').collect();
@@ -227,11 +228,24 @@ pub fn run(bag: &Bag, config: &ReplayConfig, stop: &AtomicBool) -> Result<Replay
         ..ReplaySummary::default()
     };
     let mut lateness = Lateness::default();
+    // A read error on a later pass (the file changed under the replay) ends it after cleanup.
+    let mut failure: Option<BagError> = None;
     if wait_until(started + Duration::from_secs_f64(config.delay.max(0.0))) {
         'outer: loop {
             let t0 = Instant::now();
-            let first = messages.first().map(|m| m.log_time).unwrap_or(0);
-            for m in messages {
+            let first = first.unwrap_or(0);
+            let mut read = bag.read(config.read);
+            for m in &mut read {
+                let m = match m {
+                    Ok(m) => m,
+                    Err(e) => {
+                        failure = Some(e);
+                        break 'outer;
+                    }
+                };
+                if !replayed(&m) {
+                    continue;
+                }
                 let due = t0 + schedule::due(m.log_time, first, config.rate);
                 if !wait_until(due) {
                     break 'outer;
@@ -251,13 +265,13 @@ pub fn run(bag: &Bag, config: &ReplayConfig, stop: &AtomicBool) -> Result<Replay
                     Err(e) => {
                         summary.errors += 1;
                         if summary.errors == 1 {
-                            log::warn!("replay: {} message {}: {e}", ch.topic, m.sequence);
+                            log::warn!("{} message {}: {e}", ch.topic, m.sequence);
                         }
                     }
                 }
             }
             summary.loops += 1;
-            if !config.repeat || messages.is_empty() {
+            if !config.repeat || in_window.is_empty() {
                 break;
             }
         }
@@ -277,5 +291,8 @@ pub fn run(bag: &Bag, config: &ReplayConfig, stop: &AtomicBool) -> Result<Replay
     drop(channels);
     drop(node);
     drop(context);
-    Ok(summary)
+    match failure {
+        Some(e) => Err(RosError::Recording(e)),
+        None => Ok(summary),
+    }
 }
