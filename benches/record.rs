@@ -111,6 +111,7 @@ fn bench(c: &mut Criterion) {
                 path: path.clone(),
                 options: BagOptions::default(),
                 flush_interval: Duration::from_millis(100),
+                split: Default::default(),
             };
             let topics: Vec<_> = Stream::ALL
                 .iter()

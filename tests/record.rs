@@ -133,6 +133,7 @@ fn a_crash_loses_at_most_about_one_flush_interval() {
             ..BagOptions::default()
         },
         flush_interval: Duration::from_millis(20),
+        split: Default::default(),
     };
     let topics = vec![("/x".to_string(), "flapwing_msgs/WingState", SENSOR_DATA)];
     let (rec, ids) = Recorder::start(config, &topics, &[]).expect("start");

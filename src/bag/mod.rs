@@ -31,6 +31,7 @@ pub mod reader;
 pub mod recorder;
 pub mod repair;
 pub mod rerun;
+pub mod rosbag2;
 pub mod scan;
 pub mod schedule;
 pub mod schema;

@@ -40,10 +40,38 @@ enum Item {
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct RecorderConfig {
+    /// The file, or with `split`, the bag folder (created; its files `NAME_0.mcap`, ...).
     pub path: PathBuf,
     pub options: BagOptions,
     /// The open chunk is closed and written at least this often (while messages arrive).
     pub flush_interval: Duration,
+    pub split: Split,
+}
+
+/// When a recording goes on in a new file, as `ros2 bag record -b/-d` split: each file a
+/// finished MCAP that stands alone (header, metadata records, its own summary), listed in the
+/// folder's rosbag2 `metadata.yaml`, rewritten after each file is finished.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Split {
+    /// A file is finished at the first flush after it reaches this size.
+    pub max_bytes: Option<u64>,
+    /// A file is finished before a message logged this long after its first.
+    pub max_duration: Option<Duration>,
+}
+
+impl Split {
+    pub fn is_active(&self) -> bool {
+        self.max_bytes.is_some() || self.max_duration.is_some()
+    }
+}
+
+/// The name of part `i` of the bag folder `folder`: `FOLDER-NAME_i.mcap`.
+pub fn part_path(folder: &Path, i: usize) -> PathBuf {
+    let name = folder
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "bag".into());
+    folder.join(format!("{name}_{i}.mcap"))
 }
 
 /// Counters shared between the senders and the writer thread.
@@ -126,6 +154,8 @@ impl RecordHandle {
 #[derive(Debug, Clone, PartialEq)]
 pub struct RecorderReport {
     pub path: PathBuf,
+    /// The files written: `path` itself, or the parts of a split recording.
+    pub files: Vec<PathBuf>,
     pub counts: Vec<TopicCount>,
     pub written: u64,
     pub lost: u64,
@@ -158,13 +188,53 @@ impl Recorder {
         topics: &[TopicSpec],
         metadata: &[(String, BTreeMap<String, String>)],
     ) -> Result<(Self, Vec<TopicId>), BagError> {
-        let file = File::create(&config.path).map_err(io_error(&config.path))?;
-        Self::start_with(
-            BufWriter::with_capacity(1 << 20, file),
-            config,
-            topics,
-            metadata,
-        )
+        if !config.split.is_active() {
+            let file = File::create(&config.path).map_err(io_error(&config.path))?;
+            return Self::start_with(
+                BufWriter::with_capacity(1 << 20, file),
+                config,
+                topics,
+                metadata,
+            );
+        }
+        std::fs::create_dir_all(&config.path).map_err(io_error(&config.path))?;
+        let (options, folder) = (config.options, config.path.clone());
+        let (specs, meta) = (topics.to_vec(), metadata.to_vec());
+        let open = move |i: usize| -> Result<BagWriter<BufWriter<File>>, BagError> {
+            let path = part_path(&folder, i);
+            let file = File::create(&path).map_err(io_error(&path))?;
+            let mut w = BagWriter::new(BufWriter::with_capacity(1 << 20, file), options)?;
+            for (name, entries) in &meta {
+                w.write_metadata(name, entries.clone())?;
+            }
+            for (name, type_name, qos) in &specs {
+                w.add_topic(name, type_name, *qos)?;
+            }
+            Ok(w)
+        };
+        let at = |e: BagError| BagError::Recording {
+            path: config.path.clone(),
+            reason: e.to_string(),
+        };
+        let first = open(0).map_err(at)?;
+        let ids = (0..topics.len()).map(TopicId).collect();
+        let parts = Parts {
+            open: Box::new(open),
+            limits: config.split,
+            folder: config.path.clone(),
+            topics: topics
+                .iter()
+                .map(|(name, type_name, qos)| super::rosbag2::TopicInfo {
+                    name: name.clone(),
+                    type_name: super::msgdef::schema_name(type_name),
+                    qos: *qos,
+                })
+                .collect(),
+            done: Vec::new(),
+            span: None,
+            counts: Vec::new(),
+        };
+        Self::spawn(first, config, Some(parts)).map(|r| (r, ids))
     }
 
     /// As [`Recorder::start`], into any sink (`config.path` then only names it in messages and
@@ -187,6 +257,14 @@ impl Recorder {
         for (name, type_name, qos) in topics {
             ids.push(writer.add_topic(name, type_name, *qos)?);
         }
+        Self::spawn(writer, config, None).map(|r| (r, ids))
+    }
+
+    fn spawn<W: Write + Seek + Send + 'static>(
+        writer: BagWriter<W>,
+        config: RecorderConfig,
+        parts: Option<Parts<W>>,
+    ) -> Result<Self, BagError> {
         let (tx, rx) = mpsc::channel::<Item>();
         let shared = Arc::new(Shared::default());
         let s = shared.clone();
@@ -196,16 +274,13 @@ impl Recorder {
             .name("flapwing-rec".into())
             .spawn(move || {
                 lower_priority();
-                run(writer, rx, s, interval, path)
+                run(writer, rx, s, interval, path, parts)
             })
             .map_err(io_error(&config.path))?;
-        Ok((
-            Self {
-                handle: RecordHandle { tx, shared },
-                thread,
-            },
-            ids,
-        ))
+        Ok(Self {
+            handle: RecordHandle { tx, shared },
+            thread,
+        })
     }
 
     pub fn handle(&self) -> RecordHandle {
@@ -221,6 +296,7 @@ impl Recorder {
         drop(handle);
         thread.join().unwrap_or(RecorderReport {
             path: path_hint,
+            files: Vec::new(),
             counts: Vec::new(),
             written: 0,
             lost: 0,
@@ -254,17 +330,107 @@ fn fail(shared: &Shared, path: &Path, e: &BagError) {
     }
 }
 
+/// Opens part `i` of a split recording.
+type Opener<W> = Box<dyn FnMut(usize) -> Result<BagWriter<W>, BagError> + Send>;
+
+/// The parts of a split recording: how to open the next, and those finished.
+struct Parts<W: Write + Seek> {
+    open: Opener<W>,
+    limits: Split,
+    folder: PathBuf,
+    topics: Vec<super::rosbag2::TopicInfo>,
+    done: Vec<super::rosbag2::Part>,
+    /// Log times of the open part's first and last message.
+    span: Option<(u64, u64)>,
+    /// Messages per topic in the finished parts.
+    counts: Vec<TopicCount>,
+}
+
+impl<W: Write + Seek> Parts<W> {
+    fn note(&mut self, log_ns: u64) {
+        self.span = Some(self.span.map_or((log_ns, log_ns), |(a, _)| (a, log_ns)));
+    }
+
+    /// Whether a message logged at `log_ns` must go into a new part.
+    fn due_by_time(&self, log_ns: u64) -> bool {
+        match (self.limits.max_duration, self.span) {
+            (Some(d), Some((first, _))) => log_ns.saturating_sub(first) >= d.as_nanos() as u64,
+            _ => false,
+        }
+    }
+
+    fn due_by_size(&self) -> bool {
+        let path = part_path(&self.folder, self.done.len());
+        self.limits
+            .max_bytes
+            .is_some_and(|max| std::fs::metadata(path).is_ok_and(|m| m.len() >= max))
+    }
+
+    /// Finishes `old` (part `done.len()`), records it, rewrites metadata.yaml.
+    fn finish_part(&mut self, old: BagWriter<W>) -> Result<(), BagError> {
+        let (counts, _) = old.finish()?;
+        let path = part_path(&self.folder, self.done.len());
+        self.done.push(super::rosbag2::Part {
+            path: path
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default(),
+            span: self.span.take(),
+            messages: counts.iter().map(|c| c.messages).sum(),
+            per_topic: counts.iter().map(|c| c.messages).collect(),
+        });
+        add_counts(&mut self.counts, counts);
+        self.write_metadata_yaml()
+    }
+
+    fn write_metadata_yaml(&self) -> Result<(), BagError> {
+        let text = super::rosbag2::metadata_yaml(&self.topics, &self.done).map_err(|e| {
+            BagError::Recording {
+                path: self.folder.clone(),
+                reason: format!("metadata.yaml: {e}"),
+            }
+        })?;
+        let path = self.folder.join("metadata.yaml");
+        std::fs::write(&path, text).map_err(io_error(&path))
+    }
+
+    /// Finishes the open part and opens the next in its place.
+    fn rotate(&mut self, writer: &mut BagWriter<W>) -> Result<(), BagError> {
+        let next = (self.open)(self.done.len() + 1)?;
+        let old = std::mem::replace(writer, next);
+        self.finish_part(old)
+    }
+}
+
+fn add_counts(total: &mut Vec<TopicCount>, part: Vec<TopicCount>) {
+    if total.is_empty() {
+        *total = part;
+        return;
+    }
+    for c in part {
+        match total.iter_mut().find(|t| t.topic == c.topic) {
+            Some(t) => t.messages += c.messages,
+            None => total.push(c),
+        }
+    }
+}
+
 fn run<W: Write + Seek>(
     mut writer: BagWriter<W>,
     rx: mpsc::Receiver<Item>,
     shared: Arc<Shared>,
     interval: Duration,
     path: PathBuf,
+    mut parts: Option<Parts<W>>,
 ) -> RecorderReport {
     let mut next_flush = Instant::now() + interval;
     let mut ok = true;
     // Returns false on Finish.
-    let handle = |writer: &mut BagWriter<W>, item: Item, ok: &mut bool| -> bool {
+    let handle = |writer: &mut BagWriter<W>,
+                  parts: &mut Option<Parts<W>>,
+                  item: Item,
+                  ok: &mut bool|
+     -> bool {
         let e = match item {
             Item::Message(e) => e,
             Item::Finish => return false,
@@ -279,6 +445,20 @@ fn run<W: Write + Seek>(
         if !*ok {
             shared.lost.fetch_add(1, Ordering::Relaxed);
             return true;
+        }
+        if let Some(p) = parts.as_mut() {
+            if p.due_by_time(e.log_ns) {
+                match p.rotate(writer) {
+                    Ok(()) => {}
+                    Err(err) => {
+                        *ok = false;
+                        shared.lost.fetch_add(1, Ordering::Relaxed);
+                        fail(&shared, &path, &err);
+                        return true;
+                    }
+                }
+            }
+            p.note(e.log_ns);
         }
         match writer.write(e.topic, e.log_ns, e.publish_ns, &e.data) {
             Ok(()) => {
@@ -297,7 +477,7 @@ fn run<W: Write + Seek>(
         let wait = next_flush.saturating_duration_since(now);
         match rx.recv_timeout(wait) {
             Ok(e) => {
-                if !handle(&mut writer, e, &mut ok) {
+                if !handle(&mut writer, &mut parts, e, &mut ok) {
                     break;
                 }
                 // Drain what is already queued, up to the flush deadline.
@@ -305,7 +485,7 @@ fn run<W: Write + Seek>(
                 while Instant::now() < next_flush {
                     match rx.try_recv() {
                         Ok(e) => {
-                            if !handle(&mut writer, e, &mut ok) {
+                            if !handle(&mut writer, &mut parts, e, &mut ok) {
                                 finish = true;
                                 break;
                             }
@@ -332,6 +512,12 @@ fn run<W: Write + Seek>(
                         fail(&shared, &path, &err);
                     }
                 }
+                if let Some(p) = parts.as_mut().filter(|p| ok && p.due_by_size())
+                    && let Err(err) = p.rotate(&mut writer)
+                {
+                    ok = false;
+                    fail(&shared, &path, &err);
+                }
             }
         }
     }
@@ -342,14 +528,35 @@ fn run<W: Write + Seek>(
         }
     }
     drop(rx);
-    let counts = writer.counts();
-    if ok && let Err(err) = writer.finish() {
-        fail(&shared, &path, &err);
-    }
-    let bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
+    let mut counts = writer.counts();
+    let files: Vec<PathBuf> = match parts.as_mut() {
+        None => {
+            if ok && let Err(err) = writer.finish() {
+                fail(&shared, &path, &err);
+            }
+            vec![path.clone()]
+        }
+        Some(p) => {
+            if ok && let Err(err) = p.finish_part(writer) {
+                fail(&shared, &path, &err);
+            }
+            if !ok {
+                add_counts(&mut p.counts, counts);
+            }
+            counts = std::mem::take(&mut p.counts);
+            (0..p.done.len().max(1))
+                .map(|i| part_path(&p.folder, i))
+                .collect()
+        }
+    };
+    let bytes = files
+        .iter()
+        .map(|f| std::fs::metadata(f).map(|m| m.len()).unwrap_or(0))
+        .sum();
     let error = shared.error.lock().ok().and_then(|e| e.clone());
     RecorderReport {
         path,
+        files,
         counts,
         written: shared.written.load(Ordering::Relaxed),
         lost: shared.lost.load(Ordering::Relaxed),
@@ -377,6 +584,7 @@ mod tests {
             path: path.clone(),
             options: BagOptions::default(),
             flush_interval: Duration::from_millis(10),
+            split: Split::default(),
         };
         let topics = vec![("/x".to_string(), "flapwing_msgs/WingCommand", SENSOR_DATA)];
         let meta = vec![(
@@ -404,12 +612,105 @@ mod tests {
         let _ = std::fs::remove_file(&path);
     }
 
+    /// Opens every file of a split recording: each a finished MCAP standing alone, with the
+    /// metadata record; returns the messages per file, in the order metadata.yaml lists them.
+    fn check_parts(folder: &Path, report: &RecorderReport) -> Vec<u64> {
+        let yaml = std::fs::read_to_string(folder.join("metadata.yaml")).expect("metadata.yaml");
+        let listed = crate::bag::rosbag2::relative_file_paths(&yaml).expect("paths");
+        assert_eq!(listed.len(), report.files.len());
+        let mut counts = Vec::new();
+        for (i, name) in listed.iter().enumerate() {
+            assert_eq!(folder.join(name), part_path(folder, i));
+            let bag = crate::bag::reader::Bag::open(&folder.join(name)).expect("part");
+            assert!(bag.is_finished(), "{name}");
+            assert!(crate::bag::inspect::verify(&bag).whole(), "{name}");
+            assert_eq!(
+                bag.metadata_record("flapwing").map(|m| m["a"].as_str()),
+                Some("b")
+            );
+            counts.push(bag.message_count());
+        }
+        let doc: serde_norway::Value = serde_norway::from_str(&yaml).expect("yaml");
+        let info = &doc["rosbag2_bagfile_information"];
+        assert_eq!(info["message_count"].as_u64(), Some(counts.iter().sum()));
+        assert_eq!(
+            info["topics_with_message_count"][0]["topic_metadata"]["type"].as_str(),
+            Some("flapwing_msgs/msg/WingCommand")
+        );
+        counts
+    }
+
+    #[test]
+    fn a_split_recording_is_a_folder_of_finished_files_and_metadata_yaml() {
+        let data = cdr_bytes(&m::WingCommand::default()).expect("cdr");
+        let topics = vec![("/x".to_string(), "flapwing_msgs/WingCommand", SENSOR_DATA)];
+        let meta = vec![(
+            "flapwing".to_string(),
+            BTreeMap::from([("a".into(), "b".into())]),
+        )];
+        // By log time: 1000 messages 1 ms apart, a file every 100 ms.
+        let folder = temp("split-time");
+        let _ = std::fs::remove_dir_all(&folder);
+        let config = RecorderConfig {
+            path: folder.clone(),
+            options: BagOptions::default(),
+            flush_interval: Duration::from_millis(10),
+            split: Split {
+                max_bytes: None,
+                max_duration: Some(Duration::from_millis(100)),
+            },
+        };
+        let (rec, ids) = Recorder::start(config, &topics, &meta).expect("start");
+        let h = rec.handle();
+        for i in 0..1000u64 {
+            assert!(h.record(ids[0], 1_000_000_000 + i * 1_000_000, 0, data.clone()));
+        }
+        drop(h);
+        let report = rec.finish();
+        assert_eq!(report.error, None);
+        assert_eq!(report.written, 1000);
+        assert_eq!(report.counts[0].messages, 1000);
+        assert_eq!(check_parts(&folder, &report), vec![100; 10]);
+        let _ = std::fs::remove_dir_all(&folder);
+
+        // By size: however many files the flush timer made, nothing lost or doubled.
+        let folder = temp("split-size");
+        let _ = std::fs::remove_dir_all(&folder);
+        let config = RecorderConfig {
+            path: folder.clone(),
+            options: BagOptions {
+                compression: crate::bag::writer::Compression::None,
+                ..BagOptions::default()
+            },
+            flush_interval: Duration::from_millis(1),
+            split: Split {
+                max_bytes: Some(16 << 10),
+                max_duration: None,
+            },
+        };
+        let (rec, ids) = Recorder::start(config, &topics, &meta).expect("start");
+        let h = rec.handle();
+        for i in 0..3000u64 {
+            h.record(ids[0], i, 0, data.clone());
+            if i % 300 == 0 {
+                std::thread::sleep(Duration::from_millis(5));
+            }
+        }
+        drop(h);
+        let report = rec.finish();
+        assert_eq!(report.error, None);
+        let counts = check_parts(&folder, &report);
+        assert_eq!(counts.iter().sum::<u64>(), 3000);
+        let _ = std::fs::remove_dir_all(&folder);
+    }
+
     #[test]
     fn an_unwritable_path_is_reported_at_start() {
         let config = RecorderConfig {
             path: PathBuf::from("/nonexistent-dir/x.mcap"),
             options: BagOptions::default(),
             flush_interval: Duration::from_millis(100),
+            split: Split::default(),
         };
         let e = Recorder::start(config, &[], &[]).err().expect("fails");
         assert!(e.to_string().contains("/nonexistent-dir/x.mcap"), "{e}");
@@ -450,6 +751,7 @@ mod tests {
                 ..BagOptions::default()
             },
             flush_interval: Duration::from_millis(5),
+            split: Split::default(),
         };
         let topics = vec![("/x".to_string(), "flapwing_msgs/WingCommand", SENSOR_DATA)];
         let (rec, ids) = Recorder::start_with(sink, config, &topics, &[]).expect("starts");

@@ -3,7 +3,7 @@
 use anyhow::{Context, Result, bail};
 use clap::Args as ClapArgs;
 use flapwing::analysis::RunOptions;
-use flapwing::bag::recorder::RecorderConfig;
+use flapwing::bag::recorder::{RecorderConfig, Split};
 use flapwing::bag::writer::{BagOptions, Compression};
 use flapwing::config::ParamsFile;
 use flapwing::model::WingParameters;
@@ -71,6 +71,15 @@ pub struct RecordArgs {
     /// Chunk compression.
     #[arg(long, value_name = "zstd|lz4|none", default_value = "zstd", value_parser = parse_compression)]
     pub compression: Compression,
+    /// Split the recording into files of about this many megabytes (as `ros2 bag record -b`):
+    /// --record then names a bag folder, holding FOLDER_0.mcap, FOLDER_1.mcap, ... (each a
+    /// finished MCAP that stands alone) and a rosbag2 metadata.yaml listing them.
+    #[arg(long, value_name = "MB", allow_negative_numbers = true)]
+    pub record_split_size: Option<f64>,
+    /// Split the recording into files of this many seconds of log time (as `ros2 bag record
+    /// -d`); with --record-split-size too, whichever comes first.
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
+    pub record_split_duration: Option<f64>,
 }
 
 fn parse_compression(s: &str) -> std::result::Result<Compression, String> {
@@ -86,10 +95,28 @@ impl RecordArgs {
     /// The recorder configuration, if recording was asked for (path `path`).
     pub fn config(&self, path: Option<&PathBuf>) -> Result<Option<RecorderConfig>> {
         let Some(path) = path else { return Ok(None) };
-        // Only a regular file holds an earlier recording (a device such as /dev/full is fine).
-        if path.is_file() && !self.overwrite {
+        let split = self.split()?;
+        // Only a regular file (or, split, a folder with something in it) holds an earlier
+        // recording (a device such as /dev/full is fine).
+        let taken = if split.is_active() {
+            path.is_file() || std::fs::read_dir(path).is_ok_and(|mut d| d.next().is_some())
+        } else {
+            path.is_file()
+        };
+        if taken && !self.overwrite {
             bail!(
-                "--record {}: the file exists; choose another name or add --overwrite",
+                "--record {}: {} exists; choose another name or add --overwrite",
+                path.display(),
+                if path.is_dir() {
+                    "the folder"
+                } else {
+                    "the file"
+                }
+            );
+        }
+        if split.is_active() && path.is_file() {
+            bail!(
+                "--record {}: a split recording is a folder, and this is a file",
                 path.display()
             );
         }
@@ -106,7 +133,25 @@ impl RecordArgs {
                 ..BagOptions::default()
             },
             flush_interval: Duration::from_secs_f64(self.flush_ms / 1000.0),
+            split,
         }))
+    }
+
+    fn split(&self) -> Result<Split> {
+        let mut split = Split::default();
+        if let Some(mb) = self.record_split_size {
+            if !(mb.is_finite() && mb >= 1.0) {
+                bail!("--record-split-size {mb} must be a number of megabytes >= 1");
+            }
+            split.max_bytes = Some((mb * 1e6) as u64);
+        }
+        if let Some(s) = self.record_split_duration {
+            if !(s.is_finite() && s >= 1.0) {
+                bail!("--record-split-duration {s} must be a number of seconds >= 1");
+            }
+            split.max_duration = Some(Duration::from_secs_f64(s));
+        }
+        Ok(split)
     }
 }
 
@@ -205,8 +250,13 @@ fn print_recording(r: &Recording) {
                 .unwrap_or_default()
         )
     };
+    let files = if report.files.len() > 1 {
+        format!(" in {} files and metadata.yaml", report.files.len())
+    } else {
+        String::new()
+    };
     println!(
-        "flapwing node: recorded {} ({:.2} MB, {} messages, {} flushes): {}; {}",
+        "flapwing node: recorded {}{files} ({:.2} MB, {} messages, {} flushes): {}; {}",
         report.path.display(),
         report.bytes as f64 / 1e6,
         report.written,
