@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Peak resident memory of the commands that read recordings, on a long one (issue #15: a
+# recording of hours is gigabytes; each command must stay under 200 MB): a recording of the
+# node's shape of SIZE_MB megabytes (default 2048) is written into a temporary directory by
+# examples/long_recording.rs, then `inspect`, `inspect --verify`, `export --csv`, `repair` and
+# `replay` (in the private network namespace, --rate 1000) run under /usr/bin/time, whose
+# "maximum resident set size" is printed for each, with the wall time.
+#
+#   benches/long_recording.sh [SIZE_MB]
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+MB=${1:-2048}
+DIR=$(mktemp -d "${TMPDIR:-/tmp}/flapwing-long.XXXXXX")
+trap 'rm -rf "$DIR"' EXIT
+cargo build --release --quiet --bin flapwing --example long_recording
+target/release/examples/long_recording "$DIR/long.mcap" "$MB"
+F=target/release/flapwing
+peak() {
+  if /usr/bin/time -f "%M %e" -o "$DIR/time" "$@" >"$DIR/out" 2>&1; then
+    read -r kb secs <"$DIR/time"
+    printf '%8.1f MB peak  %7.1f s  %s\n' "$(echo "$kb / 1024" | bc -l)" "$secs" "$*"
+  else
+    echo "FAILED: $*"
+    tail -5 "$DIR/out"
+  fi
+}
+peak "$F" inspect "$DIR/long.mcap"
+peak "$F" inspect --verify "$DIR/long.mcap"
+peak "$F" repair "$DIR/long.mcap" "$DIR/repaired.mcap"
+rm -f "$DIR/repaired.mcap"
+peak "$F" export "$DIR/long.mcap" --csv "$DIR/csv" --topics /flapwing/state
+rm -rf "$DIR/csv"
+peak "$F" export "$DIR/long.mcap" --csv "$DIR/csv"
+rm -rf "$DIR/csv"
+peak scripts/netns-run.sh "$F" replay "$DIR/long.mcap" --rate 1000 --delay 0.2
