@@ -11,19 +11,23 @@
 //! - [`msgs`]: the message types the node publishes and records, and their conversion from
 //!   engine values (neither DDS nor a file format);
 //! - [`bag`]: MCAP recordings (files only);
-//! - [`ros`]: the ROS 2 node and `replay` over DDS;
+//! - [`ros`]: the ROS 2 node and a raw-CDR node over DDS (DDS only);
+//! - [`app`]: the node with its recording, and `replay`: `ros` and `bag` joined;
 //! - [`plot`]: the figures (SVG/PNG);
+//! - [`readable`]: numbers in messages, at most six significant digits;
 //! - `cli` (binary only): the command-line shell, which prints what the library logs.
 
 // Library code reports through `log`; only the binary prints.
 #![cfg_attr(not(test), deny(clippy::print_stdout, clippy::print_stderr))]
 
 pub mod analysis;
+pub mod app;
 pub mod bag;
 pub mod config;
 pub mod model;
 pub mod msgs;
 pub mod plot;
+pub mod readable;
 pub mod realtime;
 pub mod ros;
 pub mod solver;

@@ -5,13 +5,17 @@
 //! The loop owns what is in force (the model, hence the coefficients and every parameter): each
 //! change is a delta it applies, in arrival order, to what is in force at its step. The
 //! controller keeps a mirror of it, updated from the loop's statuses in order
-//! ([`Controller::settle`]), for validation up front and for what the node reports.
+//! ([`Controller::settle`]), for validation up front and for what the node reports. A parameter
+//! change must also fit the real-time [`budget`](super::budget) the loop measures.
 
+use super::budget::{OverBudget, Pace};
+use super::runtime::Telemetry;
 use crate::config::parameters::{self, ParameterError, Setting};
 use crate::model::{CoefficientBounds, CoefficientError, Coefficients, WingParameters};
 use futures::channel::oneshot;
 use rtrb::Producer;
 use std::collections::HashMap;
+use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Mutex, MutexGuard, mpsc};
 use std::time::{SystemTime, UNIX_EPOCH};
@@ -66,6 +70,9 @@ pub enum Rejection {
     Coefficient(#[from] CoefficientError),
     #[error(transparent)]
     Parameter(#[from] ParameterError),
+    /// More than the loop can integrate in real time.
+    #[error(transparent)]
+    Budget(#[from] OverBudget),
     /// The control ring was full: the change never reached the loop.
     #[error("control queue full: {0} not applied")]
     QueueFull(&'static str),
@@ -130,17 +137,23 @@ pub struct Controller {
     /// The step the last settled status reported.
     last_step: AtomicU64,
     bounds: CoefficientBounds,
+    /// What a change must fit in real time, against what the loop measured (`telemetry`).
+    pace: Pace,
+    telemetry: Arc<Telemetry>,
     /// Rejections decided here (never reached the loop), to whoever drains statuses.
     rejections: Mutex<mpsc::Sender<StatusEvent>>,
 }
 
 impl Controller {
-    /// A controller for the loop fed by `ring`, whose parameters in force start as `initial`;
-    /// returns it with the receiver of the rejections it decides itself.
+    /// A controller for the loop fed by `ring`, whose parameters in force start as `initial`,
+    /// at `pace`, whose step cost the loop measures into `telemetry`; returns it with the
+    /// receiver of the rejections it decides itself.
     pub fn new(
         ring: Producer<Control>,
         initial: WingParameters,
         bounds: CoefficientBounds,
+        pace: Pace,
+        telemetry: Arc<Telemetry>,
     ) -> (Self, mpsc::Receiver<StatusEvent>) {
         let (tx, rx) = mpsc::channel();
         let c = Self {
@@ -151,6 +164,8 @@ impl Controller {
             in_flight: AtomicU64::new(0),
             last_step: AtomicU64::new(0),
             bounds,
+            pace,
+            telemetry,
             rejections: Mutex::new(tx),
         };
         (c, rx)
@@ -166,7 +181,8 @@ impl Controller {
         self.in_flight.load(Ordering::Acquire)
     }
 
-    /// Checks a parameter change against the parameters in force (the loop checks it again
+    /// Checks a parameter change against the parameters in force, and that the loop can
+    /// integrate the result in real time at its last measured cost (the loop checks both again
     /// against what is in force at its step).
     pub fn check_parameter(
         &self,
@@ -176,7 +192,13 @@ impl Controller {
         let setting = parameters::setting(name, value)?;
         let mut next = self.in_force();
         setting.apply(&mut next);
-        parameters::build_model(&next, &self.bounds, name)?;
+        let model = parameters::build_model(&next, &self.bounds, name)?;
+        self.pace
+            .check(&model, self.telemetry.step_cost())
+            .map_err(|e| ParameterError {
+                name: setting.name().to_owned(),
+                reason: e.to_string(),
+            })?;
         Ok(setting)
     }
 
@@ -254,5 +276,82 @@ pub fn source_of(change: &Change) -> Source {
         Change::Reset => Source::Service("reset"),
         Change::Pause => Source::Service("pause"),
         Change::Resume => Source::Service("resume"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::parameters::Value;
+    use crate::realtime::budget::StepCost;
+    use crate::realtime::pacing::Rate;
+    use rtrb::RingBuffer;
+
+    /// A controller at `rate` whose loop measured 350 ns a step (2.86 million steps/s), and the
+    /// ring's consumer end.
+    fn controller(rate: Rate, measured: bool) -> (Controller, rtrb::Consumer<Control>) {
+        let (tx, rx) = RingBuffer::new(8);
+        let telemetry = Arc::new(Telemetry::default());
+        if measured {
+            telemetry.set_step_cost(StepCost {
+                ns_per_step: 350.0,
+                substeps: 1,
+            });
+        }
+        let pace = Pace {
+            rate,
+            steps_per_beat: 120,
+        };
+        let (c, _rejections) = Controller::new(
+            tx,
+            WingParameters::default(),
+            CoefficientBounds::default(),
+            pace,
+            telemetry,
+        );
+        (c, rx)
+    }
+
+    /// A gigahertz is refused by its range; a valid 1000 Hz at 50 times real time (6 million
+    /// steps/s) by the budget, naming the parameter; free-running or not yet measured, there is
+    /// no budget to keep.
+    #[test]
+    fn a_parameter_change_must_fit_the_budget() {
+        let (c, mut ring) = controller(Rate::Factor(50.0), true);
+        let e = c
+            .check_parameter("flap_frequency", &Value::Double(1e9))
+            .expect_err("1 GHz");
+        assert!(
+            e.reason
+                .starts_with("flap_frequency = 1e9 Hz is outside its valid range [10, 1000] Hz"),
+            "{e}"
+        );
+        let e = c
+            .check_parameter("flap_frequency", &Value::Integer(1000))
+            .expect_err("over budget");
+        assert_eq!(e.name, "flap_frequency");
+        assert!(
+            e.reason.starts_with("needs 6e6 steps/s in real time"),
+            "{}",
+            e.reason
+        );
+        // R3 at 50 times real time: 1.44 million steps/s, just over the 1.43 million usable.
+        assert!(c.check_parameter("k_psi", &Value::Integer(9)).is_err());
+        assert!(ring.pop().is_err(), "a refused change is not sent");
+        for (rate, measured) in [(Rate::Max, true), (Rate::Factor(50.0), false)] {
+            let (c, _) = controller(rate, measured);
+            let s = c
+                .check_parameter("flap_frequency", &Value::Integer(1000))
+                .expect("no budget to keep");
+            assert_eq!(s.name(), "flap_frequency");
+        }
+        // At real time the same change fits, and an integer is taken as that double.
+        let (c, _) = controller(Rate::Factor(1.0), true);
+        let s = c
+            .check_parameter("k_psi", &Value::Integer(9))
+            .expect("k_psi = 9");
+        let mut p = WingParameters::default();
+        s.apply(&mut p);
+        assert_eq!(p.coefficients.k_psi, 9.0);
     }
 }
