@@ -294,11 +294,11 @@ def client(ros, start_node):
     """Factory: client(*node_args) starts a node and returns a ready Client for it."""
     made = []
 
-    def make(*args, topics=tuple(TOPICS), qos=None):
+    def make(*args, topics=tuple(TOPICS), qos=None, duration=120):
         wait_no_flapwing(ros)
         if "--publish-rate" not in args:
             args = args + ("--publish-rate", PUBLISH_RATE)
-        proc = start_node(*args)
+        proc = start_node(*args, duration=duration)
         c = Client(ros, proc, topics, qos)
         made.append(c)
         c.wait_ready()
@@ -980,8 +980,10 @@ def test_command_latency(client, rate_arg):
     # Only what the measurement needs; the wingbeat stream best effort, so that this process,
     # which cannot take ~5000 reliable summaries/s, does not stall the node (see
     # test_slow_reliable_reader_does_not_stall_the_node) and the latency is the node's own.
+    # 200 commands each waiting for its effect (free-running on a loaded host: ~0.6 s, the
+    # wingbeat queue's depth) outlast the default 120 s; the node is stopped at teardown.
     c = client("--rate", rate_arg, topics=("/flapwing/state", "/flapwing/command_status", "/flapwing/wingbeat"),
-               qos={"/flapwing/wingbeat": BE})
+               qos={"/flapwing/wingbeat": BE}, duration=900)
     n = 200
     status_lat, effect_lat, lost = [], [], 0
     for i in range(n):
