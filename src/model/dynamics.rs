@@ -141,6 +141,22 @@ impl WingModel {
         Ok(())
     }
 
+    /// 1 / (I_xx f²): SI torques to internal units.
+    pub fn torque_scale(&self) -> f64 {
+        self.torque_scale
+    }
+
+    /// The inertia tensor in force (computed once, at construction).
+    pub fn inertia(&self) -> super::Inertia {
+        self.inertia
+    }
+
+    /// M_max cos 2πft for `drive` = cos 2πt̂, N m: the internal drive's torque.
+    pub fn drive_torque(&self, drive: f64) -> f64 {
+        let f = self.frequency();
+        self.params.coefficients.m_max * TAU * self.inertia.ixx * f * f * drive
+    }
+
     /// Drive frequency f, Hz.
     pub fn frequency(&self) -> f64 {
         self.params.insect.flap_frequency
@@ -158,7 +174,7 @@ impl WingModel {
 
     /// Spring torque in the wing frame, internal units: −(k̂φ φ e_z'' + k̂θ θ e_x' + k̂ψ ψ e_y)
     /// (2.11-2.14 with the restoring sign, docs/model.md §5).
-    fn spring_torque(&self, y: &State, axes: &JointAxes) -> Vector3<f64> {
+    pub(super) fn spring_torque(&self, y: &State, axes: &JointAxes) -> Vector3<f64> {
         let c = &self.params.coefficients;
         -(c.k_phi * y[0] * axes.stroke
             + c.k_theta * y[1] * axes.deviation
@@ -177,7 +193,7 @@ impl WingModel {
     }
 
     /// Gravity torque r_g × F_g with F_g = −m_w g e_Z (2.67-2.69, docs/model.md §6), SI.
-    fn gravity_torque_si(&self, axes: &JointAxes) -> Vector3<f64> {
+    pub(super) fn gravity_torque_si(&self, axes: &JointAxes) -> Vector3<f64> {
         if !self.params.options.gravity {
             return Vector3::zeros();
         }
@@ -186,7 +202,7 @@ impl WingModel {
         r_g.cross(&(-self.wing_weight * axes.stroke))
     }
 
-    fn aero_loads_si(&self, omega_si: &Vector3<f64>, side: LiftSide) -> AeroLoads {
+    pub(super) fn aero_loads_si(&self, omega_si: &Vector3<f64>, side: LiftSide) -> AeroLoads {
         if self.params.options.aerodynamics {
             self.aero.loads_on(omega_si, side)
         } else {
@@ -195,7 +211,7 @@ impl WingModel {
     }
 
     /// ω̂' from J ω̂' = M̂ − ω̂ × J ω̂ (2.78-2.80).
-    fn angular_acceleration(&self, w: &Vector3<f64>, m: &Vector3<f64>) -> Vector3<f64> {
+    pub(super) fn angular_acceleration(&self, w: &Vector3<f64>, m: &Vector3<f64>) -> Vector3<f64> {
         let rhs = m - w.cross(&(self.j * w));
         let inv = &self.jyz_inv;
         Vector3::new(
@@ -341,6 +357,12 @@ impl WingModel {
         // J = diag(1, [yz block]): (J⁻¹)_xx = 1, (J⁻¹)_yy = inv[0][0], (J⁻¹)_zz = inv[1][1].
         let w2 = [c.k_theta * 1.0, c.k_psi * inv[0][0], c.k_phi * inv[1][1]];
         w2.map(|v| v.max(0.0).sqrt())
+    }
+
+    /// The inertia about the stroke axis at rest with θ and ψ free, / I_xx (1 / (J⁻¹)_zz, as in
+    /// [`Self::spring_modes`]).
+    pub fn stroke_inertia_hat(&self) -> f64 {
+        1.0 / self.jyz_inv[1][1]
     }
 
     /// Stroke rate φ̇ in internal units (rad per unit t̂), from the state alone.

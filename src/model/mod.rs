@@ -4,21 +4,29 @@
 //! - [`kinematics`]: Euler angles, rotation matrices, angular velocity (§2.1);
 //! - [`aero`]: quasi-steady blade-element aerodynamics (§2.4);
 //! - [`dynamics`]: springs, input torque, gravity, Euler's equations, lift and power (§2.2, 2.5-2.8);
-//! - [`coefficients`]: k̂φ, k̂θ, k̂ψ, M̂max (§2.6).
+//! - [`coefficients`]: k̂φ, k̂θ, k̂ψ, M̂max (§2.6);
+//! - [`actuator`], [`waveform`], [`actuated`]: what drives the stroke when it is not the
+//!   internal sinusoid (issue 12; docs/model.md §17).
 
+pub mod actuated;
+pub mod actuator;
 pub mod aero;
 pub mod coefficients;
 pub mod dickinson;
 pub mod dynamics;
 pub mod kinematics;
 pub mod morphology;
+pub mod waveform;
 
+pub use actuated::{ActuatedWing, Actuation, ActuatorSample};
+pub use actuator::{ActuatorError, ActuatorKind, ActuatorParams, DriveValue};
 pub use aero::{AeroConstants, AeroLoads, AeroModel, LiftDirection};
 pub use coefficients::{CoefficientBounds, CoefficientError, Coefficients};
 pub use dynamics::{STATE_LEN, State, WingModel, WingOutputs};
 pub use morphology::{
     BetaChord, ChordMoments, ChordReading, Inertia, InertiaReading, Morphology, TABLE_2_1_INERTIA,
 };
+pub use waveform::{WaveShape, Waveform};
 
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
