@@ -3,13 +3,19 @@
 //! switch, substeps for stiff springs); coefficients change only
 //! between steps ([`Engine::apply`]); a diverged state is brought back to rest. No allocation,
 //! no locking, no I/O, no clock: the node paces it and moves its outputs off the thread.
+//!
+//! What drives the stroke is the engine's too ([`Engine::with_drive`]): the internal sinusoid, or
+//! an actuator fed a value that the caller sets between steps ([`Engine::set_drive`], held until
+//! the next one: a zero-order hold) or a built-in waveform. With a control rate the step is
+//! chosen so that a whole number of steps fills one control tick ([`Engine::steps_per_tick`]).
 
-use super::stepper::{StepReport, WingRk4};
+use super::stepper::{Actuated, DriveSignal, Observation, StepReport, WingRk4};
 use super::wingbeat::{
     CompletedWingbeat, Point, WingbeatSamples, WingbeatSummary, WingbeatTracker,
 };
 use crate::model::{
-    CoefficientBounds, CoefficientError, Coefficients, State, WingModel, WingOutputs,
+    Actuation, ActuatorError, ActuatorParams, ActuatorSample, CoefficientBounds, CoefficientError,
+    Coefficients, DriveValue, State, WingModel, WingOutputs,
 };
 use crate::solver::OdeSystem;
 use serde::{Deserialize, Serialize};
@@ -34,6 +40,46 @@ impl Default for EngineConfig {
             steps_per_beat: 120,
             angle_limit: std::f64::consts::PI,
             bounds: CoefficientBounds::default(),
+        }
+    }
+}
+
+/// What drives the engine's stroke and how often a drive value may change.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+pub struct DriveConfig {
+    pub actuator: ActuatorParams,
+    /// Control ticks per second (Hz): the step is shortened, if need be, until a whole number
+    /// of steps fills one tick. None: the step is 1/`steps_per_beat` of a drive period.
+    pub control_rate: Option<f64>,
+}
+
+impl DriveConfig {
+    /// Checks the actuator's parameters and the control rate (finite, > 0).
+    pub fn validate(&self) -> Result<(), ActuatorError> {
+        self.actuator.validate()?;
+        if let Some(r) = self.control_rate {
+            if !(r.is_finite() && r > 0.0 && r <= 1e6) {
+                return Err(ActuatorError::OutOfRange {
+                    name: "control_rate",
+                    value: r,
+                    min: 0.0,
+                    max: 1e6,
+                    unit: "Hz",
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// (steps per control tick, step in t̂) for a drive frequency `f` and `steps_per_beat`.
+    pub fn step_for(&self, f: f64, steps_per_beat: u32) -> (u32, f64) {
+        let n = f64::from(steps_per_beat.max(4));
+        match self.control_rate {
+            None => (1, 1.0 / n),
+            Some(rate) => {
+                let per_tick = (n * f / rate).ceil().clamp(1.0, 1e6);
+                (per_tick as u32, f / (rate * per_tick))
+            }
         }
     }
 }
@@ -93,6 +139,16 @@ pub struct Engine {
     last_period: f64,
     wingbeats: u64,
     divergences: u64,
+    /// The actuator in force (None: the internal drive).
+    actuation: Option<Actuation>,
+    /// What the actuator is fed.
+    signal: DriveSignal,
+    /// The actuator's state (the DC motor's current when L > 0).
+    x: f64,
+    steps_per_tick: u32,
+    control_rate: Option<f64>,
+    /// The observation at the end of the last step.
+    last: Observation,
 }
 
 impl Engine {
@@ -112,7 +168,46 @@ impl Engine {
             last_period: 1.0,
             wingbeats: 0,
             divergences: 0,
+            actuation: None,
+            signal: DriveSignal::Held(DriveValue::default()),
+            x: 0.0,
+            steps_per_tick: 1,
+            control_rate: None,
+            last: Observation {
+                lift: 0.0,
+                input_power: 0.0,
+                stroke_rate: 0.0,
+                torque: 0.0,
+                current: 0.0,
+            },
         }
+    }
+
+    /// An engine whose stroke is driven as `drive` says, from rest with the drive value at 0 (the
+    /// safe state). `internal` without a control rate is [`Engine::new`].
+    pub fn with_drive(
+        model: WingModel,
+        config: EngineConfig,
+        drive: DriveConfig,
+    ) -> Result<Self, ActuatorError> {
+        drive.validate()?;
+        let (per_tick, h) = drive.step_for(model.frequency(), config.steps_per_beat);
+        let mut e = Self::new(model, config);
+        if drive.control_rate.is_some() {
+            e.rk = WingRk4::new(h, &e.model);
+            let p = e.model.params();
+            let per_beat = (1.0 / h).ceil() as usize;
+            e.tracker =
+                WingbeatTracker::new(0.5 * p.insect.insect_mass * p.insect.gravity, per_beat);
+        }
+        e.steps_per_tick = per_tick;
+        e.control_rate = drive.control_rate;
+        if !drive.actuator.is_internal() {
+            let a = Actuation::new(drive.actuator, &e.model)?;
+            e.rk.retune_with(&e.model, a.fastest_mode(&e.model));
+            e.actuation = Some(a);
+        }
+        Ok(e)
     }
 
     pub fn model(&self) -> &WingModel {
@@ -148,6 +243,49 @@ impl Engine {
     pub fn evaluations(&self) -> u64 {
         self.rk.evaluations()
     }
+    /// Integration steps per control tick (1 without a control rate).
+    pub fn steps_per_tick(&self) -> u32 {
+        self.steps_per_tick
+    }
+    pub fn control_rate(&self) -> Option<f64> {
+        self.control_rate
+    }
+    /// The actuator in force (None: the internal drive).
+    pub fn actuator(&self) -> Option<&ActuatorParams> {
+        self.actuation.as_ref().map(|a| a.params())
+    }
+    /// What the actuator is fed.
+    pub fn drive_signal(&self) -> &DriveSignal {
+        &self.signal
+    }
+    /// The actuator's state (the DC motor's current, A, when it has an inductance; else 0).
+    pub fn actuator_state(&self) -> f64 {
+        self.x
+    }
+    /// The evaluation at the end of the last step: lift, input power, the drive's torque on the
+    /// wing (N m) and the actuator's current (A).
+    pub fn last_observation(&self) -> &Observation {
+        &self.last
+    }
+
+    /// Holds `u` from the next step on (zero-order hold); ignored by the internal drive. A new
+    /// value drops the kept first stage, which was evaluated with the old one.
+    pub fn set_drive(&mut self, u: DriveValue) {
+        if self.actuation.is_none() {
+            return;
+        }
+        let held = DriveSignal::Held(u);
+        if self.signal != held {
+            self.signal = held;
+            self.rk.invalidate();
+        }
+    }
+
+    /// Feeds the actuator a built-in waveform from the next step on.
+    pub fn set_waveform(&mut self, w: crate::model::Waveform) {
+        self.signal = DriveSignal::Waveform(w);
+        self.rk.invalidate();
+    }
 
     /// Validates `c` against the configured bounds and puts it in force from the next step on.
     /// Returns the index of the first step that uses it. A rejected command changes nothing.
@@ -160,8 +298,16 @@ impl Engine {
                 value: f64::NAN,
             },
         })?;
-        self.rk.retune(&self.model);
+        self.retune();
         Ok(self.step)
+    }
+
+    fn retune(&mut self) {
+        let mode = self
+            .actuation
+            .as_ref()
+            .map_or(0.0, |a| a.fastest_mode(&self.model));
+        self.rk.retune_with(&self.model, mode);
     }
 
     /// Replaces the whole model (e.g. a new frequency or morphology) from the next step on,
@@ -169,13 +315,17 @@ impl Engine {
     pub fn replace_model(&mut self, model: WingModel) -> Result<u64, CoefficientError> {
         model.coefficients().validate_within(&self.config.bounds)?;
         self.model = model;
-        self.rk.retune(&self.model);
+        if let Some(a) = &mut self.actuation {
+            *a = a.rescaled(&self.model);
+        }
+        self.retune();
         Ok(self.step)
     }
 
     /// Back to rest (all six states zero, §3.1); time and the step counter go on.
     pub fn reset(&mut self) {
         self.y = self.model.rest_state();
+        self.x = 0.0;
         self.rk.invalidate();
         // Restart the drive phase too, so that a reset case repeats the thesis's protocol.
         self.t_hat = self.t_hat.ceil();
@@ -213,6 +363,9 @@ impl Engine {
         if self.y[3..].iter().any(|v| !v.is_finite()) {
             return Some(("angular velocity", f64::NAN));
         }
+        if !self.x.is_finite() {
+            return Some(("actuator current", self.x));
+        }
         None
     }
 
@@ -233,7 +386,18 @@ impl Engine {
     /// later or elsewhere (the node: on its publisher thread), to the same bits.
     pub fn step_unfitted(&mut self) -> StepEvent<CompletedWingbeat> {
         if self.step == 0 && self.t_hat == 0.0 {
-            let end = self.rk.observe(&self.model, self.t_hat, &self.y);
+            let end = match &self.actuation {
+                None => self.rk.observe(&self.model, self.t_hat, &self.y),
+                Some(a) => {
+                    let d = Actuated {
+                        actuation: a,
+                        signal: &self.signal,
+                    };
+                    self.rk
+                        .observe_driven(&self.model, &d, self.t_hat, &self.y, self.x)
+                }
+            };
+            self.last = end;
             let start = StepReport {
                 end,
                 lift_integral: 0.0,
@@ -242,7 +406,18 @@ impl Engine {
             self.tracker
                 .push_unfitted(self.point(start), self.coefficients());
         }
-        let o = self.rk.step(&self.model, self.t_hat, &mut self.y);
+        let o = match &self.actuation {
+            None => self.rk.step(&self.model, self.t_hat, &mut self.y),
+            Some(a) => {
+                let d = Actuated {
+                    actuation: a,
+                    signal: &self.signal,
+                };
+                self.rk
+                    .step_driven(&self.model, &d, self.t_hat, &mut self.y, &mut self.x)
+            }
+        };
+        self.last = o.end;
         self.step += 1;
         self.t_hat += self.rk.h();
         if let Some((angle, value)) = self.diverged() {
@@ -274,13 +449,28 @@ impl Engine {
             Some(m) => ((self.t_hat - m) / self.last_period).clamp(0.0, 1.0 - f64::EPSILON),
             None => self.t_hat.rem_euclid(1.0),
         };
+        let outputs = match self.actuator_sample_and_outputs() {
+            Some((o, _)) => o,
+            None => self.model.outputs(self.t_hat, &self.y),
+        };
         Sample {
             step: self.step,
             t_hat: self.t_hat,
             wingbeat: self.wingbeats,
             stroke_cycle: tau,
-            outputs: self.model.outputs(self.t_hat, &self.y),
+            outputs,
         }
+    }
+
+    /// The actuator's side of the current instant (None: the internal drive).
+    pub fn actuator_sample(&self) -> Option<ActuatorSample> {
+        self.actuator_sample_and_outputs().map(|(_, a)| a)
+    }
+
+    fn actuator_sample_and_outputs(&self) -> Option<(WingOutputs, ActuatorSample)> {
+        let a = self.actuation.as_ref()?;
+        let u = self.signal.at(self.t_hat, self.model.frequency());
+        Some(a.outputs(&self.model, self.t_hat, &self.y, self.x, &u))
     }
 
     /// Right-hand side at the current state (for diagnostics).

@@ -9,5 +9,5 @@ pub mod pacing;
 pub mod stepper;
 pub mod wingbeat;
 
-pub use engine::{Engine, EngineConfig, Sample, StepEvent};
+pub use engine::{DriveConfig, Engine, EngineConfig, Sample, StepEvent};
 pub use wingbeat::{CompletedWingbeat, WingbeatSamples, WingbeatSummary, WingbeatTracker};

@@ -25,13 +25,19 @@
 //! additions are measured against (`examples/engine_accuracy.rs`, `benches/engine.rs`).
 //!
 //! The kept first stage belongs to the model it was computed with: [`WingRk4::retune`] (new
-//! coefficients or model) and [`WingRk4::invalidate`] (new state) drop it.
+//! coefficients or model) and [`WingRk4::invalidate`] (new state, or a new drive value) drop it.
+//!
+//! What drives the stroke is a [`StrokeDrive`]: the model's sinusoid ([`Internal`], what
+//! [`WingRk4::step`] takes, unchanged to the bit) or an actuator with its drive signal
+//! ([`Actuated`], [`WingRk4::step_driven`]), whose state (the DC motor's current) is integrated
+//! with the wing's by the same stages.
 
 use super::hermite;
+use crate::model::actuated::Actuation;
 use crate::model::aero::LiftSide;
 use crate::model::dynamics::drive_phase;
 use crate::model::kinematics::Trig;
-use crate::model::{State, WingModel};
+use crate::model::{DriveValue, State, Waveform, WingModel};
 
 /// The substep keeps h·ω_n at or below this for the stiffest spring mode: 18 steps per period
 /// of the fastest natural oscillation. That is for accuracy, not stability (RK4's interval on
@@ -83,6 +89,155 @@ pub struct Observation {
     pub input_power: f64,
     /// φ̇, rad per unit t̂ (its sign finds the stroke minima, its value places them).
     pub stroke_rate: f64,
+    /// The drive's torque on the wing about the stroke axis, N m.
+    pub torque: f64,
+    /// The actuator's current, A (0 for the internal drive and for `torque`).
+    pub current: f64,
+}
+
+/// The signal an actuator is fed: a value held (zero-order hold) or a built-in waveform.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum DriveSignal {
+    Held(DriveValue),
+    Waveform(Waveform),
+}
+
+impl DriveSignal {
+    /// The drive at t̂ (`frequency` converts it to seconds).
+    #[inline]
+    pub fn at(&self, t_hat: f64, frequency: f64) -> DriveValue {
+        match self {
+            Self::Held(v) => *v,
+            Self::Waveform(w) => w.at(t_hat / frequency),
+        }
+    }
+}
+
+/// What drives the stroke in a step (see the module documentation).
+pub trait StrokeDrive {
+    /// The derivative at a stage at time `t` (drive phase `drive` = cos 2πt̂ for the internal
+    /// sinusoid) with actuator state `x`: (F_Z in N, input power in W, dx/dt̂).
+    #[allow(clippy::too_many_arguments)]
+    fn stage(
+        &self,
+        model: &WingModel,
+        t: f64,
+        drive: f64,
+        y: &State,
+        x: f64,
+        trig: &Trig,
+        dy: &mut State,
+        side: LiftSide,
+    ) -> (f64, f64, f64);
+
+    /// [`Self::stage`] with the observation a step boundary reports.
+    #[allow(clippy::too_many_arguments)]
+    fn boundary(
+        &self,
+        model: &WingModel,
+        t: f64,
+        drive: f64,
+        y: &State,
+        x: f64,
+        trig: &Trig,
+        dy: &mut State,
+        side: LiftSide,
+    ) -> (Observation, f64);
+}
+
+/// The model's own drive, M_max cos 2πft (2.10).
+#[derive(Debug, Clone, Copy)]
+pub struct Internal;
+
+impl StrokeDrive for Internal {
+    #[inline]
+    fn stage(
+        &self,
+        model: &WingModel,
+        _t: f64,
+        drive: f64,
+        y: &State,
+        _x: f64,
+        trig: &Trig,
+        dy: &mut State,
+        side: LiftSide,
+    ) -> (f64, f64, f64) {
+        let (lift, power) = model.rhs_observed(drive, y, trig, dy, side);
+        (lift, power, 0.0)
+    }
+
+    #[inline]
+    fn boundary(
+        &self,
+        model: &WingModel,
+        _t: f64,
+        drive: f64,
+        y: &State,
+        _x: f64,
+        trig: &Trig,
+        dy: &mut State,
+        side: LiftSide,
+    ) -> (Observation, f64) {
+        let (lift, input_power) = model.rhs_observed(drive, y, trig, dy, side);
+        let o = Observation {
+            lift,
+            input_power,
+            stroke_rate: dy[0],
+            torque: model.drive_torque(drive),
+            current: 0.0,
+        };
+        (o, 0.0)
+    }
+}
+
+/// An actuator fed a drive signal.
+#[derive(Debug, Clone, Copy)]
+pub struct Actuated<'a> {
+    pub actuation: &'a Actuation,
+    pub signal: &'a DriveSignal,
+}
+
+impl StrokeDrive for Actuated<'_> {
+    #[inline]
+    fn stage(
+        &self,
+        model: &WingModel,
+        t: f64,
+        _drive: f64,
+        y: &State,
+        x: f64,
+        trig: &Trig,
+        dy: &mut State,
+        side: LiftSide,
+    ) -> (f64, f64, f64) {
+        let u = self.signal.at(t, model.frequency());
+        let s = self.actuation.rhs_observed(model, &u, y, x, trig, dy, side);
+        (s.lift, s.input_power, s.state_rate)
+    }
+
+    #[inline]
+    fn boundary(
+        &self,
+        model: &WingModel,
+        t: f64,
+        _drive: f64,
+        y: &State,
+        x: f64,
+        trig: &Trig,
+        dy: &mut State,
+        side: LiftSide,
+    ) -> (Observation, f64) {
+        let u = self.signal.at(t, model.frequency());
+        let s = self.actuation.rhs_observed(model, &u, y, x, trig, dy, side);
+        let o = Observation {
+            lift: s.lift,
+            input_power: s.input_power,
+            stroke_rate: dy[0],
+            torque: s.torque,
+            current: s.current,
+        };
+        (o, s.state_rate)
+    }
 }
 
 /// One completed step: the observation at its end and the integrals over it.
@@ -98,6 +253,8 @@ pub struct StepReport {
 #[derive(Debug, Clone, Copy)]
 struct Boundary {
     k1: State,
+    /// The actuator state's rate there.
+    kx: f64,
     observation: Observation,
     /// sin, cos of θ and ψ there: the stages' are advanced from them.
     trig: Trig,
@@ -107,6 +264,8 @@ struct Boundary {
 /// The result of one RK4 step before its end is evaluated.
 struct Advanced {
     y: State,
+    /// The actuator's state.
+    x: f64,
     /// The drive's phase at the step's end.
     end_phase: Phase,
     lift_integral: f64,
@@ -196,9 +355,15 @@ impl WingRk4 {
     /// Adapts the substeps to `model`'s springs and forgets the kept first stage (the
     /// coefficients or the model changed).
     pub fn retune(&mut self, model: &WingModel) {
+        self.retune_with(model, 0.0);
+    }
+
+    /// [`Self::retune`] with a faster mode from elsewhere (an actuator's, rad per unit t̂) taken
+    /// into the substeps.
+    pub fn retune_with(&mut self, model: &WingModel, mode: f64) {
         self.kept = None;
         if !self.plain {
-            self.substeps = substeps_for(self.h, model.stiffest_mode());
+            self.substeps = substeps_for(self.h, model.stiffest_mode().max(mode));
         }
     }
 
@@ -207,12 +372,14 @@ impl WingRk4 {
     /// series, and with the phase taken from libm every [`ANCHOR_EVERY`] boundaries so that
     /// rounding cannot accumulate (always in the plain mode).
     #[allow(clippy::too_many_arguments)]
-    fn end_of(
+    fn end_of<D: StrokeDrive>(
         &mut self,
         model: &WingModel,
+        d: &D,
         from: &Boundary,
         y_from: &State,
         y: &State,
+        x: f64,
         t: f64,
         phase: Phase,
         side: LiftSide,
@@ -222,43 +389,51 @@ impl WingRk4 {
             (Trig::new(y[1], y[2]), Phase::at(t))
         } else {
             self.advanced += 1;
-            let d = (y[1] - y_from[1], y[2] - y_from[2]);
-            (from.trig.advanced(d.0, d.1, y[1], y[2]), phase)
+            let dd = (y[1] - y_from[1], y[2] - y_from[2]);
+            (from.trig.advanced(dd.0, dd.1, y[1], y[2]), phase)
         };
-        self.evaluate(model, phase, y, trig, side)
+        self.evaluate(model, d, t, phase, y, x, trig, side)
     }
 
-    fn evaluate(
+    #[allow(clippy::too_many_arguments)]
+    fn evaluate<D: StrokeDrive>(
         &mut self,
         model: &WingModel,
+        d: &D,
+        t: f64,
         phase: Phase,
         y: &State,
+        x: f64,
         trig: Trig,
         side: LiftSide,
     ) -> Boundary {
         let mut k1 = [0.0; 6];
-        let (lift, input_power) = model.rhs_observed(phase.cos, y, &trig, &mut k1, side);
+        let (observation, kx) = d.boundary(model, t, phase.cos, y, x, &trig, &mut k1, side);
         self.evaluations += 1;
         Boundary {
             k1,
+            kx,
             trig,
             phase,
-            observation: Observation {
-                lift,
-                input_power,
-                stroke_rate: k1[0],
-            },
+            observation,
         }
     }
 
-    fn kept_or_new(&mut self, model: &WingModel, t: f64, y: &State) -> Boundary {
+    fn kept_or_new<D: StrokeDrive>(
+        &mut self,
+        model: &WingModel,
+        d: &D,
+        t: f64,
+        y: &State,
+        x: f64,
+    ) -> Boundary {
         match self.kept {
             Some(b) => b,
             None => {
                 self.advanced = 0;
                 let trig = Trig::new(y[1], y[2]);
                 let side = self.side_at(y);
-                let b = self.evaluate(model, Phase::at(t), y, trig, side);
+                let b = self.evaluate(model, d, t, Phase::at(t), y, x, trig, side);
                 self.kept = Some(b);
                 b
             }
@@ -267,16 +442,31 @@ impl WingRk4 {
 
     /// The observation at (t, y), the current boundary.
     pub fn observe(&mut self, model: &WingModel, t: f64, y: &State) -> Observation {
-        self.kept_or_new(model, t, y).observation
+        self.observe_driven(model, &Internal, t, y, 0.0)
     }
 
-    /// One classical RK4 step of size `h` from (t, y) whose first stage is `b`; the later
-    /// stages put the lift on `side`.
-    fn rk4(
+    /// [`Self::observe`] under the drive `d` with actuator state `x`.
+    pub fn observe_driven<D: StrokeDrive>(
         &mut self,
         model: &WingModel,
+        d: &D,
         t: f64,
         y: &State,
+        x: f64,
+    ) -> Observation {
+        self.kept_or_new(model, d, t, y, x).observation
+    }
+
+    /// One classical RK4 step of size `h` from (t, y, x) whose first stage is `b`; the later
+    /// stages put the lift on `side`.
+    #[allow(clippy::too_many_arguments)]
+    fn rk4<D: StrokeDrive>(
+        &mut self,
+        model: &WingModel,
+        d: &D,
+        t: f64,
+        y: &State,
+        x: f64,
         h: f64,
         b: &Boundary,
         side: LiftSide,
@@ -306,15 +496,28 @@ impl WingRk4 {
         } else {
             (drive_phase(t + 0.5 * h), drive_phase(t + h), b.phase)
         };
-        let (l2, p2) = model.rhs_observed(mid, &yt, &stage_trig(&yt), &mut k2, side);
+        let (tm, te) = (t + 0.5 * h, t + h);
+        let x2 = x + 0.5 * h * b.kx;
+        let (l2, p2, kx2) = d.stage(model, tm, mid, &yt, x2, &stage_trig(&yt), &mut k2, side);
         for i in 0..6 {
             yt[i] = y[i] + 0.5 * h * k2[i];
         }
-        let (l3, p3) = model.rhs_observed(mid, &yt, &stage_trig(&yt), &mut k3, side);
+        let x3 = x + 0.5 * h * kx2;
+        let (l3, p3, kx3) = d.stage(model, tm, mid, &yt, x3, &stage_trig(&yt), &mut k3, side);
         for i in 0..6 {
             yt[i] = y[i] + h * k3[i];
         }
-        let (l4, p4) = model.rhs_observed(end_drive, &yt, &stage_trig(&yt), &mut k4, side);
+        let x4 = x + h * kx3;
+        let (l4, p4, kx4) = d.stage(
+            model,
+            te,
+            end_drive,
+            &yt,
+            x4,
+            &stage_trig(&yt),
+            &mut k4,
+            side,
+        );
         let mut out = *y;
         for i in 0..6 {
             out[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
@@ -323,6 +526,7 @@ impl WingRk4 {
         let o = &b.observation;
         Advanced {
             y: out,
+            x: x + h / 6.0 * (b.kx + 2.0 * kx2 + 2.0 * kx3 + kx4),
             end_phase,
             lift_integral: h / 6.0 * (o.lift + 2.0 * l2 + 2.0 * l3 + l4),
             power_integral: h / 6.0 * (o.input_power + 2.0 * p2 + 2.0 * p3 + p4),
@@ -340,7 +544,7 @@ impl WingRk4 {
         }
     }
 
-    /// One substep from (t, y) with first stage `b`, split at the lift switch if it crosses
+    /// One substep from (t, y, x) with first stage `b`, split at the lift switch if it crosses
     /// one; returns the end state, its evaluation and the integrals.
     ///
     /// The step is taken with the lift on the start's side throughout. If ω_z has changed sign
@@ -349,34 +553,48 @@ impl WingRk4 {
     /// places the switch (the other side's slope there would carry the jump of the force into
     /// the interpolant, an error of order h in the switch's time). The step is then redone as
     /// two steps, to the switch on the start's side and from it on the other.
-    fn substep(
+    #[allow(clippy::too_many_arguments)]
+    fn substep<D: StrokeDrive>(
         &mut self,
         model: &WingModel,
+        d: &D,
         t: f64,
         y: &State,
+        x: f64,
         h: f64,
         b: &Boundary,
     ) -> (Advanced, Boundary) {
         let before = self.side_at(y);
-        let a = self.rk4(model, t, y, h, b, before);
+        let a = self.rk4(model, d, t, y, x, h, b, before);
         let crossed = !self.plain && y[5] * a.y[5] < 0.0;
         if !crossed {
             let side = self.side_at(&a.y);
-            let end = self.end_of(model, b, y, &a.y, t + h, a.end_phase, side);
+            let end = self.end_of(model, d, b, y, &a.y, a.x, t + h, a.end_phase, side);
             return (a, end);
         }
         let after = self.side_at(&a.y);
-        let continued = self.end_of(model, b, y, &a.y, t + h, a.end_phase, before);
-        let unsplit_end = |s: &mut Self| s.end_of(model, b, y, &a.y, t + h, a.end_phase, after);
-        let Some(s) = hermite::root(y[5], h * b.k1[5], a.y[5], h * continued.k1[5]) else {
+        let continued = self.end_of(model, d, b, y, &a.y, a.x, t + h, a.end_phase, before);
+        let unsplit_end =
+            |s: &mut Self| s.end_of(model, d, b, y, &a.y, a.x, t + h, a.end_phase, after);
+        let Some(r) = hermite::root(y[5], h * b.k1[5], a.y[5], h * continued.k1[5]) else {
             let end = unsplit_end(self);
             return (a, end);
         };
-        let h1 = s * h;
-        let first = self.rk4(model, t, y, h1, b, before);
+        let h1 = r * h;
+        let first = self.rk4(model, d, t, y, x, h1, b, before);
         let te = t + h1;
-        let at_switch = self.end_of(model, b, y, &first.y, te, first.end_phase, after);
-        let second = self.rk4(model, te, &first.y, h - h1, &at_switch, after);
+        let at_switch = self.end_of(
+            model,
+            d,
+            b,
+            y,
+            &first.y,
+            first.x,
+            te,
+            first.end_phase,
+            after,
+        );
+        let second = self.rk4(model, d, te, &first.y, first.x, h - h1, &at_switch, after);
         if !second.y.iter().all(|v| v.is_finite()) {
             let end = unsplit_end(self);
             return (a, end);
@@ -385,15 +603,18 @@ impl WingRk4 {
         let side = self.side_at(&second.y);
         let end = self.end_of(
             model,
+            d,
             &at_switch,
             &first.y,
             &second.y,
+            second.x,
             t + h,
             second.end_phase,
             side,
         );
         let joined = Advanced {
             y: second.y,
+            x: second.x,
             end_phase: second.end_phase,
             lift_integral: first.lift_integral + second.lift_integral,
             power_integral: first.power_integral + second.power_integral,
@@ -403,14 +624,28 @@ impl WingRk4 {
 
     /// Advances `y` from `t` to `t + h` in place.
     pub fn step(&mut self, model: &WingModel, t: f64, y: &mut State) -> StepReport {
-        let mut b = self.kept_or_new(model, t, y);
+        let mut x = 0.0;
+        self.step_driven(model, &Internal, t, y, &mut x)
+    }
+
+    /// Advances `y` and the actuator state `x` from `t` to `t + h` in place under the drive `d`.
+    pub fn step_driven<D: StrokeDrive>(
+        &mut self,
+        model: &WingModel,
+        d: &D,
+        t: f64,
+        y: &mut State,
+        x: &mut f64,
+    ) -> StepReport {
+        let mut b = self.kept_or_new(model, d, t, y, *x);
         let n = self.substeps.max(1);
         let hs = self.h / f64::from(n);
         let (mut lift, mut power) = (0.0, 0.0);
         for j in 0..n {
             let ts = t + f64::from(j) * hs;
-            let (a, end) = self.substep(model, ts, y, hs, &b);
+            let (a, end) = self.substep(model, d, ts, y, *x, hs, &b);
             *y = a.y;
+            *x = a.x;
             lift += a.lift_integral;
             power += a.power_integral;
             b = end;
