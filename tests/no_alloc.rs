@@ -195,3 +195,36 @@ fn the_real_time_loop_never_allocates() {
         assert_eq!(n, 0, "{rate:?}: the loop thread allocated {n} times");
     }
 }
+
+#[test]
+fn a_driven_engine_never_allocates_after_construction() {
+    use flapwing::model::{ActuatorKind, ActuatorParams, DriveValue, Waveform};
+    use flapwing::realtime::DriveConfig;
+    let mut actuator = ActuatorParams::for_kind(ActuatorKind::DcMotor);
+    actuator.dc.inductance = 1e-3;
+    let drive = DriveConfig {
+        actuator,
+        control_rate: Some(1000.0),
+    };
+    let mut engine =
+        Engine::with_drive(model(b3()), EngineConfig::default(), drive).expect("engine");
+    let per_tick = engine.steps_per_tick();
+    let (steps, n) = allocations(|| {
+        for tick in 0..3000u32 {
+            engine.set_drive(DriveValue::held(3.0 * (f64::from(tick) * 0.7).sin(), 0.0));
+            for _ in 0..per_tick {
+                std::hint::black_box(engine.step_unfitted());
+            }
+            std::hint::black_box(engine.sample());
+            std::hint::black_box(engine.actuator_sample());
+        }
+        engine.set_waveform(Waveform::sine(2.0, 240.0));
+        for _ in 0..2000 {
+            std::hint::black_box(engine.step());
+        }
+        engine.reset();
+        engine.step_index()
+    });
+    assert!(steps > 5000);
+    assert_eq!(n, 0, "the driven engine allocated {n} times while stepping");
+}

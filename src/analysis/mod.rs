@@ -2,6 +2,7 @@
 //! cycle ([`wingbeat`]), the Fourier fit ([`fourier`]), the pattern ([`pattern`]) and the summary
 //! ([`summary`]). Pure, like the model.
 
+pub mod actuated;
 pub mod fourier;
 pub mod pattern;
 pub mod protocol;

@@ -188,39 +188,138 @@ pub fn write_series_csv(path: &Path, rows: &[SeriesRow]) -> std::io::Result<()> 
     let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
     writeln!(w, "{}", SERIES_COLUMNS.join(","))?;
     for r in rows {
-        let o = &r.outputs;
-        let m = o.aero.moment();
-        let vals = [
-            o.angles.phi,
-            o.angles.theta,
-            o.angles.psi,
-            o.rates.phi,
-            o.rates.theta,
-            o.rates.psi,
-            o.omega.x,
-            o.omega.y,
-            o.omega.z,
-            o.aero.alpha,
-            o.force_body.x,
-            o.force_body.y,
-            o.force_body.z,
-            o.force_tran_body.z,
-            o.force_rot_body.z,
-            m.x,
-            m.y,
-            m.z,
-            o.force_coefficient,
-            o.input_torque,
-            o.input_power,
-            o.aero_power,
-            o.spring_power,
-            o.gravity_power,
-        ];
-        write!(w, "{:e},{},{}", o.time, r.wingbeat, r.stroke_cycle)?;
-        for v in vals {
-            write!(w, ",{v:e}")?;
-        }
-        writeln!(w)?;
+        write_row(&mut w, r, &[])?;
     }
     w.flush()
+}
+
+/// The actuator's columns after [`SERIES_COLUMNS`] in `simulate --csv` with an actuator.
+pub const ACTUATOR_COLUMNS: &[&str] = &[
+    "drive_u0",
+    "drive_u1_v",
+    "current_a",
+    "electrical_power_w",
+    "actuator_losses_w",
+    "actuator_stored_energy_j",
+];
+
+/// The time series of a driven run: the wing's columns (the drive's torque and power those of
+/// the actuator), then [`ACTUATOR_COLUMNS`].
+pub fn write_actuated_series_csv(
+    path: &Path,
+    rows: &[(SeriesRow, flapwing::model::ActuatorSample)],
+) -> std::io::Result<()> {
+    let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
+    writeln!(
+        w,
+        "{},{}",
+        SERIES_COLUMNS.join(","),
+        ACTUATOR_COLUMNS.join(",")
+    )?;
+    for (r, a) in rows {
+        let p = &a.power;
+        let losses = p.resistive + p.damping + p.friction + p.gear;
+        let extra = [
+            a.drive.u0,
+            a.drive.u1,
+            a.current,
+            p.electrical,
+            losses,
+            a.stored_energy,
+        ];
+        write_row(&mut w, r, &extra)?;
+    }
+    w.flush()
+}
+
+fn write_row(w: &mut impl Write, r: &SeriesRow, extra: &[f64]) -> std::io::Result<()> {
+    let o = &r.outputs;
+    let m = o.aero.moment();
+    let vals = [
+        o.angles.phi,
+        o.angles.theta,
+        o.angles.psi,
+        o.rates.phi,
+        o.rates.theta,
+        o.rates.psi,
+        o.omega.x,
+        o.omega.y,
+        o.omega.z,
+        o.aero.alpha,
+        o.force_body.x,
+        o.force_body.y,
+        o.force_body.z,
+        o.force_tran_body.z,
+        o.force_rot_body.z,
+        m.x,
+        m.y,
+        m.z,
+        o.force_coefficient,
+        o.input_torque,
+        o.input_power,
+        o.aero_power,
+        o.spring_power,
+        o.gravity_power,
+    ];
+    write!(w, "{:e},{},{}", o.time, r.wingbeat, r.stroke_cycle)?;
+    for v in vals.iter().chain(extra) {
+        write!(w, ",{v:e}")?;
+    }
+    writeln!(w)
+}
+
+/// The actuator's lines after [`summary_table`] for a driven run.
+pub fn actuator_table(
+    a: &flapwing::model::ActuatorParams,
+    w: &flapwing::model::Waveform,
+    s: &flapwing::analysis::actuated::ActuatorSummary,
+) -> String {
+    let unit = a.kind.drive_unit();
+    let mut out = String::new();
+    let mut line = |k: &str, v: String| out.push_str(&format!("  {k:<28} {v}\n"));
+    line(
+        "actuator",
+        format!(
+            "{} fed {} {:.4} {unit} + {:.4} {unit} at {} Hz{}",
+            s.actuator,
+            w.shape.name(),
+            w.amplitude,
+            w.offset,
+            w.frequency,
+            if w.split != 0.0 {
+                format!(", split {}", w.split)
+            } else {
+                String::new()
+            }
+        ),
+    );
+    if a.kind == flapwing::model::ActuatorKind::Piezo {
+        line("bias rail", format!("{} V", w.bias));
+    }
+    line(
+        "electrical power",
+        format!(
+            "{:.4e} W (to the wing {:.4e} W, losses {:.4e} W, efficiency {:.3})",
+            s.mean_electrical_power_w, s.mean_power_to_wing_w, s.mean_losses_w, s.efficiency
+        ),
+    );
+    line(
+        "current",
+        format!(
+            "peak {:.4e} A, rms {:.4e} A",
+            s.peak_current_a, s.rms_current_a
+        ),
+    );
+    line(
+        "peak torque",
+        format!(
+            "{:.4e} N m (peak drive {:.4} {unit})",
+            s.peak_torque_nm, s.peak_drive
+        ),
+    );
+    line(
+        "actuator energy balance",
+        format!("{:.1e} (relative, trapezoids)", s.power_balance_residual),
+    );
+    out
 }

@@ -2,10 +2,14 @@
 
 use super::output;
 use super::protocol::ProtocolArgs;
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use clap::Args as ClapArgs;
-use flapwing::analysis::{self, RunOptions};
-use flapwing::model::{WingModel, WingParameters};
+use flapwing::analysis::{self, Averaging, RunOptions};
+use flapwing::config::{ParamsFile, WaveformKeys};
+use flapwing::model::{
+    ActuatedWing, Actuation, ActuatorKind, ActuatorParams, WaveShape, Waveform, WingModel,
+    WingParameters,
+};
 use std::path::PathBuf;
 
 #[derive(ClapArgs, Debug)]
@@ -26,6 +30,39 @@ pub struct Args {
     /// per wingbeat) to FILE as an MCAP recording with the node's topics; time = simulated time.
     #[arg(long, value_name = "FILE.mcap")]
     mcap: Option<PathBuf>,
+    #[command(flatten)]
+    drive: DriveArgs,
+}
+
+/// The drive source and the built-in waveform it is fed (docs/hil.md). Each overrides the
+/// parameter file's key of the same name.
+#[derive(ClapArgs, Debug)]
+pub struct DriveArgs {
+    /// What drives the stroke: internal (M_max cos 2πft, the thesis), torque (N·m), dc_motor or
+    /// piezo (volts); file key `actuator`.
+    #[arg(long, value_name = "KIND")]
+    actuator: Option<String>,
+    /// Amplitude of the waveform fed to the actuator: V (dc_motor, piezo) or N·m (torque;
+    /// default there: the internal M_max). File key `drive_amplitude`.
+    #[arg(long, value_name = "U", allow_negative_numbers = true)]
+    drive_amplitude: Option<f64>,
+    /// Constant added to the waveform, V or N·m (piezo default: half the bias). `drive_offset`.
+    #[arg(long, value_name = "U", allow_negative_numbers = true)]
+    drive_offset: Option<f64>,
+    /// The piezo's bias rail, V (the second channel; default 0). `drive_bias`.
+    #[arg(long, value_name = "V", allow_negative_numbers = true)]
+    drive_bias: Option<f64>,
+    /// sine (offset + amplitude·cos 2πft, default) or split_cycle (flappy's split-cycle cosine:
+    /// the first half-stroke takes (0.5 + --split-cycle) of the period). `drive_waveform`.
+    #[arg(long, value_name = "SHAPE")]
+    waveform: Option<String>,
+    /// Split-cycle parameter in (-0.5, 0.5) (flappy's `sc`). `split_cycle`.
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    split_cycle: Option<f64>,
+    /// Drive at this frequency (Hz) instead of the file's flap_frequency, keeping the springs
+    /// in N·m/rad (k̂ rescaled): for frequency sweeps of a physical wing.
+    #[arg(long, value_name = "HZ")]
+    drive_frequency: Option<f64>,
 }
 
 /// The flags that define a case: the protocol and the coefficient overrides.
@@ -67,6 +104,9 @@ pub fn resolve(args: &CaseArgs) -> Result<(WingParameters, RunOptions)> {
 pub fn run(args: Args) -> Result<()> {
     let (params, mut run) = resolve(&args.case)?;
     run.keep_transient = args.csv.is_some() || args.mcap.is_some();
+    if let Some((actuator, waveform)) = resolve_drive(&args, &params)? {
+        return run_actuated(&args, params, actuator, waveform, run);
+    }
     let model = WingModel::new(params)?;
     let (summary, traj) = analysis::simulate(&model, &run);
     if let Some(path) = &args.csv {
@@ -136,4 +176,144 @@ fn write_mcap(
     let w = std::io::BufWriter::new(file);
     flapwing::bag::simulation::write(w, Default::default(), model, traj, meta)
         .with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// The actuator and its waveform, when the file or the flags name an external one.
+fn resolve_drive(
+    args: &Args,
+    params: &WingParameters,
+) -> Result<Option<(ActuatorParams, Waveform)>> {
+    let d = &args.drive;
+    let (mut actuator, keys) = match &args.case.protocol.params {
+        Some(path) => {
+            let origin = path.display().to_string();
+            let file = ParamsFile::load(path)?;
+            (file.actuator(&origin)?, file.actuator.waveform)
+        }
+        None => (ActuatorParams::default(), WaveformKeys::default()),
+    };
+    if let Some(name) = &d.actuator {
+        let kind = ActuatorKind::from_name(name).with_context(|| {
+            format!("--actuator `{name}` is not one of internal, torque, dc_motor, piezo")
+        })?;
+        if kind != actuator.kind {
+            // The file's constants stay; the limits follow the new kind.
+            let defaults = ActuatorParams::for_kind(kind);
+            actuator.kind = kind;
+            actuator.max_drive = defaults.max_drive;
+            actuator.max_current = defaults.max_current;
+        }
+    }
+    let wave_flags = d.drive_amplitude.is_some()
+        || d.drive_offset.is_some()
+        || d.drive_bias.is_some()
+        || d.waveform.is_some()
+        || d.split_cycle.is_some()
+        || d.drive_frequency.is_some();
+    if actuator.is_internal() {
+        if wave_flags {
+            bail!(
+                "the drive flags need an external actuator (--actuator torque|dc_motor|piezo or the file's `actuator`)"
+            );
+        }
+        return Ok(None);
+    }
+    let shape = match &d.waveform {
+        Some(s) => WaveShape::from_name(s)
+            .with_context(|| format!("--waveform `{s}` is not one of sine, split_cycle"))?,
+        None => keys.shape.unwrap_or_default(),
+    };
+    let amplitude = match d.drive_amplitude.or(keys.amplitude) {
+        Some(a) => a,
+        None if actuator.kind == ActuatorKind::Torque => params.torque_amplitude_si(),
+        None => bail!(
+            "{} needs a drive amplitude (--drive-amplitude or the file's drive_amplitude, volts)",
+            actuator.kind.name()
+        ),
+    };
+    let bias = d.drive_bias.or(keys.bias).unwrap_or(0.0);
+    let offset =
+        d.drive_offset
+            .or(keys.offset)
+            .unwrap_or(if actuator.kind == ActuatorKind::Piezo {
+                0.5 * bias
+            } else {
+                0.0
+            });
+    let waveform = Waveform {
+        shape,
+        amplitude,
+        offset,
+        bias,
+        split: d.split_cycle.or(keys.split).unwrap_or(0.0),
+        frequency: d.drive_frequency.unwrap_or(params.insect.flap_frequency),
+    };
+    waveform.validate().map_err(anyhow::Error::msg)?;
+    let peak = waveform.offset.abs() + waveform.amplitude.abs();
+    if peak > actuator.max_drive || waveform.bias.abs() > actuator.max_drive {
+        bail!(
+            "the waveform reaches {peak} {}, over max_drive = {} {}",
+            actuator.kind.drive_unit(),
+            actuator.max_drive,
+            actuator.kind.drive_unit()
+        );
+    }
+    Ok(Some((actuator, waveform)))
+}
+
+/// `simulate` with an actuator fed its waveform: the adaptive solver on the driven wing.
+fn run_actuated(
+    args: &Args,
+    params: WingParameters,
+    actuator: ActuatorParams,
+    waveform: Waveform,
+    run: RunOptions,
+) -> Result<()> {
+    if args.mcap.is_some() {
+        bail!("--mcap records the internal drive only; with an actuator use --csv or --json");
+    }
+    if run.averaging != Averaging::Time {
+        bail!("with an actuator the means are time averages (--averaging time)");
+    }
+    let params = flapwing::model::actuated::at_frequency(&params, waveform.frequency);
+    let model = WingModel::new(params)?;
+    let actuation = Actuation::new(actuator, &model)?;
+    let wing = ActuatedWing {
+        model: &model,
+        actuation: &actuation,
+        waveform: &waveform,
+    };
+    let traj = analysis::actuated::run(&wing, &run);
+    let (summary, act) = analysis::actuated::analyse(&wing, &traj, &run);
+    if let Some(path) = &args.csv {
+        let rows = analysis::actuated::series(&wing, &traj);
+        output::write_actuated_series_csv(path, &rows)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    if let Some(dir) = &args.plot {
+        let c = model.coefficients();
+        let case = super::case_plots::Case {
+            label: super::case_plots::coefficient_label(&c),
+            model: &model,
+            trajectory: &traj.wing,
+        };
+        super::case_plots::draw(dir, "", "", &[case])?;
+    }
+    if args.json {
+        let mut v: serde_json::Value =
+            serde_json::from_str(&output::summary_json(&model, &summary, &run)?)?;
+        if let Some(obj) = v.as_object_mut() {
+            obj.insert("actuator".into(), serde_json::to_value(act)?);
+            obj.insert(
+                "actuator_parameters".into(),
+                serde_json::to_value(actuator)?,
+            );
+            obj.insert("waveform".into(), serde_json::to_value(waveform)?);
+        }
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        print!("{}", output::summary_table(&model, &summary));
+        print!("{}", output::actuator_table(&actuator, &waveform, &act));
+    }
+    Ok(())
 }

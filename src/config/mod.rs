@@ -2,4 +2,6 @@
 
 mod params_file;
 
-pub use params_file::{ConfigError, NODE_NAME, ParamsFile, validate_run};
+pub use params_file::{
+    ActuatorKeys, ConfigError, NODE_NAME, ParamsFile, WAVEFORM_KEYS, WaveformKeys, validate_run,
+};

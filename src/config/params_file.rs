@@ -2,7 +2,11 @@
 //! units. Parsing is kept apart from reading the file: [`ParamsFile::parse`] takes text.
 
 use crate::analysis::{Averaging, RunOptions};
-use crate::model::{ChordReading, InertiaReading, LiftDirection, ModelError, WingParameters};
+use crate::model::actuator::ACTUATOR_KIND_PARAMETER;
+use crate::model::{
+    ActuatorError, ActuatorKind, ActuatorParams, ChordReading, InertiaReading, LiftDirection,
+    ModelError, WaveShape, WingParameters,
+};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
@@ -26,6 +30,11 @@ pub enum ConfigError {
     Key { origin: String, message: String },
     #[error("{origin}: {error}")]
     Invalid { origin: String, error: ModelError },
+    #[error("{origin}: {error}")]
+    Actuator {
+        origin: String,
+        error: ActuatorError,
+    },
 }
 
 /// Every key a parameter file may set. Absent keys keep the built-in defaults.
@@ -77,6 +86,98 @@ pub struct ParamsFile {
     pub max_steps: Option<u64>,
     pub samples_per_beat: Option<u32>,
     pub averaging: Option<Averaging>,
+    /// The drive source and its constants (`actuator` and the keys of
+    /// [`crate::model::actuator::ACTUATOR_PARAMETERS`]), and the built-in waveform's keys.
+    #[serde(skip)]
+    pub actuator: ActuatorKeys,
+}
+
+/// The actuator's keys of a parameter file, as given (absent keys keep the kind's defaults).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ActuatorKeys {
+    pub kind: Option<ActuatorKind>,
+    /// (name, value) of every numeric actuator key set, in file order.
+    pub values: Vec<(&'static str, f64)>,
+    pub waveform: WaveformKeys,
+}
+
+/// The built-in drive waveform's keys (`simulate`, and the engine fed its own waveform).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct WaveformKeys {
+    /// `drive_waveform`: sine | split_cycle.
+    pub shape: Option<WaveShape>,
+    /// `drive_amplitude`, V or N·m.
+    pub amplitude: Option<f64>,
+    /// `drive_offset`, V or N·m.
+    pub offset: Option<f64>,
+    /// `drive_bias`, V: the piezo's bias rail.
+    pub bias: Option<f64>,
+    /// `split_cycle`, in (−½, ½).
+    pub split: Option<f64>,
+}
+
+/// The waveform's params-file keys.
+pub const WAVEFORM_KEYS: [&str; 5] = [
+    "drive_waveform",
+    "drive_amplitude",
+    "drive_offset",
+    "drive_bias",
+    "split_cycle",
+];
+
+impl ActuatorKeys {
+    /// Takes the actuator's and the waveform's keys out of `map`.
+    fn take(map: &mut serde_norway::Mapping, origin: &str) -> Result<Self, ConfigError> {
+        let key_error = |message: String| ConfigError::Key {
+            origin: origin.into(),
+            message,
+        };
+        let mut keys = Self::default();
+        let number = |name: &str, v: &serde_norway::Value| {
+            v.as_f64()
+                .ok_or_else(|| key_error(format!("{name}: expected a number, found {v:?}")))
+        };
+        let text = |name: &str, v: &serde_norway::Value| {
+            v.as_str()
+                .map(str::to_string)
+                .ok_or_else(|| key_error(format!("{name}: expected a string, found {v:?}")))
+        };
+        if let Some(v) = map.remove(ACTUATOR_KIND_PARAMETER) {
+            let name = text(ACTUATOR_KIND_PARAMETER, &v)?;
+            keys.kind =
+                Some(
+                    ActuatorKind::from_name(&name).ok_or_else(|| ConfigError::Actuator {
+                        origin: origin.into(),
+                        error: ActuatorError::Kind { value: name },
+                    })?,
+                );
+        }
+        for p in crate::model::actuator::ACTUATOR_PARAMETERS {
+            if let Some(v) = map.remove(p.name) {
+                keys.values.push((p.name, number(p.name, &v)?));
+            }
+        }
+        let w = &mut keys.waveform;
+        if let Some(v) = map.remove("drive_waveform") {
+            let name = text("drive_waveform", &v)?;
+            w.shape = Some(WaveShape::from_name(&name).ok_or_else(|| {
+                key_error(format!(
+                    "drive_waveform = `{name}` is not one of sine, split_cycle"
+                ))
+            })?);
+        }
+        for (name, dst) in [
+            ("drive_amplitude", &mut w.amplitude),
+            ("drive_offset", &mut w.offset),
+            ("drive_bias", &mut w.bias),
+            ("split_cycle", &mut w.split),
+        ] {
+            if let Some(v) = map.remove(name) {
+                *dst = Some(number(name, &v)?);
+            }
+        }
+        Ok(keys)
+    }
 }
 
 impl ParamsFile {
@@ -98,18 +199,40 @@ impl ParamsFile {
                 }
             }
         }
-        let section = section.ok_or_else(|| ConfigError::NoSection {
+        let mut section = section.ok_or_else(|| ConfigError::NoSection {
             origin: origin.into(),
         })?;
+        let actuator = match &mut section {
+            serde_norway::Value::Mapping(map) => ActuatorKeys::take(map, origin)?,
+            _ => ActuatorKeys::default(),
+        };
         // Re-parse the section from text so that errors name the offending key.
         let text = serde_norway::to_string(&section).map_err(|e| ConfigError::Yaml {
             origin: origin.into(),
             message: e.to_string(),
         })?;
-        serde_norway::from_str(&text).map_err(|e| ConfigError::Key {
+        let mut file: Self = serde_norway::from_str(&text).map_err(|e| ConfigError::Key {
             origin: origin.into(),
             message: e.to_string(),
-        })
+        })?;
+        file.actuator = actuator;
+        Ok(file)
+    }
+
+    /// The actuator the file sets up (`internal` when it names none): the kind's defaults, then
+    /// every key given, each checked against its range.
+    pub fn actuator(&self, origin: &str) -> Result<ActuatorParams, ConfigError> {
+        let keys = &self.actuator;
+        let mut a = ActuatorParams::for_kind(keys.kind.unwrap_or_default());
+        let err = |error| ConfigError::Actuator {
+            origin: origin.into(),
+            error,
+        };
+        for (name, v) in &keys.values {
+            a.set(name, *v).map_err(err)?;
+        }
+        a.validate().map_err(err)?;
+        Ok(a)
     }
 
     /// Reads and parses a file.
