@@ -6,11 +6,13 @@
 //! - [`analysis`]: the protocol of §3.1 and the figures of a run (pure);
 //! - [`config`]: parameter files (ROS 2 layout) and their validation;
 //! - [`study`]: the parameter sweep and the optimisation (thesis §3.2, ch. 4);
+//! - [`hil`]: hardware in the loop: the frame codec, the lockstep and watchdog rules, the links;
 //! - `cli` (binary only): the command-line shell.
 
 pub mod analysis;
 pub mod bag;
 pub mod config;
+pub mod hil;
 pub mod model;
 pub mod plot;
 pub mod realtime;

@@ -228,3 +228,62 @@ fn a_driven_engine_never_allocates_after_construction() {
     assert!(steps > 5000);
     assert_eq!(n, 0, "the driven engine allocated {n} times while stepping");
 }
+
+#[test]
+fn the_hil_rig_never_allocates_after_construction() {
+    use flapwing::hil::frame::{DriveFrame, FLAG_ENABLE};
+    use flapwing::hil::{EncoderConfig, HilConfig, Mode, Rig};
+    use flapwing::model::{ActuatorKind, ActuatorParams};
+    use flapwing::realtime::DriveConfig;
+    let drive = DriveConfig {
+        actuator: ActuatorParams::for_kind(ActuatorKind::DcMotor),
+        control_rate: Some(1000.0),
+    };
+    for mode in [Mode::Lockstep, Mode::WallClock] {
+        let engine =
+            Engine::with_drive(model(b3()), EngineConfig::default(), drive).expect("engine");
+        let config = HilConfig {
+            mode,
+            encoder: EncoderConfig {
+                counts_per_rev: 4096,
+                noise: 1e-3,
+                delay_ticks: 3,
+                seed: 1,
+            },
+            ..Default::default()
+        };
+        let mut rig = Rig::new(engine, config).expect("rig");
+        let frames: Vec<[u8; 40]> = (0..2000u64)
+            .map(|k| {
+                DriveFrame {
+                    seq: k as u32,
+                    tick: k,
+                    u0: 3.0 * (k as f64 * 0.2).sin(),
+                    u1: 0.0,
+                    flags: FLAG_ENABLE,
+                }
+                .encode()
+            })
+            .collect();
+        let (replies, n) = allocations(|| {
+            let mut replies = 0;
+            for (k, f) in frames.iter().enumerate() {
+                let now = k as f64 * 1e-3;
+                if rig.on_frame(f, now).reply.is_some() {
+                    replies += 1;
+                }
+                let _ = rig.on_frame(&f[..12], now);
+                if mode == Mode::WallClock {
+                    for _ in 0..rig.engine().steps_per_tick() {
+                        if rig.step(now).0.is_some() {
+                            replies += 1;
+                        }
+                    }
+                }
+            }
+            replies
+        });
+        assert_eq!(replies, 2000, "{mode:?}");
+        assert_eq!(n, 0, "{mode:?}: the rig allocated {n} times");
+    }
+}
