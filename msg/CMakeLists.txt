@@ -20,6 +20,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/WingbeatSummary.msg"
   "msg/WingCommand.msg"
   "msg/CommandStatus.msg"
+  "msg/DriveSample.msg"
+  "msg/SensorFrame.msg"
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs
 )
 

@@ -36,8 +36,16 @@ pub const DEFINITIONS: &[(&str, &str)] = &[
         include_str!("../../msg/msg/CommandStatus.msg"),
     ),
     (
+        "flapwing_msgs/DriveSample",
+        include_str!("../../msg/msg/DriveSample.msg"),
+    ),
+    (
         "flapwing_msgs/FourierSeries",
         include_str!("../../msg/msg/FourierSeries.msg"),
+    ),
+    (
+        "flapwing_msgs/SensorFrame",
+        include_str!("../../msg/msg/SensorFrame.msg"),
     ),
     (
         "flapwing_msgs/WingAero",

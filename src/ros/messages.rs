@@ -642,6 +642,64 @@ impl WingCommand {
     }
 }
 
+/// flapwing_msgs/DriveSample: a HIL drive frame (crate::hil::DriveFrame).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct DriveSample {
+    pub header: Header,
+    pub seq: u32,
+    pub tick: u64,
+    pub u0: f64,
+    pub u1: f64,
+    pub flags: u32,
+}
+ros_message!(
+    DriveSample,
+    "flapwing_msgs",
+    "DriveSample",
+    [
+        ("header", "std_msgs/Header"),
+        ("seq", "uint32"),
+        ("tick", "uint64"),
+        ("u0", "float64"),
+        ("u1", "float64"),
+        ("flags", "uint32"),
+    ]
+);
+
+/// flapwing_msgs/SensorFrame: a HIL sensor frame (crate::hil::SensorFrame).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct SensorFrame {
+    pub header: Header,
+    pub seq: u32,
+    pub tick: u64,
+    pub time: f64,
+    pub phi: f64,
+    pub theta: f64,
+    pub psi: f64,
+    pub current: f64,
+    pub lift: f64,
+    pub torque: f64,
+    pub status: u32,
+}
+ros_message!(
+    SensorFrame,
+    "flapwing_msgs",
+    "SensorFrame",
+    [
+        ("header", "std_msgs/Header"),
+        ("seq", "uint32"),
+        ("tick", "uint64"),
+        ("time", "float64"),
+        ("phi", "float64"),
+        ("theta", "float64"),
+        ("psi", "float64"),
+        ("current", "float64"),
+        ("lift", "float64"),
+        ("torque", "float64"),
+        ("status", "uint32"),
+    ]
+);
+
 /// flapwing_msgs/CommandStatus.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct CommandStatus {
@@ -743,6 +801,8 @@ ros_message!(
 pub const FLAPWING_MESSAGES: &[(&str, &[(&str, &str)])] = &[
     ("Coefficients", Coefficients::FIELDS),
     ("CommandStatus", CommandStatus::FIELDS),
+    ("DriveSample", DriveSample::FIELDS),
+    ("SensorFrame", SensorFrame::FIELDS),
     ("FourierSeries", FourierSeries::FIELDS),
     ("WingAero", WingAero::FIELDS),
     ("WingCommand", WingCommand::FIELDS),

@@ -29,7 +29,9 @@ try:
     from flapwing_msgs.msg import (
         Coefficients,
         CommandStatus,
+        DriveSample,
         FourierSeries,
+        SensorFrame,
         WingAero,
         WingbeatSummary,
         WingCommand,
@@ -141,6 +143,27 @@ def sample_messages():
         rotation=fourier(0.0, [0.8, 0.0, 0.05], [-0.5, 0.25, -0.125]),
         pattern=WingbeatSummary.PATTERN_FIGURE_OF_EIGHT,
         coefficients=coefficients(k_phi=0.5),
+    )
+    yield DriveSample(
+        header=header(frame_id=""),
+        seq=2**32 - 1,
+        tick=U64_MAX,
+        u0=-12.5,
+        u1=300.0,
+        flags=DriveSample.FLAG_ENABLE | DriveSample.FLAG_RESTART,
+    )
+    yield SensorFrame(
+        header=header(frame_id="flapwing/body"),
+        seq=7,
+        tick=1234,
+        time=1.235,
+        phi=1.1,
+        theta=-0.01,
+        psi=0.7,
+        current=0.6,
+        lift=0.08,
+        torque=-0.016,
+        status=SensorFrame.STATUS_WRONG_TICK | SensorFrame.STATUS_WATCHDOG,
     )
     yield WingCommand(header=header(frame_id=""), k_phi=0.9, k_theta=15.0, k_psi=2.0, m_max=0.08)
     yield CommandStatus(
