@@ -3,11 +3,14 @@
 
 use crate::analysis::{Averaging, RunOptions};
 use crate::model::actuator::ACTUATOR_KIND_PARAMETER;
+use crate::model::actuator::ACTUATOR_PARAMETERS;
 use crate::model::{
     ActuatorError, ActuatorKind, ActuatorParams, ChordReading, InertiaReading, LiftDirection,
     ModelError, WaveShape, WingParameters,
 };
 use serde::Deserialize;
+use serde::de::value::MapAccessDeserializer;
+use serde::de::{DeserializeSeed, Error as _, IntoDeserializer, MapAccess, Visitor};
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
@@ -126,57 +129,132 @@ pub const WAVEFORM_KEYS: [&str; 5] = [
 ];
 
 impl ActuatorKeys {
-    /// Takes the actuator's and the waveform's keys out of `map`.
-    fn take(map: &mut serde_norway::Mapping, origin: &str) -> Result<Self, ConfigError> {
-        let key_error = |message: String| ConfigError::Key {
-            origin: origin.into(),
-            message,
-        };
-        let mut keys = Self::default();
-        let number = |name: &str, v: &serde_norway::Value| {
+    /// Reads the value of `key` from `map` when it is an actuator or waveform key; false
+    /// when the key is another one (the map's value then not read).
+    fn take<'de, A: MapAccess<'de>>(&mut self, key: &str, map: &mut A) -> Result<bool, A::Error> {
+        let number = |map: &mut A| -> Result<f64, A::Error> {
+            let v: serde_norway::Value = map.next_value()?;
             v.as_f64()
-                .ok_or_else(|| key_error(format!("{name}: expected a number, found {v:?}")))
+                .ok_or_else(|| A::Error::custom(format!("{key}: expected a number, found {v:?}")))
         };
-        let text = |name: &str, v: &serde_norway::Value| {
+        let text = |map: &mut A| -> Result<String, A::Error> {
+            let v: serde_norway::Value = map.next_value()?;
             v.as_str()
                 .map(str::to_string)
-                .ok_or_else(|| key_error(format!("{name}: expected a string, found {v:?}")))
+                .ok_or_else(|| A::Error::custom(format!("{key}: expected a string, found {v:?}")))
         };
-        if let Some(v) = map.remove(ACTUATOR_KIND_PARAMETER) {
-            let name = text(ACTUATOR_KIND_PARAMETER, &v)?;
-            keys.kind =
-                Some(
-                    ActuatorKind::from_name(&name).ok_or_else(|| ConfigError::Actuator {
-                        origin: origin.into(),
-                        error: ActuatorError::Kind { value: name },
-                    })?,
-                );
+        let w = &mut self.waveform;
+        match key {
+            ACTUATOR_KIND_PARAMETER => {
+                let name = text(map)?;
+                self.kind = Some(ActuatorKind::from_name(&name).ok_or_else(|| {
+                    A::Error::custom(ActuatorError::Kind { value: name }.to_string())
+                })?);
+            }
+            "drive_waveform" => {
+                let name = text(map)?;
+                w.shape = Some(WaveShape::from_name(&name).ok_or_else(|| {
+                    A::Error::custom(format!(
+                        "drive_waveform = `{name}` is not one of sine, split_cycle"
+                    ))
+                })?);
+            }
+            "drive_amplitude" => w.amplitude = Some(number(map)?),
+            "drive_offset" => w.offset = Some(number(map)?),
+            "drive_bias" => w.bias = Some(number(map)?),
+            "split_cycle" => w.split = Some(number(map)?),
+            _ => match ACTUATOR_PARAMETERS.iter().find(|p| p.name == key) {
+                Some(p) => self.values.push((p.name, number(map)?)),
+                None => return Ok(false),
+            },
         }
-        for p in crate::model::actuator::ACTUATOR_PARAMETERS {
-            if let Some(v) = map.remove(p.name) {
-                keys.values.push((p.name, number(p.name, &v)?));
+        Ok(true)
+    }
+}
+
+/// The parameters of a section: the actuator's keys read into [`ActuatorKeys`], every other
+/// key into [`ParamsFile`] straight from the text (errors keep their line and column).
+struct Parameters(ParamsFile);
+
+impl<'de> Deserialize<'de> for Parameters {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visit;
+        impl<'de> Visitor<'de> for Visit {
+            type Value = Parameters;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a mapping of parameter names to values")
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<Parameters, A::Error> {
+                let mut keys = ActuatorKeys::default();
+                let filter = ActuatorFilter {
+                    inner: map,
+                    keys: &mut keys,
+                };
+                let mut file = ParamsFile::deserialize(MapAccessDeserializer::new(filter))?;
+                file.actuator = keys;
+                Ok(Parameters(file))
             }
         }
-        let w = &mut keys.waveform;
-        if let Some(v) = map.remove("drive_waveform") {
-            let name = text("drive_waveform", &v)?;
-            w.shape = Some(WaveShape::from_name(&name).ok_or_else(|| {
-                key_error(format!(
-                    "drive_waveform = `{name}` is not one of sine, split_cycle"
-                ))
-            })?);
-        }
-        for (name, dst) in [
-            ("drive_amplitude", &mut w.amplitude),
-            ("drive_offset", &mut w.offset),
-            ("drive_bias", &mut w.bias),
-            ("split_cycle", &mut w.split),
-        ] {
-            if let Some(v) = map.remove(name) {
-                *dst = Some(number(name, &v)?);
+        d.deserialize_map(Visit)
+    }
+}
+
+/// A map of parameters with the actuator's keys taken out on the way.
+struct ActuatorFilter<'k, A> {
+    inner: A,
+    keys: &'k mut ActuatorKeys,
+}
+
+impl<'de, A: MapAccess<'de>> MapAccess<'de> for ActuatorFilter<'_, A> {
+    type Error = A::Error;
+    fn next_key_seed<K: DeserializeSeed<'de>>(
+        &mut self,
+        seed: K,
+    ) -> Result<Option<K::Value>, A::Error> {
+        while let Some(key) = self.inner.next_key::<String>()? {
+            if !self.keys.take(&key, &mut self.inner)? {
+                return seed
+                    .deserialize(IntoDeserializer::<A::Error>::into_deserializer(key))
+                    .map(Some);
             }
         }
-        Ok(keys)
+        Ok(None)
+    }
+    fn next_value_seed<V: DeserializeSeed<'de>>(&mut self, seed: V) -> Result<V::Value, A::Error> {
+        self.inner.next_value_seed(seed)
+    }
+}
+
+/// The `ros__parameters` of node `.0` in a parameter file; every other node's section skipped.
+struct Section<'a>(&'a str);
+
+impl<'de> DeserializeSeed<'de> for Section<'_> {
+    type Value = Option<ParamsFile>;
+    fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
+        d.deserialize_map(self)
+    }
+}
+
+impl<'de> Visitor<'de> for Section<'_> {
+    type Value = Option<ParamsFile>;
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a mapping of node names to their parameters")
+    }
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
+        #[derive(Deserialize)]
+        struct Node {
+            #[serde(rename = "ros__parameters")]
+            parameters: Option<Parameters>,
+        }
+        let mut out = None;
+        while let Some(k) = map.next_key::<String>()? {
+            if k == self.0 && out.is_none() {
+                out = map.next_value::<Node>()?.parameters.map(|p| p.0);
+            } else {
+                map.next_value::<serde::de::IgnoredAny>()?;
+            }
+        }
+        Ok(out)
     }
 }
 
@@ -188,35 +266,27 @@ impl ParamsFile {
                 origin: origin.into(),
                 message: e.to_string(),
             })?;
-        let mut section = None;
+        let mut key = None;
         if let serde_norway::Value::Mapping(map) = &doc {
-            for key in [NODE_NAME, "/flapwing", "/**"] {
-                if let Some(node) = map.get(key) {
-                    if let Some(p) = node.get("ros__parameters") {
-                        section = Some(p.clone());
-                        break;
-                    }
-                }
-            }
+            key = [NODE_NAME, "/flapwing", "/**"].into_iter().find(|k| {
+                map.get(*k)
+                    .is_some_and(|node| node.get("ros__parameters").is_some())
+            });
         }
-        let mut section = section.ok_or_else(|| ConfigError::NoSection {
+        let key = key.ok_or_else(|| ConfigError::NoSection {
             origin: origin.into(),
         })?;
-        let actuator = match &mut section {
-            serde_norway::Value::Mapping(map) => ActuatorKeys::take(map, origin)?,
-            _ => ActuatorKeys::default(),
-        };
-        // Re-parse the section from text so that errors name the offending key.
-        let text = serde_norway::to_string(&section).map_err(|e| ConfigError::Yaml {
-            origin: origin.into(),
-            message: e.to_string(),
-        })?;
-        let mut file: Self = serde_norway::from_str(&text).map_err(|e| ConfigError::Key {
-            origin: origin.into(),
-            message: e.to_string(),
-        })?;
-        file.actuator = actuator;
-        Ok(file)
+        // The section parsed from the text itself, so that an error names the key and the
+        // line and column it is at.
+        let de = serde_norway::Deserializer::from_str(text);
+        DeserializeSeed::deserialize(Section(key), de)
+            .map_err(|e| ConfigError::Key {
+                origin: origin.into(),
+                message: e.to_string(),
+            })?
+            .ok_or_else(|| ConfigError::NoSection {
+                origin: origin.into(),
+            })
     }
 
     /// The actuator the file sets up (`internal` when it names none): the kind's defaults, then
@@ -343,4 +413,27 @@ pub fn validate_run(run: &RunOptions) -> Result<(), String> {
         return Err("max_steps must be at least 1".into());
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_bad_value_is_reported_at_its_line() {
+        let text = "flapwing:\n  ros__parameters:\n    k_phi: 33.92\n    k_psi: eight\n";
+        let e = ParamsFile::parse(text, "t.yaml").expect_err("bad value");
+        let shown = e.to_string();
+        assert!(
+            shown.contains("k_psi") && shown.contains("line 4"),
+            "{shown}"
+        );
+    }
+
+    #[test]
+    fn other_nodes_sections_are_skipped() {
+        let text = "other:\n  ros__parameters:\n    x: [1, 2]\nflapwing:\n  ros__parameters:\n    k_psi: 8.0\n";
+        let p = ParamsFile::parse(text, "t.yaml").expect("parse");
+        assert_eq!(p.k_psi, Some(8.0));
+    }
 }

@@ -57,16 +57,16 @@ impl DriveConfig {
     /// Checks the actuator's parameters and the control rate (finite, > 0).
     pub fn validate(&self) -> Result<(), ActuatorError> {
         self.actuator.validate()?;
-        if let Some(r) = self.control_rate {
-            if !(r.is_finite() && r > 0.0 && r <= 1e6) {
-                return Err(ActuatorError::OutOfRange {
-                    name: "control_rate",
-                    value: r,
-                    min: 0.0,
-                    max: 1e6,
-                    unit: "Hz",
-                });
-            }
+        if let Some(r) = self.control_rate
+            && !(r.is_finite() && r > 0.0 && r <= 1e6)
+        {
+            return Err(ActuatorError::OutOfRange {
+                name: "control_rate",
+                value: r,
+                min: 0.0,
+                max: 1e6,
+                unit: "Hz",
+            });
         }
         Ok(())
     }
