@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Checks that the layers point down (the project's guide): the physics, the loop, the messages
 # and the configuration know neither files nor DDS; `bag` knows files and never names `ros`,
-# ros2-client or RustDDS. Comments are not code: `//` lines are left out.
+# ros2-client or RustDDS; `hil` (sockets and ttys) knows neither DDS nor files. Comments are not code: `//` lines are left out.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
@@ -21,5 +21,6 @@ for pure in model solver analysis realtime msgs config study plot; do
   check "$pure" "$DDS|crate::bag\b|crate::cli\b" "must not reach files, DDS or the CLI"
 done
 check bag "$DDS|crate::cli\b" "must not reach DDS (no ROS here)"
-[ "$status" -eq 0 ] && echo "check-layers: model, solver, analysis, realtime, msgs, config, study, plot below bag and ros; bag below ros"
+check hil "$DDS|crate::bag\b|crate::cli\b" "must not reach DDS, files or the CLI (its ROS link is in ros)"
+[ "$status" -eq 0 ] && echo "check-layers: model, solver, analysis, realtime, msgs, config, study, plot below bag and ros; bag and hil below ros"
 exit "$status"
