@@ -135,6 +135,7 @@ pub fn command_status(e: &StatusEvent) -> m::CommandStatus {
                 e.step
             ),
         ),
+        (_, Source::Hil { event, note }) => (e.error.is_none(), event.to_owned(), note.to_owned()),
         (None, Source::Service(s)) => (true, String::new(), format!("~/{s} at step {}", e.step)),
         (None, Source::Command) => (true, String::new(), String::new()),
         (None, Source::Parameter(p)) => (true, p.to_owned(), format!("parameter {p} applied")),
@@ -146,7 +147,9 @@ pub fn command_status(e: &StatusEvent) -> m::CommandStatus {
         (Some(err @ Rejection::QueueFull(_)), Source::Parameter(p)) => {
             (false, p.to_owned(), err.to_string())
         }
-        (Some(err @ Rejection::QueueFull(_)), _) => (false, String::new(), err.to_string()),
+        (Some(err @ (Rejection::QueueFull(_) | Rejection::Hil(_))), _) => {
+            (false, String::new(), err.to_string())
+        }
     };
     m::CommandStatus {
         header: header(e.stamp_ns, ""),

@@ -45,6 +45,12 @@ pub enum Source {
     Service(&'static str),
     /// Not a control: the state diverged (this angle) and the wing was reset to rest.
     Divergence(&'static str),
+    /// Not a control: a hardware-in-the-loop `event` (watchdog, resumed, stalled, restart,
+    /// max_current) and what it means.
+    Hil {
+        event: &'static str,
+        note: &'static str,
+    },
 }
 
 impl Source {
@@ -55,6 +61,7 @@ impl Source {
             Source::Parameter(_) => "parameter",
             Source::Service(s) => s,
             Source::Divergence(_) => "divergence",
+            Source::Hil { .. } => "hil",
         }
     }
 }
@@ -69,6 +76,9 @@ pub enum Rejection {
     /// The control ring was full: the change never reached the loop.
     #[error("control queue full: {0} not applied")]
     QueueFull(&'static str),
+    /// Refused or cut by the hardware-in-the-loop rules (the reason).
+    #[error("{0}")]
+    Hil(&'static str),
 }
 
 /// The outcome of one change (or a divergence), as the loop or the controller reports it.

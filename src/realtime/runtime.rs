@@ -9,6 +9,7 @@
 //! only one that raced another change gets that far): what does not fit in a ring is counted.
 
 use super::control::{Change, Control, Rejection, Source, StatusEvent};
+use super::wingbeat::CompletedWingbeat;
 use super::wingbeat_ring::{WingbeatReceiver, WingbeatSender, wingbeat_ring};
 use crate::config::parameters::{self, Setting};
 use crate::realtime::pacing::{self, LoopStats, Rate};
@@ -68,6 +69,18 @@ impl Telemetry {
     }
     pub fn sim_seconds(&self) -> f64 {
         f64_load(&self.sim_seconds)
+    }
+    /// What a loop other than [`Loop`] reports at the end of each of its ticks.
+    pub fn set_progress(&self, steps: u64, sim_seconds: f64, stats: &LoopStats) {
+        self.steps.store(steps, Ordering::Relaxed);
+        self.overruns.store(stats.overruns, Ordering::Relaxed);
+        f64_store(&self.sim_seconds, sim_seconds);
+        f64_store(&self.jitter_max_us, stats.max_jitter_us);
+    }
+    /// The jitter percentiles of `stats` (a sort: every half second or so, and at the end).
+    pub fn set_percentiles(&self, stats: &LoopStats) {
+        f64_store(&self.jitter_p50_us, stats.percentile(0.5));
+        f64_store(&self.jitter_p99_us, stats.percentile(0.99));
     }
     pub fn get(a: &AtomicU64) -> u64 {
         a.load(Ordering::Relaxed)
@@ -129,20 +142,246 @@ pub struct LoopOutputs {
     pub statuses: Consumer<StatusEvent>,
 }
 
-/// The loop, ready to run on its thread.
-pub struct Loop {
-    engine: Engine,
-    config: LoopConfig,
+/// The loop's ends of its rings, its telemetry and its clock: what any loop over the engine
+/// uses to take the controls and hand out what it made (the paced [`Loop`] here, the HIL loop
+/// of `crate::hil::runtime`, which the link's frames pace).
+pub struct Ports {
     controls: Consumer<Control>,
     samples: Producer<Stamped<Sample>>,
     wingbeats: WingbeatSender,
     statuses: Producer<StatusEvent>,
     telemetry: Arc<Telemetry>,
-    stop: Arc<AtomicBool>,
-    stats: LoopStats,
     t0: Instant,
     t0_wall_ns: i64,
+    /// Some: everything is stamped with this simulated time (ns) instead of the wall clock
+    /// (hardware in the loop, in lockstep).
+    sim_stamp_ns: Option<i64>,
     paused: bool,
+}
+
+/// What [`Ports::apply`] did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Applied {
+    /// The pacing clock must start again from now (a reset, a new model, a resume).
+    pub rebase: bool,
+    /// A parameter was put in force (the step may have changed).
+    pub parameter: bool,
+}
+
+impl Ports {
+    /// The rings for `engine`'s loop; returns the loop's ends, the control producer and the
+    /// publisher's ends.
+    pub fn new(
+        engine: &Engine,
+        telemetry: Arc<Telemetry>,
+    ) -> (Self, Producer<Control>, LoopOutputs) {
+        let (ctl_tx, ctl_rx) = RingBuffer::new(CONTROL_RING);
+        let (s_tx, s_rx) = RingBuffer::new(SAMPLE_RING);
+        let (w_tx, w_rx) = wingbeat_ring(
+            WINGBEAT_RING,
+            engine.config().steps_per_beat as usize + 2,
+            engine.wingbeat_capacity() + MAX_BATCH,
+        );
+        let (st_tx, st_rx) = RingBuffer::new(STATUS_RING);
+        let t0_wall_ns = SystemTime::now()
+            .duration_since(UNIX_EPOCH)
+            .map(|d| d.as_nanos() as i64)
+            .unwrap_or(0);
+        let ports = Self {
+            controls: ctl_rx,
+            samples: s_tx,
+            wingbeats: w_tx,
+            statuses: st_tx,
+            telemetry,
+            t0: Instant::now(),
+            t0_wall_ns,
+            sim_stamp_ns: None,
+            paused: false,
+        };
+        let outputs = LoopOutputs {
+            samples: s_rx,
+            wingbeats: w_rx,
+            statuses: st_rx,
+        };
+        (ports, ctl_tx, outputs)
+    }
+
+    pub fn telemetry(&self) -> &Arc<Telemetry> {
+        &self.telemetry
+    }
+
+    pub fn paused(&self) -> bool {
+        self.paused
+    }
+
+    /// The stamp of what is made now: the wall clock (ns since the Unix epoch), or the
+    /// simulated time set by [`Self::set_sim_stamp`].
+    pub fn stamp_ns(&self) -> i64 {
+        self.sim_stamp_ns.unwrap_or_else(|| self.wall_ns())
+    }
+
+    /// The wall clock, ns since the Unix epoch (the loop's statuses are stamped by it outside
+    /// lockstep, so events ordered by it are in the loop's order).
+    pub fn wall_ns(&self) -> i64 {
+        self.t0_wall_ns + self.t0.elapsed().as_nanos() as i64
+    }
+
+    /// Stamps everything from now on with simulated time `ns` (None: the wall clock again).
+    pub fn set_sim_stamp(&mut self, ns: Option<i64>) {
+        self.sim_stamp_ns = ns;
+    }
+
+    /// The next control waiting, if any.
+    pub fn pop_control(&mut self) -> Option<Control> {
+        self.controls.pop().ok()
+    }
+
+    /// Reports a status of the loop (a change's outcome, a divergence, a HIL event).
+    pub fn status(
+        &mut self,
+        engine: &Engine,
+        ticket: u64,
+        source: Source,
+        error: Option<Rejection>,
+        step: u64,
+    ) {
+        let ev = StatusEvent {
+            ticket,
+            stamp_ns: self.stamp_ns(),
+            source,
+            error,
+            step,
+            params: *engine.model().params(),
+        };
+        if self.statuses.push(ev).is_err() {
+            self.telemetry
+                .statuses_dropped
+                .fetch_add(1, Ordering::Relaxed);
+        }
+    }
+
+    /// A parameter set in the parameters in force, their model rebuilt and swapped in.
+    fn set_parameter(engine: &mut Engine, setting: Setting) -> Result<u64, Rejection> {
+        let mut next = *engine.model().params();
+        setting.apply(&mut next);
+        let model = parameters::build_model(&next, &engine.config().bounds, setting.name())?;
+        Ok(engine.replace_model(model)?)
+    }
+
+    /// Applies one control to `engine` and reports its status.
+    pub fn apply(&mut self, engine: &mut Engine, c: Control) -> Applied {
+        let ticket = c.ticket;
+        let step = engine.step_index();
+        match c.change {
+            Change::Command(c) => {
+                match engine.apply(c) {
+                    Ok(step) => self.status(engine, ticket, Source::Command, None, step),
+                    Err(e) => self.status(engine, ticket, Source::Command, Some(e.into()), step),
+                }
+                Applied::default()
+            }
+            Change::Parameter(setting) => {
+                let source = Source::Parameter(setting.name());
+                match Self::set_parameter(engine, setting) {
+                    Ok(step) => {
+                        self.status(engine, ticket, source, None, step);
+                        Applied {
+                            rebase: true,
+                            parameter: true,
+                        }
+                    }
+                    Err(e) => {
+                        self.status(engine, ticket, source, Some(e), step);
+                        Applied {
+                            rebase: true,
+                            parameter: false,
+                        }
+                    }
+                }
+            }
+            Change::Reset => {
+                engine.reset();
+                self.telemetry.wingbeats.store(0, Ordering::Relaxed);
+                self.status(engine, ticket, Source::Service("reset"), None, step);
+                Applied {
+                    rebase: true,
+                    parameter: false,
+                }
+            }
+            Change::Pause => {
+                self.paused = true;
+                self.telemetry.paused.store(true, Ordering::Relaxed);
+                self.status(engine, ticket, Source::Service("pause"), None, step);
+                Applied::default()
+            }
+            Change::Resume => {
+                self.paused = false;
+                self.telemetry.paused.store(false, Ordering::Relaxed);
+                self.status(engine, ticket, Source::Service("resume"), None, step);
+                Applied {
+                    rebase: true,
+                    parameter: false,
+                }
+            }
+        }
+    }
+
+    /// Hands out the engine's current sample.
+    pub fn push_sample(&mut self, engine: &Engine) {
+        let s = Stamped {
+            stamp_ns: self.stamp_ns(),
+            value: engine.sample(),
+        };
+        if self.samples.push(s).is_err() {
+            self.telemetry
+                .samples_dropped
+                .fetch_add(1, Ordering::Relaxed);
+        }
+    }
+
+    /// What a step of `engine` produced: a completed wingbeat to the ring, a divergence
+    /// reported (on `~/command_status` too, and counted on /diagnostics).
+    pub fn step_event(&mut self, engine: &Engine, event: StepEvent<CompletedWingbeat>) {
+        match event {
+            StepEvent::Nothing => {}
+            StepEvent::Wingbeat(w) => {
+                self.telemetry.wingbeats.fetch_add(1, Ordering::Relaxed);
+                self.telemetry
+                    .wingbeats_total
+                    .fetch_add(1, Ordering::Relaxed);
+                let stamp = self.stamp_ns();
+                if self
+                    .wingbeats
+                    .push(stamp, w, engine.completed_samples())
+                    .is_err()
+                {
+                    self.telemetry
+                        .wingbeats_dropped
+                        .fetch_add(1, Ordering::Relaxed);
+                }
+            }
+            StepEvent::Diverged { step, angle, .. } => {
+                self.telemetry.divergences.fetch_add(1, Ordering::Relaxed);
+                self.telemetry.wingbeats.store(0, Ordering::Relaxed);
+                self.status(engine, 0, Source::Divergence(angle), None, step);
+            }
+        }
+    }
+
+    /// Room in the rings for `margin` more wingbeats (holding `samples` samples between them)
+    /// and statuses: a loop with no deadline waits for the publisher rather than drop them.
+    pub fn has_room(&self, margin: usize, samples: usize) -> bool {
+        self.wingbeats.has_room(margin, samples) && self.statuses.slots() >= margin
+    }
+}
+
+/// The loop, ready to run on its thread.
+pub struct Loop {
+    engine: Engine,
+    config: LoopConfig,
+    ports: Ports,
+    stop: Arc<AtomicBool>,
+    stats: LoopStats,
     decimation: u64,
     decimation_count: u64,
     /// Steps per free-running batch ([`free_running_batch`]).
@@ -177,46 +416,22 @@ impl Loop {
         telemetry: Arc<Telemetry>,
         stop: Arc<AtomicBool>,
     ) -> (Self, Producer<Control>, LoopOutputs) {
-        let (ctl_tx, ctl_rx) = RingBuffer::new(CONTROL_RING);
-        let (s_tx, s_rx) = RingBuffer::new(SAMPLE_RING);
-        let (w_tx, w_rx) = wingbeat_ring(
-            WINGBEAT_RING,
-            engine.config().steps_per_beat as usize + 2,
-            engine.wingbeat_capacity() + MAX_BATCH,
-        );
-        let (st_tx, st_rx) = RingBuffer::new(STATUS_RING);
-        let t0_wall_ns = SystemTime::now()
-            .duration_since(UNIX_EPOCH)
-            .map(|d| d.as_nanos() as i64)
-            .unwrap_or(0);
+        let (ports, ctl_tx, outputs) = Ports::new(&engine, telemetry);
         let decim = step_rate(&engine, config.rate)
             .map(|r| decimation(r, config.publish_rate))
             .unwrap_or(1);
-        let now = Instant::now();
-        let engine_steps_per_beat = engine.config().steps_per_beat;
+        let batch = free_running_batch(engine.config().steps_per_beat);
         let l = Self {
             engine,
             config,
-            controls: ctl_rx,
-            samples: s_tx,
-            wingbeats: w_tx,
-            statuses: st_tx,
-            telemetry,
+            ports,
             stop,
             stats: LoopStats::new(),
-            t0: now,
-            t0_wall_ns,
-            paused: false,
             decimation: decim,
             decimation_count: 0,
-            batch: free_running_batch(engine_steps_per_beat),
-            last_publish: now,
+            batch,
+            last_publish: Instant::now(),
             sim_seconds: 0.0,
-        };
-        let outputs = LoopOutputs {
-            samples: s_rx,
-            wingbeats: w_rx,
-            statuses: st_rx,
         };
         (l, ctl_tx, outputs)
     }
@@ -226,129 +441,26 @@ impl Loop {
         self.decimation
     }
 
-    fn wall_ns(&self) -> i64 {
-        self.t0_wall_ns + self.t0.elapsed().as_nanos() as i64
-    }
-
-    fn status(&mut self, ticket: u64, source: Source, error: Option<Rejection>, step: u64) {
-        let ev = StatusEvent {
-            ticket,
-            stamp_ns: self.wall_ns(),
-            source,
-            error,
-            step,
-            params: *self.engine.model().params(),
-        };
-        if self.statuses.push(ev).is_err() {
-            self.telemetry
-                .statuses_dropped
-                .fetch_add(1, Ordering::Relaxed);
-        }
-    }
-
-    /// A parameter set in the parameters in force, their model rebuilt and swapped in.
-    fn set_parameter(&mut self, setting: Setting) -> Result<u64, Rejection> {
-        let mut next = *self.engine.model().params();
-        setting.apply(&mut next);
-        let model = parameters::build_model(&next, &self.engine.config().bounds, setting.name())?;
-        Ok(self.engine.replace_model(model)?)
-    }
-
     /// Applies one control; true if the pacing clock must be rebased.
     fn handle(&mut self, c: Control) -> bool {
-        let ticket = c.ticket;
-        match c.change {
-            Change::Command(c) => {
-                match self.engine.apply(c) {
-                    Ok(step) => self.status(ticket, Source::Command, None, step),
-                    Err(e) => {
-                        let step = self.engine.step_index();
-                        self.status(ticket, Source::Command, Some(e.into()), step)
-                    }
-                }
-                false
-            }
-            Change::Parameter(setting) => {
-                let source = Source::Parameter(setting.name());
-                match self.set_parameter(setting) {
-                    Ok(step) => {
-                        self.status(ticket, source, None, step);
-                        if let Some(r) = step_rate(&self.engine, self.config.rate) {
-                            self.decimation = decimation(r, self.config.publish_rate);
-                        }
-                    }
-                    Err(e) => {
-                        let step = self.engine.step_index();
-                        self.status(ticket, source, Some(e), step)
-                    }
-                }
-                true
-            }
-            Change::Reset => {
-                self.engine.reset();
-                self.telemetry.wingbeats.store(0, Ordering::Relaxed);
-                let step = self.engine.step_index();
-                self.status(ticket, Source::Service("reset"), None, step);
-                true
-            }
-            Change::Pause => {
-                self.paused = true;
-                self.telemetry.paused.store(true, Ordering::Relaxed);
-                let step = self.engine.step_index();
-                self.status(ticket, Source::Service("pause"), None, step);
-                false
-            }
-            Change::Resume => {
-                self.paused = false;
-                self.telemetry.paused.store(false, Ordering::Relaxed);
-                let step = self.engine.step_index();
-                self.status(ticket, Source::Service("resume"), None, step);
-                true
-            }
+        let a = self.ports.apply(&mut self.engine, c);
+        if a.parameter
+            && let Some(r) = step_rate(&self.engine, self.config.rate)
+        {
+            self.decimation = decimation(r, self.config.publish_rate);
         }
-    }
-
-    fn push_sample(&mut self) {
-        let s = Stamped {
-            stamp_ns: self.wall_ns(),
-            value: self.engine.sample(),
-        };
-        if self.samples.push(s).is_err() {
-            self.telemetry
-                .samples_dropped
-                .fetch_add(1, Ordering::Relaxed);
-        }
+        a.rebase
     }
 
     fn step_once(&mut self, decimate: bool) {
         self.sim_seconds += self.engine.step_seconds();
-        match self.engine.step_unfitted() {
-            StepEvent::Nothing => {}
-            StepEvent::Wingbeat(w) => {
-                self.telemetry.wingbeats.fetch_add(1, Ordering::Relaxed);
-                self.telemetry
-                    .wingbeats_total
-                    .fetch_add(1, Ordering::Relaxed);
-                let stamp = self.wall_ns();
-                let samples = self.engine.completed_samples();
-                if self.wingbeats.push(stamp, w, samples).is_err() {
-                    self.telemetry
-                        .wingbeats_dropped
-                        .fetch_add(1, Ordering::Relaxed);
-                }
-            }
-            StepEvent::Diverged { step, angle, .. } => {
-                self.telemetry.divergences.fetch_add(1, Ordering::Relaxed);
-                self.telemetry.wingbeats.store(0, Ordering::Relaxed);
-                // Reported on ~/command_status too (and counted on /diagnostics).
-                self.status(0, Source::Divergence(angle), None, step);
-            }
-        }
+        let e = self.engine.step_unfitted();
+        self.ports.step_event(&self.engine, e);
         if decimate {
             self.decimation_count += 1;
             if self.decimation_count >= self.decimation {
                 self.decimation_count = 0;
-                self.push_sample();
+                self.ports.push_sample(&self.engine);
             }
         }
     }
@@ -363,17 +475,18 @@ impl Loop {
         let mut next = base + tick;
         let mut late = false;
         let mut last_percentiles = base;
-        self.telemetry.running.store(true, Ordering::Relaxed);
+        let telemetry = self.ports.telemetry.clone();
+        telemetry.running.store(true, Ordering::Relaxed);
         while !self.stop.load(Ordering::Relaxed) {
             let start = Instant::now();
-            if self.telemetry.ticks.load(Ordering::Relaxed) > 0 {
+            if telemetry.ticks.load(Ordering::Relaxed) > 0 {
                 self.stats.record(start - last_tick, tick, late);
             }
             last_tick = start;
-            self.telemetry.ticks.fetch_add(1, Ordering::Relaxed);
+            telemetry.ticks.fetch_add(1, Ordering::Relaxed);
 
             let mut rebase = false;
-            while let Ok(c) = self.controls.pop() {
+            while let Some(c) = self.ports.pop_control() {
                 rebase |= self.handle(c);
             }
             if rebase {
@@ -381,7 +494,7 @@ impl Loop {
                 base_steps = self.engine.step_index();
             }
 
-            if !self.paused {
+            if !self.ports.paused() {
                 match self.config.rate {
                     Rate::Factor(_) => {
                         let h = self.engine.step_seconds();
@@ -395,7 +508,7 @@ impl Loop {
                         // More than 100 ms behind: give the backlog up rather than race.
                         let limit = ((0.1 / tick.as_secs_f64()) * per_tick).ceil() as u64;
                         if due > limit.max(max_batch) {
-                            self.telemetry.rebases.fetch_add(1, Ordering::Relaxed);
+                            telemetry.rebases.fetch_add(1, Ordering::Relaxed);
                             base = start;
                             base_steps = self.engine.step_index();
                         } else {
@@ -417,10 +530,8 @@ impl Loop {
                         let margin = MAX_BATCH;
                         let samples = self.engine.wingbeat_capacity() + MAX_BATCH;
                         loop {
-                            if !self.wingbeats.has_room(margin, samples)
-                                || self.statuses.slots() < margin
-                            {
-                                self.telemetry.backpressure.fetch_add(1, Ordering::Relaxed);
+                            if !self.ports.has_room(margin, samples) {
+                                telemetry.backpressure.fetch_add(1, Ordering::Relaxed);
                                 break;
                             }
                             for _ in 0..self.batch {
@@ -429,7 +540,7 @@ impl Loop {
                             let now = Instant::now();
                             if now - self.last_publish >= publish_period {
                                 self.last_publish = now;
-                                self.push_sample();
+                                self.ports.push_sample(&self.engine);
                             }
                             if now - start >= budget {
                                 break;
@@ -439,7 +550,7 @@ impl Loop {
                 }
             }
 
-            let t = &self.telemetry;
+            let t = &telemetry;
             t.steps.store(self.engine.step_index(), Ordering::Relaxed);
             t.overruns.store(self.stats.overruns, Ordering::Relaxed);
             f64_store(&t.sim_seconds, self.sim_seconds);
@@ -461,7 +572,7 @@ impl Loop {
                 next = now;
             }
         }
-        let t = &self.telemetry;
+        let t = &telemetry;
         f64_store(&t.jitter_p50_us, self.stats.percentile(0.5));
         f64_store(&t.jitter_p99_us, self.stats.percentile(0.99));
         t.running.store(false, Ordering::Relaxed);
