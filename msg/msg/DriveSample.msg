@@ -8,8 +8,8 @@ uint32 FLAG_ENABLE=1
 # Back to rest; this frame is tick 0 (a rebooted board resyncs).
 uint32 FLAG_RESTART=2
 
-# stamp: when the board sent it (its clock), or in a recording when the frame arrived;
-# frame_id: unused (empty).
+# stamp: when the board sent it (its clock), or in a recording when the frame arrived (the
+# wing's wall clock); frame_id: unused (empty).
 std_msgs/Header header
 
 # The board's counter (wrapping).
@@ -22,3 +22,18 @@ float64 u0
 float64 u1
 # FLAG_* bits; the others are reserved (0).
 uint32 flags
+
+# Filled in by the wing when it records a frame (a board leaves them 0):
+# the wing's step count when the frame arrived (wall clock: its drive holds from that step on;
+# lockstep: the tick it starts begins there);
+uint64 arrival_step
+# and MALFORMED_* if the frame did not decode (the fields above are then 0).
+uint8 malformed
+
+uint8 DECODED=0
+uint8 MALFORMED_SHORT=1
+uint8 MALFORMED_LONG=2
+uint8 MALFORMED_MAGIC=3
+uint8 MALFORMED_CRC=4
+# Bytes on a serial line that did not make a COBS packet.
+uint8 MALFORMED_FRAMING=5

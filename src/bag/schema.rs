@@ -104,6 +104,10 @@ pub const DEFINITIONS: &[(&str, &str)] = &[
         include_str!("../../data/ros2msg/rcl_interfaces/ParameterValue.msg"),
     ),
     (
+        "rosgraph_msgs/Clock",
+        include_str!("../../data/ros2msg/rosgraph_msgs/Clock.msg"),
+    ),
+    (
         "sensor_msgs/CompressedImage",
         include_str!("../../data/ros2msg/sensor_msgs/CompressedImage.msg"),
     ),

@@ -28,7 +28,7 @@ pub fn write<W: Write + Seek>(
     bag.write_metadata(super::RUN_METADATA, metadata)?;
     let private = "/flapwing";
     let mut ids = Vec::new();
-    for s in Stream::ALL {
+    for s in Stream::of_node(false) {
         ids.push(bag.add_topic(&s.topic(private), s.type_name(), s.qos())?);
     }
     let id = |s: Stream| ids[s.index()];

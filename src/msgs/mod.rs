@@ -179,6 +179,14 @@ ros_message! {
 }
 
 ros_message! {
+    /// rosgraph_msgs/Clock: the simulated time, on `/clock`.
+    #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+    pub struct Clock in "rosgraph_msgs" {
+        clock: Time = "builtin_interfaces/Time",
+    }
+}
+
+ros_message! {
     /// tf2_msgs/TFMessage.
     #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
     pub struct TFMessage in "tf2_msgs" {
@@ -448,6 +456,8 @@ ros_message! {
         u0: f64 = "float64",
         u1: f64 = "float64",
         flags: u32 = "uint32",
+        arrival_step: u64 = "uint64",
+        malformed: u8 = "uint8",
     }
 }
 

@@ -28,6 +28,13 @@ pub enum Stream {
     Command,
     /// Received: accepted parameter changes, as `rcl_interfaces/ParameterEvent`.
     ParameterEvents,
+    /// Received (hardware in the loop): every drive frame, on any link; `~/drive` in from a
+    /// micro-ROS board.
+    Drive,
+    /// Hardware in the loop: every sensor frame made; `~/sensors` out to a micro-ROS board.
+    Sensors,
+    /// Hardware in the loop, lockstep: the simulated time, `/clock`.
+    Clock,
 }
 
 pub const SENSOR_DATA: OfferedQos = OfferedQos {
@@ -65,6 +72,18 @@ pub const SERVICES: OfferedQos = OfferedQos {
     depth: 10,
     transient_local: false,
 };
+/// A board's link over ROS (issue 12 §2): best effort, keep last 1.
+pub const HIL_LINK: OfferedQos = OfferedQos {
+    reliable: false,
+    depth: 1,
+    transient_local: false,
+};
+/// rclcpp's `ClockQoS` (best effort, keep last 1, volatile): what `use_sim_time` nodes ask.
+pub const CLOCK: OfferedQos = OfferedQos {
+    reliable: false,
+    depth: 1,
+    transient_local: false,
+};
 /// rclcpp's parameter-events QoS (reliable, keep last 1000, volatile).
 pub const PARAMETER_EVENTS: OfferedQos = OfferedQos {
     reliable: true,
@@ -73,7 +92,7 @@ pub const PARAMETER_EVENTS: OfferedQos = OfferedQos {
 };
 
 impl Stream {
-    pub const ALL: [Stream; 10] = [
+    pub const ALL: [Stream; 13] = [
         Stream::State,
         Stream::Aero,
         Stream::Power,
@@ -84,7 +103,21 @@ impl Stream {
         Stream::Diagnostics,
         Stream::Command,
         Stream::ParameterEvents,
+        Stream::Drive,
+        Stream::Sensors,
+        Stream::Clock,
     ];
+
+    /// True for the hardware-in-the-loop streams: a node has them only with `--hil`.
+    pub fn hil(self) -> bool {
+        matches!(self, Stream::Drive | Stream::Sensors | Stream::Clock)
+    }
+
+    /// The streams of a node (with the hardware-in-the-loop ones if `hil`), in [`Self::ALL`]
+    /// order.
+    pub fn of_node(hil: bool) -> impl Iterator<Item = Stream> {
+        Self::ALL.into_iter().filter(move |s| hil || !s.hil())
+    }
 
     /// Position in [`Stream::ALL`].
     pub fn index(self) -> usize {
@@ -104,6 +137,9 @@ impl Stream {
             Stream::Diagnostics => "diagnostic_msgs/DiagnosticArray",
             Stream::Command => "flapwing_msgs/WingCommand",
             Stream::ParameterEvents => "rcl_interfaces/ParameterEvent",
+            Stream::Drive => "flapwing_msgs/DriveSample",
+            Stream::Sensors => "flapwing_msgs/SensorFrame",
+            Stream::Clock => "rosgraph_msgs/Clock",
         }
     }
 
@@ -116,6 +152,8 @@ impl Stream {
             Stream::Diagnostics => DIAGNOSTICS,
             Stream::Command => COMMAND,
             Stream::ParameterEvents => PARAMETER_EVENTS,
+            Stream::Drive | Stream::Sensors => HIL_LINK,
+            Stream::Clock => CLOCK,
         }
     }
 
@@ -125,6 +163,7 @@ impl Stream {
             Stream::Tf => return "/tf".into(),
             Stream::Diagnostics => return "/diagnostics".into(),
             Stream::ParameterEvents => return "/parameter_events".into(),
+            Stream::Clock => return "/clock".into(),
             Stream::State => "state",
             Stream::Aero => "aero",
             Stream::Power => "power",
@@ -132,13 +171,18 @@ impl Stream {
             Stream::CommandStatus => "command_status",
             Stream::Marker => "marker",
             Stream::Command => "command",
+            Stream::Drive => "drive",
+            Stream::Sensors => "sensors",
         };
         format!("{private}/{base}")
     }
 
     /// True for what the node receives rather than publishes.
     pub fn received(self) -> bool {
-        matches!(self, Stream::Command | Stream::ParameterEvents)
+        matches!(
+            self,
+            Stream::Command | Stream::ParameterEvents | Stream::Drive
+        )
     }
 
     /// The stream a topic of a node with private namespace `private` carries.

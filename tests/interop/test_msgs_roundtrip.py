@@ -151,6 +151,8 @@ def sample_messages():
         u0=-12.5,
         u1=300.0,
         flags=DriveSample.FLAG_ENABLE | DriveSample.FLAG_RESTART,
+        arrival_step=U64_MAX - 1,
+        malformed=DriveSample.MALFORMED_CRC,
     )
     yield SensorFrame(
         header=header(frame_id="flapwing/body"),
