@@ -250,14 +250,17 @@ fn values_over_the_limit_nan_and_infinity_are_refused_disabled_frames_go_safe() 
 #[test]
 fn the_watchdog_trips_to_safe_and_the_next_valid_frame_resumes() {
     let mut s = Session::new(config(Mode::WallClock));
-    // Nothing yet: the clock runs from the first call.
+    // Nothing yet: the watchdog is armed by the first valid frame (a refused one does not).
     assert!(!s.poll(0.0).any());
-    s.receive(&frame(0, 6.0).encode(), 0.005);
-    assert!(!s.poll(0.024).watchdog_tripped, "19 ms after the frame");
-    let n = s.poll(0.0251);
+    s.receive(&frame(0, 99.0).encode(), 0.001);
+    assert!(!s.poll(1.0).any(), "not armed before the first valid frame");
+    assert_eq!(s.finish_tick(&readings(0.0)).0.status, STATUS_LIMIT);
+    s.receive(&frame(0, 6.0).encode(), 1.005);
+    assert!(!s.poll(1.024).watchdog_tripped, "19 ms after the frame");
+    let n = s.poll(1.0251);
     assert!(n.watchdog_tripped);
     assert_eq!(s.drive(), SAFE);
-    assert!(!s.poll(0.2).any(), "reported once");
+    assert!(!s.poll(1.2).any(), "reported once");
     assert_eq!(s.finish_tick(&readings(0.0)).0.status, STATUS_WATCHDOG);
     assert_eq!(
         s.finish_tick(&readings(0.0)).0.status,
@@ -265,9 +268,9 @@ fn the_watchdog_trips_to_safe_and_the_next_valid_frame_resumes() {
         "while tripped"
     );
     // A refused frame does not resume it.
-    s.receive(&frame(0, 99.0).encode(), 0.21);
+    s.receive(&frame(0, 99.0).encode(), 1.21);
     assert!(s.tripped());
-    let r = s.receive(&frame(0, 3.0).encode(), 0.22);
+    let r = s.receive(&frame(0, 3.0).encode(), 1.22);
     assert!(r.notices.resumed);
     assert_eq!(s.drive().u0, 3.0);
     assert_eq!(s.finish_tick(&readings(0.0)).0.status & STATUS_WATCHDOG, 0);

@@ -44,6 +44,28 @@ pub enum FrameError {
     Crc { stored: u32, computed: u32 },
 }
 
+/// How a received frame failed to decode, as a recording keeps it (`DriveSample.malformed`):
+/// 0 decoded, then short, long, bad magic, bad CRC, and bytes on a serial line that did not
+/// make a COBS packet.
+pub const DECODED: u8 = 0;
+pub const MALFORMED_SHORT: u8 = 1;
+pub const MALFORMED_LONG: u8 = 2;
+pub const MALFORMED_MAGIC: u8 = 3;
+pub const MALFORMED_CRC: u8 = 4;
+pub const MALFORMED_FRAMING: u8 = 5;
+
+impl FrameError {
+    /// Its `MALFORMED_*` code.
+    pub fn code(&self) -> u8 {
+        match self {
+            FrameError::Short { .. } => MALFORMED_SHORT,
+            FrameError::Long { .. } => MALFORMED_LONG,
+            FrameError::Magic { .. } => MALFORMED_MAGIC,
+            FrameError::Crc { .. } => MALFORMED_CRC,
+        }
+    }
+}
+
 /// Board → wing, 40 bytes.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct DriveFrame {

@@ -43,7 +43,7 @@ pub fn serve_lockstep(
         let now = origin.elapsed().as_secs_f64();
         let handled = match link.recv(poll)? {
             Incoming::Frame(bytes) => rig.on_frame(bytes, now),
-            Incoming::Framing(_) => rig.on_framing_error(now),
+            Incoming::Framing(_) => rig.on_framing_error(),
             Incoming::Timeout => Handled {
                 notices: rig.poll(now),
                 ..Handled::default()

@@ -6,16 +6,22 @@
 //! - [`encoder`]: the stroke encoder a board reads: quantised, noisy, late (pure);
 //! - [`rig`]: the engine behind the session and the encoder: the core a shell wires to a link;
 //! - [`link`], [`udp`], [`serial`]: thin I/O (a `Link` trait, UDP, a tty), and a blocking
-//!   lockstep loop for a plain thread; [`spec`]: the `--hil` link names.
+//!   lockstep loop for a plain thread; [`spec`]: the `--hil` link names;
+//! - [`convert`]: the frames as the node's messages (`~/drive`, `~/sensors`) and back;
+//! - [`ring`]: a link fed from another thread (the node's ROS link);
+//! - [`runtime`]: the node's loop thread with a board in it (the link is its clock).
 //!
 //! docs/hil.md has the wire format, a C struct, the timing of both modes and how to connect a
 //! board.
 
 pub mod cobs;
+pub mod convert;
 pub mod encoder;
 pub mod frame;
 pub mod link;
 pub mod rig;
+pub mod ring;
+pub mod runtime;
 pub mod serial;
 pub mod session;
 pub mod spec;

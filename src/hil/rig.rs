@@ -92,6 +92,10 @@ impl Rig {
     pub fn engine(&self) -> &Engine {
         &self.engine
     }
+    /// The engine, for the node's controls (commands, parameters, reset) between frames.
+    pub fn engine_mut(&mut self) -> &mut Engine {
+        &mut self.engine
+    }
     pub fn session(&self) -> &Session {
         &self.session
     }
@@ -149,9 +153,15 @@ impl Rig {
         out
     }
 
-    /// Bytes on a serial line that did not make a packet arrived at `now`.
-    pub fn on_framing_error(&mut self, now: f64) -> Handled {
-        self.session.framing_error(now);
+    /// Bytes on a serial line that did not make a packet arrived.
+    pub fn on_framing_error(&mut self) -> Handled {
+        self.session.framing_error();
+        Handled::default()
+    }
+
+    /// A frame that failed to decode as `code` (`frame::MALFORMED_*`) arrived.
+    pub fn on_malformed(&mut self, code: u8) -> Handled {
+        self.session.malformed(code);
         Handled::default()
     }
 
@@ -162,6 +172,15 @@ impl Rig {
         now: f64,
     ) -> (Option<SensorFrame>, StepEvent<CompletedWingbeat>, Notices) {
         let mut notices = self.poll(now);
+        let (frame, e, n) = self.advance();
+        notices |= n;
+        (frame, e, notices)
+    }
+
+    /// Wall clock: one physics step without a look at the watchdog (a rerun, which replays
+    /// the recorded trips with [`Self::trip`]).
+    pub fn advance(&mut self) -> (Option<SensorFrame>, StepEvent<CompletedWingbeat>, Notices) {
+        let mut notices = Notices::default();
         let e = self.engine.step_unfitted();
         self.diverged_in_tick |= matches!(e, StepEvent::Diverged { .. });
         self.steps_in_tick += 1;
@@ -177,6 +196,15 @@ impl Rig {
     /// The watchdog at `now`: a trip puts the drive safe at once.
     pub fn poll(&mut self, now: f64) -> Notices {
         let n = self.session.poll(now);
+        if n.watchdog_tripped {
+            self.engine.set_drive(self.session.drive());
+        }
+        n
+    }
+
+    /// Wall clock: the watchdog trips now (a rerun replaying a recorded trip).
+    pub fn trip(&mut self) -> Notices {
+        let n = self.session.trip();
         if n.watchdog_tripped {
             self.engine.set_drive(self.session.drive());
         }

@@ -20,8 +20,9 @@
 //! and is tick 0.
 
 use super::frame::{
-    DriveFrame, FrameError, STATUS_DIVERGED, STATUS_LIMIT, STATUS_MALFORMED, STATUS_WATCHDOG,
-    STATUS_WRONG_TICK, SensorFrame,
+    DriveFrame, MALFORMED_CRC, MALFORMED_FRAMING, MALFORMED_LONG, MALFORMED_MAGIC, MALFORMED_SHORT,
+    STATUS_DIVERGED, STATUS_LIMIT, STATUS_MALFORMED, STATUS_WATCHDOG, STATUS_WRONG_TICK,
+    SensorFrame,
 };
 use crate::model::DriveValue;
 use serde::{Deserialize, Serialize};
@@ -81,7 +82,100 @@ pub struct Counters {
     pub sensor_frames: u64,
 }
 
+/// [`Counters`]' fields by name, in [`Counters::values`] order (the `/diagnostics` keys).
+const COUNTER_NAMES: [&str; Counters::LEN] = [
+    "received",
+    "applied",
+    "repeated",
+    "disabled",
+    "restarts",
+    "short",
+    "long",
+    "bad_magic",
+    "bad_crc",
+    "framing",
+    "not_finite",
+    "over_limit",
+    "wrong_tick",
+    "over_current",
+    "watchdog_trips",
+    "stalls",
+    "diverged",
+    "sensor_frames",
+];
+
 impl Counters {
+    pub const LEN: usize = 18;
+    pub const NAMES: [&'static str; Self::LEN] = COUNTER_NAMES;
+
+    /// Every counter, in [`Self::NAMES`] order.
+    pub fn values(&self) -> [u64; Self::LEN] {
+        [
+            self.received,
+            self.applied,
+            self.repeated,
+            self.disabled,
+            self.restarts,
+            self.short,
+            self.long,
+            self.bad_magic,
+            self.bad_crc,
+            self.framing,
+            self.not_finite,
+            self.over_limit,
+            self.wrong_tick,
+            self.over_current,
+            self.watchdog_trips,
+            self.stalls,
+            self.diverged,
+            self.sensor_frames,
+        ]
+    }
+
+    /// The counters from [`Self::values`].
+    pub fn from_values(v: [u64; Self::LEN]) -> Self {
+        let [
+            received,
+            applied,
+            repeated,
+            disabled,
+            restarts,
+            short,
+            long,
+            bad_magic,
+            bad_crc,
+            framing,
+            not_finite,
+            over_limit,
+            wrong_tick,
+            over_current,
+            watchdog_trips,
+            stalls,
+            diverged,
+            sensor_frames,
+        ] = v;
+        Self {
+            received,
+            applied,
+            repeated,
+            disabled,
+            restarts,
+            short,
+            long,
+            bad_magic,
+            bad_crc,
+            framing,
+            not_finite,
+            over_limit,
+            wrong_tick,
+            over_current,
+            watchdog_trips,
+            stalls,
+            diverged,
+            sensor_frames,
+        }
+    }
+
     /// Frames refused for what they hold or how they arrived.
     pub fn refused(&self) -> u64 {
         self.short
@@ -186,8 +280,6 @@ pub struct Session {
     /// The drive in force (wall clock) or for the tick being integrated (lockstep).
     drive: DriveValue,
     last_valid: Option<f64>,
-    /// The watchdog's time origin before the first valid frame.
-    started: Option<f64>,
     tripped: bool,
     stalled: bool,
     /// The current limit cut the drive; cleared by the next valid frame (wall clock) or after
@@ -209,7 +301,6 @@ impl Session {
             seq_applied: 0,
             drive: SAFE,
             last_valid: None,
-            started: None,
             tripped: false,
             stalled: false,
             cut: false,
@@ -242,7 +333,6 @@ impl Session {
     /// A frame of `bytes` arrived at `now` (s).
     pub fn receive(&mut self, bytes: &[u8], now: f64) -> Received {
         self.counters.received += 1;
-        self.started.get_or_insert(now);
         let refused = |s: &mut Self, bit: u32| {
             s.pending |= bit;
             let action = match s.config.mode {
@@ -258,14 +348,7 @@ impl Session {
         let frame = match DriveFrame::decode(bytes) {
             Ok(f) => f,
             Err(e) => {
-                let c = &mut self.counters;
-                match e {
-                    FrameError::Short { .. } => c.short += 1,
-                    FrameError::Long { .. } => c.long += 1,
-                    FrameError::Magic { .. } => c.bad_magic += 1,
-                    FrameError::Crc { .. } => c.bad_crc += 1,
-                }
-                self.pending |= STATUS_MALFORMED;
+                self.count_malformed(e.code());
                 return Received {
                     action: Action::Ignore,
                     notices: Notices::default(),
@@ -351,30 +434,62 @@ impl Session {
 
     /// Bytes on a serial line that did not make a packet (a COBS error): counted, flagged as
     /// malformed in the next reply, never answered.
-    pub fn framing_error(&mut self, now: f64) {
+    pub fn framing_error(&mut self) {
+        self.malformed(MALFORMED_FRAMING);
+    }
+
+    /// A frame that failed to decode as `code` (`MALFORMED_*`; how a rerun feeds back what a
+    /// recording says arrived): counted, flagged in the next reply, never answered.
+    pub fn malformed(&mut self, code: u8) {
         self.counters.received += 1;
-        self.started.get_or_insert(now);
-        self.counters.framing += 1;
+        self.count_malformed(code);
+    }
+
+    fn count_malformed(&mut self, code: u8) {
+        let c = &mut self.counters;
+        match code {
+            MALFORMED_SHORT => c.short += 1,
+            MALFORMED_LONG => c.long += 1,
+            MALFORMED_MAGIC => c.bad_magic += 1,
+            MALFORMED_CRC => c.bad_crc += 1,
+            _ => c.framing += 1,
+        }
         self.pending |= STATUS_MALFORMED;
+    }
+
+    /// Wall clock: the watchdog trips now, whatever the time (a rerun replays a recorded trip
+    /// at its step instead of timing it). Nothing if it has tripped already.
+    pub fn trip(&mut self) -> Notices {
+        if self.config.mode != Mode::WallClock || self.tripped {
+            return Notices::default();
+        }
+        self.tripped = true;
+        self.drive = SAFE;
+        self.counters.watchdog_trips += 1;
+        Notices {
+            watchdog_tripped: true,
+            ..Notices::default()
+        }
+    }
+
+    /// Lockstep: the peer has been quiet for the watchdog time (reported once).
+    pub fn stalled(&self) -> bool {
+        self.stalled
     }
 
     /// The watchdog at `now` (s): call at least once per control tick. Wall clock: a trip puts
     /// the drive safe (apply [`Session::drive`]); lockstep: a stall is reported once.
     pub fn poll(&mut self, now: f64) -> Notices {
-        let since = *self
-            .last_valid
-            .get_or_insert_with(|| *self.started.get_or_insert(now));
         let mut n = Notices::default();
+        // Armed by the first valid frame: before it the drive is safe and no board is late.
+        let Some(since) = self.last_valid else {
+            return n;
+        };
         if now - since < self.config.watchdog {
             return n;
         }
         match self.config.mode {
-            Mode::WallClock if !self.tripped => {
-                self.tripped = true;
-                self.drive = SAFE;
-                self.counters.watchdog_trips += 1;
-                n.watchdog_tripped = true;
-            }
+            Mode::WallClock if !self.tripped => n = self.trip(),
             Mode::Lockstep if !self.stalled => {
                 self.stalled = true;
                 self.counters.stalls += 1;
@@ -445,5 +560,20 @@ impl Session {
 impl std::ops::BitOrAssign for Notices {
     fn bitor_assign(&mut self, rhs: Self) {
         self.merge(rhs);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn counters_round_trip_through_their_values_in_name_order() {
+        let v: [u64; Counters::LEN] = std::array::from_fn(|i| 10 + i as u64);
+        let c = Counters::from_values(v);
+        assert_eq!(c.values(), v);
+        assert_eq!((c.received, c.sensor_frames), (10, 27));
+        assert_eq!(Counters::NAMES[8], "bad_crc");
+        assert_eq!(c.bad_crc, 18);
     }
 }
