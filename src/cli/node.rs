@@ -6,11 +6,14 @@ use flapwing::analysis::RunOptions;
 use flapwing::bag::recorder::RecorderConfig;
 use flapwing::bag::writer::{BagOptions, Compression};
 use flapwing::config::ParamsFile;
+use flapwing::hil::{EncoderConfig, HilConfig, LinkSpec, Mode};
 use flapwing::model::WingParameters;
+use flapwing::model::{ActuatorKind, ActuatorParams};
 use flapwing::msgs::streams::Stream;
+use flapwing::realtime::DriveConfig;
 use flapwing::realtime::EngineConfig;
 use flapwing::realtime::pacing::Rate;
-use flapwing::ros::node::{self, Endpoints, NodeConfig, Recording, Summary};
+use flapwing::ros::node::{self, Endpoints, HilSetup, HilSummary, NodeConfig, Recording, Summary};
 use flapwing::ros::shutdown;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -47,6 +50,134 @@ pub struct Args {
     duration: Option<f64>,
     #[command(flatten)]
     record: RecordArgs,
+    #[command(flatten)]
+    hil: HilArgs,
+}
+
+/// Hardware in the loop (docs/hil.md): a drive board drives the wing's stroke over a link.
+#[derive(ClapArgs, Debug)]
+pub struct HilArgs {
+    /// The board's link: udp://127.0.0.1:9870 (the address bound; replies go to the sender of
+    /// the last valid frame), serial:///dev/ttyACM0?baud=921600 (COBS-framed), or ros
+    /// (~/drive in, ~/sensors out). Needs an external actuator (params-file key `actuator`
+    /// or --actuator).
+    #[arg(long, value_name = "LINK", value_parser = parse_link)]
+    hil: Option<LinkSpec>,
+    /// What the board drives: torque, dc_motor or piezo (default: the params file's
+    /// `actuator`).
+    #[arg(long, value_name = "KIND")]
+    actuator: Option<String>,
+    /// Control ticks per second: one drive value holds for one tick, a whole number of
+    /// physics steps.
+    #[arg(
+        long,
+        value_name = "HZ",
+        default_value_t = 1000.0,
+        allow_negative_numbers = true
+    )]
+    control_rate: f64,
+    /// The wing waits for the drive frame of each tick and answers it (else: wall clock).
+    #[arg(long)]
+    lockstep: bool,
+    /// Wall clock: no valid frame for this long puts the drive in its safe state; lockstep:
+    /// the stalled peer is reported after this long.
+    #[arg(
+        long,
+        value_name = "MS",
+        default_value_t = 20.0,
+        allow_negative_numbers = true
+    )]
+    watchdog_ms: f64,
+    /// The stroke encoder's counts per revolution (0: exact).
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    encoder_counts_per_rev: u32,
+    /// Gaussian noise on the encoder reading, rad (standard deviation; 0: none).
+    #[arg(
+        long,
+        value_name = "RAD",
+        default_value_t = 0.0,
+        allow_negative_numbers = true
+    )]
+    encoder_noise: f64,
+    /// The encoder reading is this many control ticks old.
+    #[arg(long, value_name = "TICKS", default_value_t = 0)]
+    encoder_delay: u32,
+    /// Seed of the encoder noise.
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    encoder_seed: u64,
+}
+
+fn parse_link(s: &str) -> std::result::Result<LinkSpec, String> {
+    s.parse()
+}
+
+impl HilArgs {
+    /// The HIL setup, if `--hil` was given, for the actuator the file set up.
+    fn setup(&self, file_actuator: ActuatorParams) -> Result<Option<HilSetup>> {
+        let mut actuator = file_actuator;
+        if let Some(name) = &self.actuator {
+            let kind = ActuatorKind::from_name(name).with_context(|| {
+                format!("--actuator `{name}` is not one of torque, dc_motor, piezo")
+            })?;
+            if kind != actuator.kind {
+                // The file's constants stay; the limits follow the new kind.
+                let defaults = ActuatorParams::for_kind(kind);
+                actuator.kind = kind;
+                actuator.max_drive = defaults.max_drive;
+                actuator.max_current = defaults.max_current;
+            }
+        }
+        let Some(link) = &self.hil else {
+            if self.actuator.is_some() || self.lockstep {
+                bail!("--actuator and --lockstep need --hil (a board to drive the wing)");
+            }
+            return Ok(None);
+        };
+        if actuator.is_internal() {
+            bail!(
+                "--hil needs an external actuator: set `actuator: torque|dc_motor|piezo` in the \
+                 params file (params/hummingbird-dc.yaml, params/robobee-piezo.yaml) or give --actuator"
+            );
+        }
+        if !(self.control_rate.is_finite() && self.control_rate > 0.0 && self.control_rate <= 1e6) {
+            bail!(
+                "--control-rate {} must be a number of Hz in (0, 1e6]",
+                self.control_rate
+            );
+        }
+        if !(self.watchdog_ms.is_finite() && self.watchdog_ms > 0.0) {
+            bail!(
+                "--watchdog-ms {} must be a number of milliseconds > 0",
+                self.watchdog_ms
+            );
+        }
+        let config = HilConfig {
+            mode: if self.lockstep {
+                Mode::Lockstep
+            } else {
+                Mode::WallClock
+            },
+            watchdog: self.watchdog_ms / 1000.0,
+            encoder: EncoderConfig {
+                counts_per_rev: self.encoder_counts_per_rev,
+                noise: self.encoder_noise,
+                delay_ticks: self.encoder_delay,
+                seed: self.encoder_seed,
+            },
+        };
+        config
+            .encoder
+            .validate()
+            .map_err(|e| anyhow::anyhow!("--encoder-*: {e}"))?;
+        Ok(Some(HilSetup {
+            link: link.clone(),
+            config,
+            drive: DriveConfig {
+                actuator,
+                control_rate: Some(self.control_rate),
+            },
+        }))
+    }
 }
 
 /// Recording flags (shared with `simulate --mcap`).
@@ -121,10 +252,20 @@ pub fn domain_id() -> Result<u16> {
     }
 }
 
-fn print_start(e: &Endpoints, domain: u16, rate: Rate) {
-    let rate = match rate {
-        Rate::Max => "max".to_string(),
-        Rate::Factor(f) => format!("{f}"),
+fn print_start(e: &Endpoints, domain: u16, rate: Rate, hil: Option<&HilSetup>) {
+    let rate = match (rate, hil) {
+        (_, Some(h)) => format!(
+            "hil {} ({}, {} at {} Hz)",
+            h.link_name(),
+            match h.config.mode {
+                Mode::Lockstep => "lockstep",
+                Mode::WallClock => "wall clock",
+            },
+            h.drive.actuator.kind.name(),
+            h.drive.control_rate.unwrap_or(0.0)
+        ),
+        (Rate::Max, None) => "max".to_string(),
+        (Rate::Factor(f), None) => format!("{f}"),
     };
     println!(
         "flapwing node: domain {domain}, node {}, rate {rate}, decimation {}, topics {}, services {}",
@@ -170,9 +311,40 @@ fn print_summary(s: &Summary) {
         s.jitter_p99_us,
         s.jitter_max_us
     );
+    if let Some(h) = &s.hil {
+        print_hil(h);
+    }
     if let Some(r) = &s.recording {
         print_recording(r);
     }
+}
+
+fn print_hil(h: &HilSummary) {
+    let c = &h.counters;
+    let counts: Vec<String> = flapwing::hil::Counters::NAMES
+        .iter()
+        .zip(c.values())
+        .filter(|(_, v)| *v > 0)
+        .map(|(n, v)| format!("{n} {v}"))
+        .collect();
+    println!(
+        "flapwing node: hil {}: {} ticks ({:.3} simulated s); frames: {}; lost events {}, send errors {}, ~/drive dropped {}{}",
+        h.link,
+        h.ticks,
+        h.sim_seconds,
+        if counts.is_empty() {
+            "none".to_string()
+        } else {
+            counts.join(", ")
+        },
+        h.events_dropped,
+        h.send_errors,
+        h.drives_dropped,
+        h.link_error
+            .as_ref()
+            .map(|e| format!("; LINK FAILED: {e}"))
+            .unwrap_or_default()
+    );
 }
 
 fn print_recording(r: &Recording) {
@@ -218,11 +390,15 @@ fn print_recording(r: &Recording) {
 
 pub fn run(args: Args) -> Result<()> {
     let mut params = WingParameters::default();
+    let mut actuator = ActuatorParams::default();
     if let Some(path) = &args.params {
         let file = ParamsFile::load(path)?;
         let mut run = RunOptions::default();
-        file.apply(&mut params, &mut run, &path.display().to_string())?;
+        let origin = path.display().to_string();
+        file.apply(&mut params, &mut run, &origin)?;
+        actuator = file.actuator(&origin)?;
     }
+    let hil = args.hil.setup(actuator)?;
     let mut engine = EngineConfig::default();
     if let Some(n) = args.steps_per_beat {
         if n < 4 {
@@ -253,11 +429,13 @@ pub fn run(args: Args) -> Result<()> {
             "command_line",
             std::env::args().collect::<Vec<_>>().join(" "),
         )],
+        hil,
     };
     let stop = shutdown::install();
     let rate = config.rate;
-    let summary =
-        node::run(config, stop, |e| print_start(e, domain, rate)).context("ROS 2 node")?;
+    let hil = config.hil.clone();
+    let summary = node::run(config, stop, |e| print_start(e, domain, rate, hil.as_ref()))
+        .context("ROS 2 node")?;
     print_summary(&summary);
     Ok(())
 }

@@ -42,6 +42,18 @@ pub enum RosError {
     Recording(#[from] crate::bag::BagError),
     #[error("cannot start thread {0}")]
     Thread(String),
+    #[error("actuator: {0}")]
+    Actuator(#[from] crate::model::ActuatorError),
+    #[error("hardware in the loop: {0}")]
+    Hil(#[from] crate::hil::HilError),
+    #[error("cannot open the hardware-in-the-loop link {link}")]
+    Link {
+        link: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("the hardware-in-the-loop link failed")]
+    LinkFailed(#[source] std::io::Error),
 }
 
 /// An error of ros2-client or RustDDS, kept whole (their types differ per call).

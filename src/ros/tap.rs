@@ -19,9 +19,10 @@ pub use crate::bag::{END_METADATA, RUN_METADATA};
 #[derive(Debug, Clone)]
 pub struct Tap {
     handle: RecordHandle,
-    /// The topic name of each stream.
-    names: Arc<Vec<String>>,
-    ids: [TopicId; Stream::ALL.len()],
+    /// (topic name, stream) of each stream recorded, in [`Stream::ALL`] order.
+    topics: Arc<Vec<(String, Stream)>>,
+    /// The recorder's topic of each stream, by [`Stream::index`] (None: not recorded).
+    ids: [Option<TopicId>; Stream::ALL.len()],
     /// Messages handed to the recorder, per stream.
     counts: Arc<[AtomicU64; Stream::ALL.len()]>,
 }
@@ -47,15 +48,15 @@ impl Tap {
         publish_ns: i64,
         log_ns: i64,
     ) {
+        let Some(id) = self.ids[stream.index()] else {
+            debug_assert!(false, "{stream:?} is not recorded");
+            return;
+        };
         self.counts[stream.index()].fetch_add(1, Ordering::Relaxed);
         match data {
             Ok(data) => {
-                self.handle.record(
-                    self.ids[stream.index()],
-                    log_ns.max(0) as u64,
-                    publish_ns.max(0) as u64,
-                    data,
-                );
+                self.handle
+                    .record(id, log_ns.max(0) as u64, publish_ns.max(0) as u64, data);
             }
             Err(_) => self.handle.count_lost(),
         }
@@ -126,36 +127,43 @@ fn json<T: serde::Serialize>(v: &T) -> String {
     serde_json::to_string(v).unwrap_or_else(|e| format!("\"unserialisable: {e}\""))
 }
 
-/// The topics of a node whose private namespace is `private`, in [`Stream::ALL`] order.
-pub fn topics(private: &str) -> Vec<TopicSpec> {
-    Stream::ALL
-        .iter()
+/// The topics of a node whose private namespace is `private` (with the hardware-in-the-loop
+/// ones if `hil`), in [`Stream::ALL`] order.
+pub fn topics(private: &str, hil: bool) -> Vec<TopicSpec> {
+    Stream::of_node(hil)
         .map(|s| (s.topic(private), s.type_name(), s.qos()))
         .collect()
 }
 
 /// (topic name, stream) of every stream of a tap, in [`Stream::ALL`] order.
 pub fn topics_of(tap: &Tap) -> Vec<(String, Stream)> {
-    tap.names.iter().cloned().zip(Stream::ALL).collect()
+    tap.topics.to_vec()
 }
 
-/// Starts the recorder with the node's topics and the run's metadata record.
+/// Starts the recorder with the node's topics (the HIL ones too if `hil`) and the run's
+/// metadata record.
 pub fn start(
     config: RecorderConfig,
     private: &str,
+    hil: bool,
     metadata: BTreeMap<String, String>,
 ) -> Result<(Recorder, Tap), BagError> {
-    let (recorder, ids) = Recorder::start(
+    let (recorder, recorded) = Recorder::start(
         config,
-        &topics(private),
+        &topics(private, hil),
         &[(RUN_METADATA.to_string(), metadata)],
     )?;
-    let ids: [TopicId; Stream::ALL.len()] = ids
-        .try_into()
-        .map_err(|_| BagError::Format("topic table and recorder disagree".into()))?;
+    let streams: Vec<Stream> = Stream::of_node(hil).collect();
+    if recorded.len() != streams.len() {
+        return Err(BagError::Format("topic table and recorder disagree".into()));
+    }
+    let mut ids = [None; Stream::ALL.len()];
+    for (s, id) in streams.iter().zip(recorded) {
+        ids[s.index()] = Some(id);
+    }
     let tap = Tap {
         handle: recorder.handle(),
-        names: Arc::new(Stream::ALL.iter().map(|s| s.topic(private)).collect()),
+        topics: Arc::new(streams.iter().map(|s| (s.topic(private), *s)).collect()),
         ids,
         counts: Arc::new(std::array::from_fn(|_| AtomicU64::new(0))),
     };

@@ -1,8 +1,9 @@
 //! `/diagnostics` at 1 Hz, as a task: the real-time loop (rates, RTF, jitter, overruns, what
 //! was dropped), the recorder, and the solver (divergences, the coefficients in force).
 
+use super::hil::HilDiagnostics;
 use super::publishing::send;
-use super::{PublishCounters, wall_ns};
+use super::{PublishCounters, Stamper};
 use crate::model::Coefficients;
 use crate::msgs as m;
 use crate::msgs::convert;
@@ -36,6 +37,11 @@ pub(super) struct Diagnostics {
     pub tap: Option<Tap>,
     /// Why the recorder did not start, if it was asked to and failed.
     pub record_error: Option<String>,
+    /// The board's link, with a board in the loop.
+    pub hil: Option<HilDiagnostics>,
+    /// Publishes at once when notified (the watchdog has tripped, the peer stalled or resumed).
+    pub wake: Arc<tokio::sync::Notify>,
+    pub stamper: Stamper,
     window: DiagWindow,
 }
 
@@ -49,6 +55,9 @@ impl Diagnostics {
         counts: Arc<PublishCounters>,
         tap: Option<Tap>,
         record_error: Option<String>,
+        hil: Option<HilDiagnostics>,
+        wake: Arc<tokio::sync::Notify>,
+        stamper: Stamper,
     ) -> Self {
         Self {
             publisher,
@@ -58,6 +67,9 @@ impl Diagnostics {
             counts,
             tap,
             record_error,
+            hil,
+            wake,
+            stamper,
             window: DiagWindow {
                 at: Instant::now(),
                 ticks: 0,
@@ -70,15 +82,19 @@ impl Diagnostics {
         }
     }
 
-    /// Publishes once a second until the task is aborted.
+    /// Publishes once a second, and at once when woken, until the task is aborted.
     pub async fn run(mut self) {
         let mut tick = tokio::time::interval_at(
             tokio::time::Instant::now() + Duration::from_secs(1),
             Duration::from_secs(1),
         );
         tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+        let wake = self.wake.clone();
         loop {
-            tick.tick().await;
+            tokio::select! {
+                _ = tick.tick() => {}
+                _ = wake.notified() => {}
+            }
             self.publish();
         }
     }
@@ -128,8 +144,8 @@ impl Diagnostics {
             ),
         };
         let c: Coefficients = self.controller.in_force().coefficients;
-        let msg = m::DiagnosticArray {
-            header: convert::header(wall_ns(), ""),
+        let mut msg = m::DiagnosticArray {
+            header: convert::header(self.stamper.now_ns(), ""),
             status: vec![
                 m::DiagnosticStatus {
                     level: loop_level,
@@ -191,6 +207,9 @@ impl Diagnostics {
                 },
             ],
         };
+        if let Some(h) = &mut self.hil {
+            msg.status.push(h.status(&self.node_name));
+        }
         send(
             &self.publisher,
             Stream::Diagnostics,

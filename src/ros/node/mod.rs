@@ -6,10 +6,14 @@
 //! - tokio tasks: ros2-client's spinner (discovery, the parameter services, whose callbacks are
 //!   `parameters.rs`), the `~/command` subscription and each of `~/reset|pause|resume`
 //!   (`services.rs`), and /diagnostics at 1 Hz (`diagnostics.rs`);
+//! - with a board in the loop (`hil.rs`), the loop thread is [`crate::hil::runtime::HilLoop`]
+//!   and owns the link too; the publisher records its frames and publishes `~/sensors` and
+//!   `/clock`; a task feeds `~/drive` to the loop for a ROS board;
 //! - the calling thread waits for the duration or a stop request, keeps the parameter store
 //!   equal to what is in force, then shuts the others down.
 
 mod diagnostics;
+mod hil;
 mod parameters;
 mod publishing;
 mod services;
@@ -17,15 +21,20 @@ mod services;
 use super::tap::{self, RunInfo, Tap};
 use super::{RosError, dds, types};
 use crate::bag::recorder::{RecorderConfig, RecorderReport};
+use crate::hil::runtime::{HilLoop, HilLoopConfig, HilTelemetry};
+use crate::hil::session::Counters;
+use crate::hil::{Mode, Rig};
 use crate::model::{WingModel, WingParameters};
 use crate::msgs::convert::Frames;
 use crate::msgs::streams::Stream;
 use crate::msgs::{self as m};
 use crate::realtime::control::Controller;
 use crate::realtime::pacing::{LoopStats, Rate};
+use crate::realtime::runtime::Ports;
 use crate::realtime::runtime::{Loop, LoopConfig, Telemetry};
 use crate::realtime::{Engine, EngineConfig};
 use diagnostics::Diagnostics;
+pub use hil::HilSetup;
 use parameters::ParamCallbacks;
 use publishing::{PublisherSide, Publishers};
 use ros2_client::{Context, ContextOptions, Name, NodeName, NodeOptions, ServiceMapping};
@@ -53,6 +62,8 @@ pub struct NodeConfig {
     pub record: Option<RecorderConfig>,
     /// Extra entries for the recording's metadata record (e.g. the command line).
     pub record_extra: Vec<(&'static str, String)>,
+    /// A board in the loop (None: the internal drive, paced by `rate`).
+    pub hil: Option<HilSetup>,
 }
 
 /// Messages published per stream, indexed by [`Stream::index`] (the received streams stay 0):
@@ -102,6 +113,23 @@ pub struct Summary {
     pub jitter_p99_us: f64,
     pub jitter_max_us: f64,
     pub recording: Option<Recording>,
+    pub hil: Option<HilSummary>,
+}
+
+/// What the board's link did.
+#[derive(Debug, Clone)]
+pub struct HilSummary {
+    pub link: String,
+    pub counters: Counters,
+    pub ticks: u64,
+    pub sim_seconds: f64,
+    /// Frames and sensor frames lost for the recording and `~/sensors` (the ring was full).
+    pub events_dropped: u64,
+    pub send_errors: u64,
+    /// `~/drive` frames lost before the loop (the ROS link's ring was full).
+    pub drives_dropped: u64,
+    /// Why the link stopped the loop, if it failed.
+    pub link_error: Option<String>,
 }
 
 /// What a recording holds against what the node published and received.
@@ -186,6 +214,44 @@ fn wall_ns() -> i64 {
         .unwrap_or(0)
 }
 
+/// The stamp of what the node makes outside its loop: the wall clock, or in lockstep the
+/// simulated time the loop has reached.
+#[derive(Clone)]
+pub(crate) enum Stamper {
+    Wall,
+    Sim(Arc<HilTelemetry>),
+}
+
+impl Stamper {
+    pub fn now_ns(&self) -> i64 {
+        match self {
+            Stamper::Wall => wall_ns(),
+            Stamper::Sim(t) => t.sim_ns.load(Ordering::Relaxed),
+        }
+    }
+}
+
+/// The loop thread: paced by the wall clock, or by a board's link.
+enum RtLoop {
+    Paced(Box<Loop>),
+    Hil(Box<HilLoop>),
+}
+
+impl RtLoop {
+    fn run(self) -> (Engine, LoopStats, Option<std::io::Error>) {
+        match self {
+            RtLoop::Paced(l) => {
+                let (e, s) = l.run();
+                (e, s, None)
+            }
+            RtLoop::Hil(l) => {
+                let (rig, s, err) = l.run();
+                (rig.engine().clone(), s, err)
+            }
+        }
+    }
+}
+
 /// "/", "ns", "/ns/" → "/", "/ns", "/ns".
 fn normalise_namespace(ns: &str) -> String {
     let t = ns.trim_matches('/');
@@ -224,7 +290,6 @@ pub fn run(
     let bounds = config.engine.bounds;
     config.params.coefficients.validate_within(&bounds)?;
     let model = WingModel::new(config.params)?;
-    let engine = Engine::new(model, config.engine);
     let ns = normalise_namespace(&config.namespace);
     let node_name = config.name.clone();
     let frames = Frames::new(&node_name);
@@ -232,10 +297,50 @@ pub fn run(
 
     let telemetry = Arc::new(Telemetry::default());
     let loop_stop = Arc::new(AtomicBool::new(false));
-    let loop_config = LoopConfig::new(config.rate, config.publish_rate);
-    let (rt_loop, ring, outputs) =
-        Loop::new(engine, loop_config, telemetry.clone(), loop_stop.clone());
-    let decimation = rt_loop.decimation();
+    let hil_telemetry = Arc::new(HilTelemetry::default());
+    let (rt_loop, ring, outputs, decimation, hil_parts) = match &config.hil {
+        None => {
+            let engine = Engine::new(model, config.engine);
+            let loop_config = LoopConfig::new(config.rate, config.publish_rate);
+            let (l, ring, outputs) =
+                Loop::new(engine, loop_config, telemetry.clone(), loop_stop.clone());
+            let d = l.decimation();
+            (RtLoop::Paced(Box::new(l)), ring, outputs, d, None)
+        }
+        Some(setup) => {
+            let engine = Engine::with_drive(model, config.engine, setup.drive)?;
+            let rig = Rig::new(engine, setup.config)?;
+            let (link, feeder) = hil::open_link(setup)?;
+            let (ports, ring, outputs) = Ports::new(rig.engine(), telemetry.clone());
+            let lc = HilLoopConfig {
+                publish_rate: config.publish_rate,
+            };
+            let (l, events) = HilLoop::new(
+                rig,
+                link,
+                ports,
+                lc,
+                hil_telemetry.clone(),
+                loop_stop.clone(),
+            );
+            (
+                RtLoop::Hil(Box::new(l)),
+                ring,
+                outputs,
+                1,
+                Some((events, feeder)),
+            )
+        }
+    };
+    let lockstep = config
+        .hil
+        .as_ref()
+        .is_some_and(|h| h.config.mode == Mode::Lockstep);
+    let stamper = if lockstep {
+        Stamper::Sim(hil_telemetry.clone())
+    } else {
+        Stamper::Wall
+    };
     let (controller, rejections) = Controller::new(ring, config.params, bounds);
     let controller = Arc::new(controller);
     // ---- the recorder, before anything is published -----------------------------------------
@@ -253,6 +358,9 @@ pub fn run(
                 ),
             ];
             extra.extend(config.record_extra.iter().cloned());
+            if let Some(h) = &config.hil {
+                extra.push(("hil", h.metadata()));
+            }
             let info = RunInfo {
                 source: "node",
                 node: &private,
@@ -260,7 +368,8 @@ pub fn run(
                 engine: Some(&config.engine),
                 extra,
             };
-            match tap::start(rc.clone(), &private, tap::run_metadata(&info)) {
+            let hil = config.hil.is_some();
+            match tap::start(rc.clone(), &private, hil, tap::run_metadata(&info)) {
                 Ok((r, t)) => (Some(r), Some(t), None),
                 Err(e) => {
                     log::error!("cannot record: {e}; the node runs without recording");
@@ -321,14 +430,66 @@ pub fn run(
             .map_err(dds("create service"))?;
         servers.push((kind, server));
     }
+    // ---- a board in the loop: ~/sensors and ~/drive (ROS link), /clock (lockstep) ----------
+    let drives_dropped = Arc::new(AtomicU64::new(0));
+    let mut drive_task = None;
+    let mut hil_side = None;
+    if let (Some(setup), Some((events, feeder))) = (&config.hil, hil_parts) {
+        let ros_link = feeder.is_some();
+        let sensors = if ros_link {
+            Some(publishing::publisher(&mut node, &private, Stream::Sensors)?)
+        } else {
+            None
+        };
+        let clock = if lockstep {
+            Some(publishing::publisher(&mut node, &private, Stream::Clock)?)
+        } else {
+            None
+        };
+        if let Some(feeder) = feeder {
+            let qos = super::qos::of(Stream::Drive.qos());
+            let topic = node
+                .create_topic(
+                    &topic_name(&Stream::Drive.topic(&private))?,
+                    types::type_name::<m::DriveSample>(),
+                    &qos,
+                )
+                .map_err(dds("create topic"))?;
+            let sub = node
+                .create_subscription::<m::DriveSample>(&topic, Some(qos))
+                .map_err(dds("create subscription"))?;
+            drive_task = Some((sub, feeder));
+        }
+        hil_side = Some(hil::HilSide {
+            events,
+            sensors,
+            clock,
+            telemetry: hil_telemetry.clone(),
+            frame_id: frames.body.clone(),
+            last_clock_ns: i64::MIN,
+            last_clock_at: Instant::now() - Duration::from_secs(1),
+        });
+        log::info!(
+            "hardware in the loop: {} {}, {} at {} Hz, watchdog {} ms",
+            setup.link_name(),
+            if lockstep { "lockstep" } else { "wall clock" },
+            setup.drive.actuator.kind.name(),
+            setup.drive.control_rate.unwrap_or(0.0),
+            setup.config.watchdog * 1e3
+        );
+    }
     let spinner = node.spinner().map_err(dds("create spinner"))?;
     let rosout = super::rosout::attach(node.logging_handle());
 
     let endpoints = Endpoints {
         node: node.fully_qualified_name(),
-        topics: Stream::ALL
-            .iter()
-            .filter(|s| **s != Stream::ParameterEvents)
+        topics: Stream::of_node(config.hil.is_some())
+            .filter(|s| *s != Stream::ParameterEvents)
+            .filter(|s| match s {
+                Stream::Drive | Stream::Sensors => drive_task.is_some(),
+                Stream::Clock => lockstep,
+                _ => true,
+            })
             .map(|s| s.topic(&private))
             .collect(),
         services: Trigger::ALL
@@ -345,6 +506,7 @@ pub fn run(
         .map_err(|e| RosError::Thread(format!("flapwing-rt: {e}")))?;
 
     let counts = Arc::new(PublishCounters::default());
+    let diag_wake = Arc::new(tokio::sync::Notify::new());
     let (in_force_tx, mut in_force_rx) = tokio::sync::watch::channel(config.params);
     let pub_done = Arc::new(AtomicBool::new(false));
     let side = PublisherSide {
@@ -357,6 +519,9 @@ pub fn run(
         counts: counts.clone(),
         tap: tap.clone(),
         pending_statuses: VecDeque::new(),
+        hil: hil_side,
+        diag_wake: diag_wake.clone(),
+        stamper: stamper.clone(),
     };
     let (done2, initial) = (pub_done.clone(), config.params);
     let pub_thread = std::thread::Builder::new()
@@ -398,10 +563,21 @@ pub fn run(
                 counts.clone(),
                 tap.clone(),
                 record_error.clone(),
+                config.hil.as_ref().map(|setup| hil::HilDiagnostics {
+                    telemetry: hil_telemetry.clone(),
+                    setup: setup.clone(),
+                    drives_dropped: drives_dropped.clone(),
+                    last: Counters::default(),
+                }),
+                diag_wake.clone(),
+                stamper.clone(),
             )
             .run(),
         ),
     ];
+    if let Some((sub, feeder)) = drive_task {
+        tasks.push(runtime.spawn(hil::drives(sub, feeder, drives_dropped.clone())));
+    }
     for (kind, server) in servers {
         let reply = format!("rr{private}/{}Reply", kind.name());
         tasks.push(runtime.spawn(services::serve(server, kind, services.clone(), reply)));
@@ -420,6 +596,13 @@ pub fn run(
         if config.duration.is_some_and(|d| started.elapsed() >= d) {
             break;
         }
+        // A link that failed stops the loop: the node stops too, and says why.
+        if config.hil.is_some()
+            && telemetry_stopped(&telemetry)
+            && started.elapsed() > Duration::from_millis(100)
+        {
+            break;
+        }
         // The parameter store follows what is in force: at once after a change, and every
         // 100 ms besides (a value ros2-client stored after a later change was settled).
         if in_force_rx.has_changed().unwrap_or(false)
@@ -435,7 +618,7 @@ pub fn run(
 
     // ---- shut down: loop, then publisher (drains), then ROS ----------------------------
     loop_stop.store(true, Ordering::SeqCst);
-    let (engine, stats): (Engine, LoopStats) = loop_thread
+    let (engine, stats, link_error): (Engine, LoopStats, Option<std::io::Error>) = loop_thread
         .join()
         .map_err(|_| RosError::Thread("flapwing-rt panicked".into()))?;
     pub_done.store(true, Ordering::Release);
@@ -477,7 +660,22 @@ pub fn run(
         jitter_p99_us: stats.percentile(0.99),
         jitter_max_us: stats.max_jitter_us,
         recording,
+        hil: config.hil.as_ref().map(|setup| HilSummary {
+            link: setup.link_name(),
+            counters: hil_telemetry.counters(),
+            ticks: hil_telemetry.ticks.load(Ordering::Relaxed),
+            sim_seconds: hil_telemetry.sim_ns.load(Ordering::Relaxed) as f64 * 1e-9,
+            events_dropped: hil_telemetry.events_dropped.load(Ordering::Relaxed),
+            send_errors: hil_telemetry.send_errors.load(Ordering::Relaxed),
+            drives_dropped: drives_dropped.load(Ordering::Relaxed),
+            link_error: link_error.map(|e| e.to_string()),
+        }),
     })
+}
+
+/// The loop has run and stopped on its own (its link failed).
+fn telemetry_stopped(t: &Telemetry) -> bool {
+    !t.running.load(Ordering::Relaxed) && Telemetry::get(&t.ticks) > 0
 }
 
 /// Writes the end-of-run metadata record (messages per topic as the node counted them), finishes

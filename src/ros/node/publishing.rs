@@ -3,7 +3,8 @@
 //! state, aero, power and /tf per sample, the wingbeat summaries, the command statuses (a failed
 //! status write is kept and sent again, in order), and the planform marker when it changes.
 
-use super::{PublishCounters, wall_ns};
+use super::hil::HilSide;
+use super::{PublishCounters, Stamper, wall_ns};
 use crate::model::WingParameters;
 use crate::msgs::convert::{self, Frames};
 use crate::msgs::streams::Stream;
@@ -104,6 +105,11 @@ pub(super) struct PublisherSide {
     pub tap: Option<Tap>,
     /// Command statuses whose write failed, sent again in order before any newer one.
     pub pending_statuses: VecDeque<m::CommandStatus>,
+    /// With a board in the loop: its frames, `~/sensors`, `/clock`.
+    pub hil: Option<HilSide>,
+    /// Wakes the diagnostics task (a HIL watchdog event goes out at once).
+    pub diag_wake: Arc<tokio::sync::Notify>,
+    pub stamper: Stamper,
 }
 
 /// True if the planform marker of `b` differs from `a`'s.
@@ -156,7 +162,7 @@ impl PublisherSide {
     }
 
     fn publish_marker(&mut self, params: &WingParameters) {
-        let mk = convert::planform(params, wall_ns(), &self.frames);
+        let mk = convert::planform(params, self.stamper.now_ns(), &self.frames);
         send(
             &self.pubs.marker,
             Stream::Marker,
@@ -179,6 +185,11 @@ impl PublisherSide {
         }
         if st.params != before {
             self.in_force.send_replace(st.params);
+        }
+        if let Source::Hil { event, .. } = st.source
+            && matches!(event, "watchdog" | "stalled" | "resumed")
+        {
+            self.diag_wake.notify_one();
         }
         self.send_status(convert::command_status(&st));
     }
@@ -218,6 +229,9 @@ impl PublisherSide {
                 c,
             );
             send(&p.tf, Stream::Tf, convert::transform(v, ns, f), tap, c);
+        }
+        if let Some(h) = &mut self.hil {
+            any |= h.drain(tap, c);
         }
         // At most WINGBEATS_PER_DRAIN, so that a status is never queued behind a long run of
         // them (the caller drains again at once while there is work).
