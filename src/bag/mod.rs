@@ -96,6 +96,9 @@ pub enum BagError {
     /// Recorded parameters the model rejects.
     #[error("recorded parameters")]
     RecordedModel(#[source] crate::model::ModelError),
+    /// A recorded hardware-in-the-loop configuration that cannot be rebuilt.
+    #[error("recorded hardware-in-the-loop configuration: {0}")]
+    RecordedHil(String),
     #[error("{path}: not an MCAP file: {reason}")]
     NotMcap {
         path: std::path::PathBuf,

@@ -8,6 +8,13 @@
 //! `/parameter_events` (the value of each parameter change). The engine is deterministic and
 //! step-indexed, so wall-clock timing plays no part: controls are applied at their recorded steps.
 //!
+//! A run with a board in the loop (`--hil`) also holds its HIL configuration (metadata `hil`),
+//! every drive frame received (`~/drive`, with the step it arrived at, or the kind of a frame
+//! that did not decode) and every sensor frame made (`~/sensors`); the wall-clock watchdog's
+//! trips are on `~/command_status` (source `hil`) with their steps. The rerun feeds the same
+//! frames to a fresh rig at the same steps, replays the trips, and compares the sensor frames
+//! byte for byte, in order, besides the states (docs/hil.md).
+//!
 //! Matching rules (docs/model.md §16):
 //! - `WingState` by its `step` field; `WingAero` and `WingPower` by order with the states (the node
 //!   publishes the three from the same sample);
@@ -18,11 +25,23 @@
 use super::reader::Bag;
 use super::writer::{cdr_bytes, from_cdr};
 use super::{BagError, RUN_METADATA};
+use crate::hil::frame::DECODED;
+use crate::hil::runtime::DriveRecord;
+use crate::hil::{HilConfig, Mode, Rig};
 use crate::model::{WingModel, WingParameters};
 use crate::msgs as m;
 use crate::msgs::convert::{self, Frames};
-use crate::realtime::{Engine, EngineConfig, StepEvent};
+use crate::realtime::wingbeat::CompletedWingbeat;
+use crate::realtime::{DriveConfig, Engine, EngineConfig, StepEvent, WingbeatSummary};
 use std::collections::{BTreeMap, HashMap};
+
+/// A recording's hardware-in-the-loop configuration (metadata `hil`).
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+pub struct RecordedHil {
+    pub link: String,
+    pub config: HilConfig,
+    pub drive: DriveConfig,
+}
 
 /// The parts of a node recording that a rerun needs, decoded.
 #[derive(Debug, Clone, Default)]
@@ -35,6 +54,11 @@ pub struct RecordedRun {
     pub aero: Vec<m::WingAero>,
     pub power: Vec<m::WingPower>,
     pub wingbeats: Vec<m::WingbeatSummary>,
+    /// With a board in the loop: its configuration, the drive frames received and the sensor
+    /// frames made.
+    pub hil: Option<RecordedHil>,
+    pub drives: Vec<m::DriveSample>,
+    pub sensors: Vec<m::SensorFrame>,
     /// Why the read stopped early (a crashed file): None if the whole file was read.
     pub truncated: Option<String>,
 }
@@ -82,6 +106,12 @@ impl RecordedRun {
                 key: "engine",
                 source,
             })?;
+        if let Some(h) = meta.get("hil") {
+            run.hil = Some(
+                serde_json::from_str(h)
+                    .map_err(|source| BagError::Metadata { key: "hil", source })?,
+            );
+        }
         run.truncated = bag.damage().map(|d| d.reason.clone());
 
         for msg in bag.messages() {
@@ -104,6 +134,8 @@ impl RecordedRun {
                 "flapwing_msgs/msg/WingbeatSummary" => {
                     run.wingbeats.push(decode(topic, seq, data)?)
                 }
+                "flapwing_msgs/msg/DriveSample" => run.drives.push(decode(topic, seq, data)?),
+                "flapwing_msgs/msg/SensorFrame" => run.sensors.push(decode(topic, seq, data)?),
                 _ => {}
             }
         }
@@ -304,145 +336,387 @@ fn compare<M: serde::Serialize + std::fmt::Debug>(
     }
 }
 
+/// What the rerun compares as it goes: the recorded samples by step, the wingbeats it makes.
+struct Observer<'a> {
+    run: &'a RecordedRun,
+    frames: Frames,
+    states: TopicComparison,
+    aero: TopicComparison,
+    power: TopicComparison,
+    samples: std::iter::Peekable<std::collections::btree_map::IntoIter<u64, Vec<usize>>>,
+    /// Rerun wingbeats by (epoch, index).
+    beats: HashMap<(u64, u64), WingbeatSummary>,
+    epoch: u64,
+    last_index: Option<u64>,
+    divergences: usize,
+}
+
+impl<'a> Observer<'a> {
+    fn new(run: &'a RecordedRun) -> Self {
+        let mut by_step: BTreeMap<u64, Vec<usize>> = BTreeMap::new();
+        for (i, s) in run.states.iter().enumerate() {
+            by_step.entry(s.step).or_default().push(i);
+        }
+        Self {
+            run,
+            frames: Frames::new("flapwing"),
+            states: TopicComparison::new("flapwing_msgs/WingState", run.states.len()),
+            aero: TopicComparison::new("flapwing_msgs/WingAero", run.aero.len()),
+            power: TopicComparison::new("flapwing_msgs/WingPower", run.power.len()),
+            samples: by_step.into_iter().peekable(),
+            beats: HashMap::new(),
+            epoch: 0,
+            last_index: None,
+            divergences: 0,
+        }
+    }
+
+    /// Compares the samples recorded at the engine's step, if any (a sample is taken after a
+    /// step, before the next tick's controls).
+    fn observe(&mut self, engine: &Engine) {
+        let idx = engine.step_index();
+        let Some((step, _)) = self.samples.peek() else {
+            return;
+        };
+        if *step != idx {
+            return;
+        }
+        let (_, list) = self.samples.next().unwrap_or_default();
+        let sample = engine.sample();
+        let (run, f) = (self.run, &self.frames);
+        for i in list {
+            let rec = &run.states[i];
+            let mut new = convert::wing_state(&sample, 0, f);
+            new.header = rec.header.clone();
+            compare(&mut self.states, &format!("state at step {idx}"), rec, &new);
+            if let Some(rec) = run.aero.get(i) {
+                let mut new = convert::wing_aero(&sample, 0, f);
+                new.header = rec.header.clone();
+                compare(&mut self.aero, &format!("aero at step {idx}"), rec, &new);
+            }
+            if let Some(rec) = run.power.get(i) {
+                let mut new = convert::wing_power(&sample, 0, f);
+                new.header = rec.header.clone();
+                compare(&mut self.power, &format!("power at step {idx}"), rec, &new);
+            }
+        }
+    }
+
+    /// The wing went back to rest (a reset or a divergence): a new epoch of wingbeat indices.
+    fn new_epoch(&mut self) {
+        self.epoch += 1;
+        self.last_index = None;
+    }
+
+    fn event(&mut self, e: StepEvent) {
+        match e {
+            StepEvent::Wingbeat(w) => {
+                // A drop in the index is a reset this rerun did not see as one (a board's
+                // restart frame).
+                if self.last_index.is_some_and(|l| w.wingbeat <= l) {
+                    self.epoch += 1;
+                }
+                self.last_index = Some(w.wingbeat);
+                self.beats.insert((self.epoch, w.wingbeat), w);
+            }
+            StepEvent::Diverged { .. } => {
+                self.divergences += 1;
+                self.new_epoch();
+            }
+            StepEvent::Nothing => {}
+        }
+    }
+
+    /// A step's event of an engine that hands out wingbeats unfitted.
+    fn unfitted(&mut self, e: StepEvent<CompletedWingbeat>, engine: &Engine) {
+        self.event(e.map_wingbeat(|c| c.summarize(engine.completed_samples())));
+        self.observe(engine);
+    }
+
+    /// The last recorded wingbeat has its counterpart.
+    fn beats_done(&self) -> bool {
+        match self.run.wingbeats.last() {
+            None => true,
+            Some(w) => self.beats.contains_key(&(self.epoch, w.wingbeat)),
+        }
+    }
+
+    /// The recorded wingbeats against the rerun's, by (epoch, index).
+    fn wingbeats(&self) -> TopicComparison {
+        let run = self.run;
+        let mut beats = TopicComparison::new("flapwing_msgs/WingbeatSummary", run.wingbeats.len());
+        // Recorded wingbeats: a drop in the index means a reset.
+        let mut rec_epoch = 0u64;
+        let mut last_index: Option<u64> = None;
+        for rec in &run.wingbeats {
+            if last_index.is_some_and(|l| rec.wingbeat <= l) {
+                rec_epoch += 1;
+            }
+            last_index = Some(rec.wingbeat);
+            // Resets with no wingbeat in between leave no trace here: try the next epochs too.
+            let found = (rec_epoch..=self.epoch)
+                .find_map(|e| self.beats.get(&(e, rec.wingbeat)).map(|w| (e, w)));
+            if let Some((e, w)) = found {
+                rec_epoch = e;
+                let mut new = convert::wingbeat(w, 0, &self.frames);
+                new.header = rec.header.clone();
+                compare(&mut beats, &format!("wingbeat {}", rec.wingbeat), rec, &new);
+            }
+        }
+        beats
+    }
+}
+
+/// The step after which nothing recorded is left to compare.
+fn last_recorded_step(run: &RecordedRun) -> u64 {
+    let states = run.states.iter().map(|s| s.step).max().unwrap_or(0);
+    let statuses = run
+        .statuses
+        .iter()
+        .map(|s| s.applied_at_step)
+        .max()
+        .unwrap_or(0);
+    let drives = run.drives.iter().map(|d| d.arrival_step).max().unwrap_or(0);
+    states.max(statuses).max(drives)
+}
+
+/// Applies the recorded controls due at the engine's step; false (and a problem) if one was
+/// due before it.
+fn apply_due(
+    engine: &mut Engine,
+    actions: &mut std::iter::Peekable<std::vec::IntoIter<(u64, Action)>>,
+    observer: &mut Observer,
+    problems: &mut Vec<String>,
+) {
+    let idx = engine.step_index();
+    while let Some((s, _)) = actions.peek() {
+        if *s > idx {
+            break;
+        }
+        let Some((s, a)) = actions.next() else { break };
+        if s < idx {
+            problems.push(format!("a control at step {s} comes after step {idx}"));
+            continue;
+        }
+        match a {
+            Action::Coefficients(c) => {
+                if let Err(e) = engine.apply(c) {
+                    problems.push(format!("step {idx}: recorded command rejected: {e}"));
+                }
+            }
+            Action::Model(model) => {
+                if let Err(e) = engine.replace_model(*model) {
+                    problems.push(format!("step {idx}: recorded parameter rejected: {e}"));
+                }
+            }
+            Action::Reset => {
+                engine.reset();
+                observer.new_epoch();
+            }
+        }
+    }
+}
+
 /// Feeds the recorded controls into a fresh engine and compares its messages with the recording.
 pub fn rerun(run: &RecordedRun) -> Result<RerunReport, BagError> {
+    if let Some(hil) = &run.hil {
+        return rerun_hil(run, hil);
+    }
     let mut problems = Vec::new();
     let model = WingModel::new(run.params).map_err(BagError::RecordedModel)?;
     let mut engine = Engine::new(model, run.engine);
     let actions = actions(run, &mut problems);
     let controls_applied = actions.len();
     let mut actions = actions.into_iter().peekable();
-    let frames = Frames::new("flapwing");
-
-    let mut states = TopicComparison::new("flapwing_msgs/WingState", run.states.len());
-    let mut aero = TopicComparison::new("flapwing_msgs/WingAero", run.aero.len());
-    let mut power = TopicComparison::new("flapwing_msgs/WingPower", run.power.len());
-    let mut beats = TopicComparison::new("flapwing_msgs/WingbeatSummary", run.wingbeats.len());
-    let divergences_recorded = run
-        .statuses
-        .iter()
-        .filter(|s| s.source == "divergence")
-        .count();
-    let mut divergences_rerun = 0;
-    // Rerun wingbeats by (epoch, index).
-    let mut rerun_beats: HashMap<(u64, u64), crate::realtime::WingbeatSummary> = HashMap::new();
-    let mut epoch = 0u64;
-
-    let last_step = run.states.iter().map(|s| s.step).max().unwrap_or(0).max(
-        run.statuses
-            .iter()
-            .map(|s| s.applied_at_step)
-            .max()
-            .unwrap_or(0),
-    );
-    let mut by_step: BTreeMap<u64, Vec<usize>> = BTreeMap::new();
-    for (i, s) in run.states.iter().enumerate() {
-        by_step.entry(s.step).or_default().push(i);
-    }
-    let mut samples = by_step.into_iter().peekable();
+    let mut observer = Observer::new(run);
+    let divergences_recorded = recorded_divergences(run);
+    let last_step = last_recorded_step(run);
     // At `--rate max` samples are ~1 ms of wall time apart, a few wingbeats.
     let extra_steps = 64 * u64::from(run.engine.steps_per_beat.max(4));
 
     loop {
         let idx = engine.step_index();
-        // Samples are taken after a step, before the next tick's controls.
-        if let Some((step, _)) = samples.peek()
-            && *step == idx
-        {
-            let (_, list) = samples.next().unwrap_or_default();
-            let sample = engine.sample();
-            for i in list {
-                let rec = &run.states[i];
-                let mut new = convert::wing_state(&sample, 0, &frames);
-                new.header = rec.header.clone();
-                compare(&mut states, &format!("state at step {idx}"), rec, &new);
-                if let Some(rec) = run.aero.get(i) {
-                    let mut new = convert::wing_aero(&sample, 0, &frames);
-                    new.header = rec.header.clone();
-                    compare(&mut aero, &format!("aero at step {idx}"), rec, &new);
-                }
-                if let Some(rec) = run.power.get(i) {
-                    let mut new = convert::wing_power(&sample, 0, &frames);
-                    new.header = rec.header.clone();
-                    compare(&mut power, &format!("power at step {idx}"), rec, &new);
-                }
-            }
-        }
-        while actions.peek().is_some_and(|(s, _)| *s == idx) {
-            if let Some((_, a)) = actions.next() {
-                match a {
-                    Action::Coefficients(c) => {
-                        if let Err(e) = engine.apply(c) {
-                            problems.push(format!("step {idx}: recorded command rejected: {e}"));
-                        }
-                    }
-                    Action::Model(model) => {
-                        if let Err(e) = engine.replace_model(*model) {
-                            problems.push(format!("step {idx}: recorded parameter rejected: {e}"));
-                        }
-                    }
-                    Action::Reset => {
-                        engine.reset();
-                        epoch += 1;
-                    }
-                }
-            }
-        }
-        if let Some((s, _)) = actions.peek()
-            && *s < idx
-        {
-            problems.push(format!("a control at step {s} comes after step {idx}"));
-            actions.next();
-            continue;
-        }
-        if idx >= last_step {
+        observer.observe(&engine);
+        apply_due(&mut engine, &mut actions, &mut observer, &mut problems);
+        if idx >= last_step && (observer.beats_done() || idx >= last_step + extra_steps) {
             // The last wingbeats may complete after the last sample: go on (bounded) until the
             // rerun has produced the last recorded one.
-            let done = match run.wingbeats.last() {
-                None => true,
-                Some(w) => rerun_beats.contains_key(&(epoch, w.wingbeat)),
-            };
-            if done || idx >= last_step + extra_steps {
-                break;
-            }
+            break;
         }
-        match engine.step() {
-            StepEvent::Wingbeat(w) => {
-                rerun_beats.insert((epoch, w.wingbeat), w);
-            }
-            StepEvent::Diverged { .. } => {
-                divergences_rerun += 1;
-                epoch += 1;
-            }
-            StepEvent::Nothing => {}
-        }
+        let e = engine.step();
+        observer.event(e);
     }
-
-    // Recorded wingbeats: a drop in the index means a reset.
-    let mut rec_epoch = 0u64;
-    let mut last_index: Option<u64> = None;
-    for rec in &run.wingbeats {
-        if last_index.is_some_and(|l| rec.wingbeat <= l) {
-            rec_epoch += 1;
-        }
-        last_index = Some(rec.wingbeat);
-        // Resets with no wingbeat in between leave no trace here: try the next epochs too.
-        let found =
-            (rec_epoch..=epoch).find_map(|e| rerun_beats.get(&(e, rec.wingbeat)).map(|w| (e, w)));
-        if let Some((e, w)) = found {
-            rec_epoch = e;
-            let mut new = convert::wingbeat(w, 0, &frames);
-            new.header = rec.header.clone();
-            compare(&mut beats, &format!("wingbeat {}", rec.wingbeat), rec, &new);
-        }
-    }
-
+    let beats = observer.wingbeats();
     Ok(RerunReport {
         steps: engine.step_index(),
         controls_applied,
         divergences_recorded,
-        divergences_rerun,
-        topics: vec![states, aero, power, beats],
+        divergences_rerun: observer.divergences,
+        topics: vec![observer.states, observer.aero, observer.power, beats],
+        problems,
+    })
+}
+
+fn recorded_divergences(run: &RecordedRun) -> usize {
+    run.statuses
+        .iter()
+        .filter(|s| s.source == "divergence")
+        .count()
+}
+
+/// The rerun's sensor frames against the recorded ones, in order, byte for byte (the header
+/// aside: its stamp is the wall clock outside lockstep).
+struct SensorCheck<'a> {
+    recorded: &'a [m::SensorFrame],
+    made: usize,
+    comparison: TopicComparison,
+}
+
+impl SensorCheck<'_> {
+    fn check(&mut self, f: &crate::hil::SensorFrame) {
+        if let Some(rec) = self.recorded.get(self.made) {
+            let mut new = crate::hil::convert::sensor_msg(f, 0, &rec.header.frame_id);
+            new.header = rec.header.clone();
+            let what = format!("sensor frame {} (tick {})", self.made, f.tick);
+            compare(&mut self.comparison, &what, rec, &new);
+        }
+        self.made += 1;
+    }
+}
+
+/// What the rerun of a HIL run feeds the rig at a step, in the order the loop did.
+enum HilInput {
+    Frame(DriveRecord),
+    Trip,
+}
+
+/// A HIL run: the recorded drive frames fed to a fresh rig at their steps (and the wall-clock
+/// watchdog's trips replayed at theirs), its sensor frames compared byte for byte in order.
+fn rerun_hil(run: &RecordedRun, hil: &RecordedHil) -> Result<RerunReport, BagError> {
+    let mut problems = Vec::new();
+    let model = WingModel::new(run.params).map_err(BagError::RecordedModel)?;
+    let engine = Engine::with_drive(model, run.engine, hil.drive)
+        .map_err(|e| BagError::RecordedHil(e.to_string()))?;
+    let mut rig = Rig::new(engine, hil.config).map_err(|e| BagError::RecordedHil(e.to_string()))?;
+    let actions = actions(run, &mut problems);
+    let controls_applied = actions.len();
+    let mut actions = actions.into_iter().peekable();
+    let mut observer = Observer::new(run);
+    let divergences_recorded = recorded_divergences(run);
+    let last_step = last_recorded_step(run);
+    let lockstep = hil.config.mode == Mode::Lockstep;
+
+    // Frames and trips by (step, then the wall-clock time the loop stamped them with).
+    let mut inputs: Vec<(u64, i64, HilInput)> = run
+        .drives
+        .iter()
+        .map(|d| {
+            let r = crate::hil::convert::drive_record(d);
+            (r.step, r.arrival_ns, HilInput::Frame(r))
+        })
+        .collect();
+    for st in &run.statuses {
+        if st.source == "hil" && st.field == "watchdog" && !st.accepted {
+            let t = &st.header.stamp;
+            let ns = i64::from(t.sec) * 1_000_000_000 + i64::from(t.nanosec);
+            inputs.push((st.applied_at_step, ns, HilInput::Trip));
+        }
+    }
+    inputs.sort_by_key(|(step, ns, _)| (*step, *ns));
+    let mut inputs = inputs.into_iter().peekable();
+
+    let mut sensors = SensorCheck {
+        recorded: &run.sensors,
+        made: 0,
+        comparison: TopicComparison::new("flapwing_msgs/SensorFrame", run.sensors.len()),
+    };
+
+    loop {
+        observer.observe(rig.engine());
+        apply_due(rig.engine_mut(), &mut actions, &mut observer, &mut problems);
+        let idx = rig.engine().step_index();
+        while inputs.peek().is_some_and(|(s, _, _)| *s <= idx) {
+            let Some((s, _, input)) = inputs.next() else {
+                break;
+            };
+            if s < idx {
+                problems.push(format!("a drive frame at step {s} comes after step {idx}"));
+                continue;
+            }
+            match input {
+                HilInput::Trip => {
+                    rig.trip();
+                }
+                HilInput::Frame(r) if r.malformed != DECODED => {
+                    rig.on_malformed(r.malformed);
+                }
+                HilInput::Frame(r) => {
+                    let now = r.arrival_ns as f64 * 1e-9;
+                    let obs = &mut observer;
+                    let h = rig
+                        .on_frame_with(&r.frame.encode(), now, |e, engine| obs.unfitted(e, engine));
+                    if let Some(reply) = h.reply {
+                        sensors.check(&reply);
+                    }
+                }
+            }
+            // A lockstep frame has stepped a tick: what is due at the new step comes first.
+            if rig.engine().step_index() != idx {
+                break;
+            }
+        }
+        if rig.engine().step_index() != idx {
+            continue;
+        }
+        let done = inputs.peek().is_none() && idx >= last_step;
+        if lockstep {
+            if done {
+                break;
+            }
+            if inputs.peek().is_none() {
+                problems.push(format!(
+                    "lockstep: controls recorded after step {idx} but no frame to get there"
+                ));
+                break;
+            }
+            let next = inputs.peek().map(|(s, _, _)| *s).unwrap_or(idx);
+            problems.push(format!(
+                "lockstep: the wing waits at step {idx} but the next recorded frame is at step {next}"
+            ));
+            break;
+        }
+        if done
+            && (sensors.made >= run.sensors.len()
+                || idx >= last_step + 64 * u64::from(rig.engine().steps_per_tick()))
+        {
+            break;
+        }
+        let (frame, e, _) = rig.advance();
+        observer.unfitted(e, rig.engine());
+        if let Some(f) = frame {
+            sensors.check(&f);
+        }
+    }
+    if sensors.made != run.sensors.len() {
+        problems.push(format!(
+            "the rerun made {} sensor frames, the recording holds {}",
+            sensors.made,
+            run.sensors.len()
+        ));
+    }
+    let beats = observer.wingbeats();
+    Ok(RerunReport {
+        steps: rig.engine().step_index(),
+        controls_applied,
+        divergences_recorded,
+        divergences_rerun: observer.divergences,
+        topics: vec![
+            observer.states,
+            observer.aero,
+            observer.power,
+            beats,
+            sensors.comparison,
+        ],
         problems,
     })
 }

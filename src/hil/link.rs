@@ -28,6 +28,31 @@ pub trait Link {
     fn send(&mut self, frame: &[u8]) -> std::io::Result<()>;
 }
 
+/// Waits until `fd` is readable or `timeout` passes; false on timeout. `ppoll` with a
+/// nanosecond timeout: a socket's receive timeout and `poll` round to the kernel's tick or a
+/// millisecond, too coarse for a 10 kHz control tick.
+pub fn wait_readable(fd: std::os::fd::RawFd, timeout: Duration) -> std::io::Result<bool> {
+    let mut p = libc::pollfd {
+        fd,
+        events: libc::POLLIN,
+        revents: 0,
+    };
+    let ts = libc::timespec {
+        tv_sec: timeout.as_secs().min(i32::MAX as u64) as libc::time_t,
+        tv_nsec: libc::c_long::from(timeout.subsec_nanos() as i32),
+    };
+    // SAFETY: one pollfd and one timespec we own; no signal mask.
+    let r = unsafe { libc::ppoll(&mut p, 1, &ts, std::ptr::null()) };
+    if r < 0 {
+        let e = std::io::Error::last_os_error();
+        if e.kind() == std::io::ErrorKind::Interrupted {
+            return Ok(false);
+        }
+        return Err(e);
+    }
+    Ok(r > 0)
+}
+
 /// Serves `rig` in lockstep over `link` until `stop` is set: every frame is handed to the rig
 /// and its reply sent; the watchdog is polled at least four times per watchdog period.
 /// `on_handled` sees every outcome (for logging or diagnostics).

@@ -451,6 +451,12 @@ impl HilLoop {
     pub fn run(mut self) -> (Rig, LoopStats, Option<std::io::Error>) {
         let telemetry = self.ports.telemetry().clone();
         telemetry.running.store(true, Ordering::Relaxed);
+        // Wake-ups on time: the default 50 µs of timer slack is half a 10 kHz tick.
+        // SAFETY: prctl on the calling thread with integer arguments.
+        #[cfg(target_os = "linux")]
+        unsafe {
+            libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong);
+        }
         let r = match self.rig.mode() {
             Mode::Lockstep => self.run_lockstep(),
             Mode::WallClock => self.run_wall_clock(),

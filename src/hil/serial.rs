@@ -4,7 +4,7 @@
 //! same [`cobs::Decoder`]. Unix only.
 
 use super::cobs;
-use super::link::{Incoming, Link};
+use super::link::{Incoming, Link, wait_readable};
 use std::ffi::CString;
 use std::os::fd::{AsRawFd, FromRawFd, OwnedFd, RawFd};
 use std::path::Path;
@@ -113,26 +113,6 @@ impl SerialLink {
         }
     }
 
-    /// Waits until the descriptor is readable or `timeout` passes; false on timeout.
-    fn wait_readable(&self, timeout: Duration) -> std::io::Result<bool> {
-        let mut p = libc::pollfd {
-            fd: self.fd.as_raw_fd(),
-            events: libc::POLLIN,
-            revents: 0,
-        };
-        let ms = timeout.as_millis().clamp(0, i32::MAX as u128) as i32;
-        // SAFETY: one pollfd we own.
-        let r = unsafe { libc::poll(&mut p, 1, ms) };
-        if r < 0 {
-            let e = os_error();
-            if e.kind() == std::io::ErrorKind::Interrupted {
-                return Ok(false);
-            }
-            return Err(e);
-        }
-        Ok(r > 0)
-    }
-
     /// Reads what is there into the receive buffer; false if nothing was.
     fn fill(&mut self) -> std::io::Result<bool> {
         // SAFETY: reads at most rx.len() bytes into our buffer.
@@ -181,7 +161,7 @@ impl Link for SerialLink {
             }
             if !self.fill()? {
                 let left = deadline.saturating_duration_since(Instant::now());
-                if left.is_zero() || !self.wait_readable(left)? {
+                if left.is_zero() || !wait_readable(self.fd.as_raw_fd(), left)? {
                     return Ok(Incoming::Timeout);
                 }
             }

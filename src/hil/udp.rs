@@ -1,11 +1,13 @@
 //! The UDP link: one frame per datagram. Binds 127.0.0.1 unless given another address; the
 //! replies go to the sender of the last valid drive frame (a frame that fails a check does not
-//! redirect them). Thin I/O over `std::net`; `into_socket` hands the socket to tokio
-//! (`tokio::net::UdpSocket::from_std`) for an async shell around the same core.
+//! redirect them). Thin I/O over `std::net`, non-blocking, waited on with `ppoll`;
+//! `into_socket` hands the socket to tokio (`tokio::net::UdpSocket::from_std`) for an async
+//! shell around the same core.
 
-use super::link::{Incoming, Link};
+use super::link::{Incoming, Link, wait_readable};
 use std::io::ErrorKind;
 use std::net::{SocketAddr, UdpSocket};
+use std::os::fd::AsRawFd;
 use std::time::Duration;
 
 /// The default bind address of `--hil udp` (issue 12 §2).
@@ -25,8 +27,10 @@ pub struct UdpLink {
 impl UdpLink {
     /// Binds `addr` (e.g. 127.0.0.1:9870; port 0 picks a free one).
     pub fn bind(addr: SocketAddr) -> std::io::Result<Self> {
+        let socket = UdpSocket::bind(addr)?;
+        socket.set_nonblocking(true)?;
         Ok(Self {
-            socket: UdpSocket::bind(addr)?,
+            socket,
             peer: None,
             from: None,
             buf: vec![0; 2048],
@@ -49,19 +53,24 @@ impl UdpLink {
 
 impl Link for UdpLink {
     fn recv(&mut self, timeout: Duration) -> std::io::Result<Incoming<'_>> {
-        self.socket
-            .set_read_timeout(Some(timeout.max(Duration::from_micros(1))))?;
-        match self.socket.recv_from(&mut self.buf) {
-            Ok((n, from)) => {
-                self.from = Some(from);
-                Ok(Incoming::Frame(&self.buf[..n]))
+        let mut waited = false;
+        loop {
+            match self.socket.recv_from(&mut self.buf) {
+                Ok((n, from)) => {
+                    self.from = Some(from);
+                    return Ok(Incoming::Frame(&self.buf[..n]));
+                }
+                Err(e) if e.kind() == ErrorKind::WouldBlock => {
+                    if waited || !wait_readable(self.socket.as_raw_fd(), timeout)? {
+                        return Ok(Incoming::Timeout);
+                    }
+                    waited = true;
+                }
+                Err(e) if e.kind() == ErrorKind::Interrupted => {}
+                // A port the last reply went to is closed (ICMP): not this link's failure.
+                Err(e) if e.kind() == ErrorKind::ConnectionRefused => {}
+                Err(e) => return Err(e),
             }
-            Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => {
-                Ok(Incoming::Timeout)
-            }
-            // A port the last reply went to is closed (ICMP): not this link's failure.
-            Err(e) if e.kind() == ErrorKind::ConnectionRefused => Ok(Incoming::Timeout),
-            Err(e) => Err(e),
         }
     }
 
