@@ -582,6 +582,35 @@ fn a_held_drive_holds_and_a_new_value_applies_at_the_next_step() {
 }
 
 #[test]
+fn the_actuators_constants_change_between_steps_and_a_bad_one_changes_nothing() {
+    let (p, a, _) = shipped("hummingbird-dc.yaml");
+    let drive = DriveConfig {
+        actuator: a,
+        control_rate: Some(1000.0),
+    };
+    let mut e =
+        Engine::with_drive(WingModel::new(p).unwrap(), EngineConfig::default(), drive).unwrap();
+    e.set_drive(DriveValue::held(6.0, 0.0));
+    // At rest the current is the stall current V/R, whatever R is in force.
+    let stall = |e: &Engine| e.actuator_sample().unwrap().current;
+    assert!(rel(stall(&e), 6.0 / 12.4) < 1e-15);
+    let mut b = a;
+    b.dc.resistance = 8.0;
+    assert_eq!(e.set_actuator(b).unwrap().unwrap(), 0);
+    assert!(rel(stall(&e), 6.0 / 8.0) < 1e-15);
+    // Out of range, or another kind: refused, the constants in force stay.
+    let mut bad = b;
+    bad.dc.gear_ratio = -1.0;
+    assert!(e.set_actuator(bad).unwrap().is_err());
+    let other = ActuatorParams::for_kind(ActuatorKind::Piezo);
+    assert!(e.set_actuator(other).unwrap().is_err());
+    assert_eq!(e.actuator().unwrap(), &b);
+    // The internal drive has no actuator to change.
+    let mut plain = Engine::new(WingModel::new(p).unwrap(), EngineConfig::default());
+    assert!(plain.set_actuator(b).is_none());
+}
+
+#[test]
 fn actuator_keys_in_a_params_file_are_checked_against_their_ranges() {
     let file = |body: &str| format!("flapwing:\n  ros__parameters:\n{body}");
     let ok = ParamsFile::parse(

@@ -5,6 +5,7 @@
 
 use flapwing::bag::rerun::{self, RecordedHil, RecordedRun};
 use flapwing::config::ParamsFile;
+use flapwing::config::parameters::{self, Value};
 use flapwing::hil::convert;
 use flapwing::hil::frame::{
     DriveFrame, FLAG_ENABLE, FLAG_RESTART, STATUS_LIMIT, STATUS_MALFORMED, STATUS_WATCHDOG,
@@ -14,6 +15,7 @@ use flapwing::hil::runtime::{HilEvent, HilLoop, HilLoopConfig, HilTelemetry};
 use flapwing::hil::{HilConfig, Mode, Rig, UdpLink};
 use flapwing::model::{WingModel, WingParameters};
 use flapwing::msgs::convert as mconv;
+use flapwing::realtime::control::{Change, Control};
 use flapwing::realtime::runtime::{LoopOutputs, Ports, Telemetry};
 use flapwing::realtime::{DriveConfig, Engine, EngineConfig};
 use std::net::{SocketAddr, UdpSocket};
@@ -28,6 +30,10 @@ struct Running {
     thread: std::thread::JoinHandle<(Rig, std::io::Error)>,
     outputs: LoopOutputs,
     events: rtrb::Consumer<HilEvent>,
+    controls: rtrb::Producer<Control>,
+    /// Statuses taken while the loop runs.
+    statuses: Vec<flapwing::msgs::CommandStatus>,
+    parameter_events: Vec<flapwing::msgs::ParameterEvent>,
     params: WingParameters,
     engine: EngineConfig,
     hil: RecordedHil,
@@ -54,7 +60,7 @@ fn start(mode: Mode) -> Running {
     let link = UdpLink::bind("127.0.0.1:0".parse().unwrap()).expect("bind");
     let wing = link.local_addr().unwrap();
     let telemetry = Arc::new(Telemetry::default());
-    let (ports, _controls, outputs) = Ports::new(rig.engine(), telemetry);
+    let (ports, controls, outputs) = Ports::new(rig.engine(), telemetry);
     let stop = Arc::new(AtomicBool::new(false));
     let (l, events) = HilLoop::new(
         rig,
@@ -79,6 +85,9 @@ fn start(mode: Mode) -> Running {
         thread,
         outputs,
         events,
+        controls,
+        statuses: Vec::new(),
+        parameter_events: Vec::new(),
         params,
         engine: engine_config,
         hil: RecordedHil {
@@ -90,6 +99,29 @@ fn start(mode: Mode) -> Running {
 }
 
 impl Running {
+    /// Sets an actuator parameter as the node's parameter callbacks do (recording its event),
+    /// and waits (bounded) until the loop has answered.
+    fn set_parameter(&mut self, name: &str, value: f64) -> flapwing::msgs::CommandStatus {
+        let v = Value::Double(value);
+        let change = Change::Parameter(parameters::setting(name, &v).expect("a setting"));
+        self.parameter_events
+            .push(mconv::parameter_event(0, "/flapwing", name, &v));
+        let ticket = self.statuses.len() as u64 + 1;
+        assert!(self.controls.push(Control { ticket, change }).is_ok());
+        let t0 = Instant::now();
+        while t0.elapsed() < Duration::from_secs(60) {
+            if let Ok(st) = self.outputs.statuses.pop() {
+                let msg = mconv::command_status(&st);
+                self.statuses.push(msg.clone());
+                if st.ticket == ticket {
+                    return msg;
+                }
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        panic!("the loop did not answer the change of {name}");
+    }
+
     /// Stops the loop and records what it handed out, as the node's recorder would.
     fn finish(mut self) -> RecordedRun {
         self.stop.store(true, Ordering::Relaxed);
@@ -100,6 +132,8 @@ impl Running {
             params: self.params,
             engine: self.engine,
             hil: Some(self.hil),
+            statuses: std::mem::take(&mut self.statuses),
+            parameter_events: std::mem::take(&mut self.parameter_events),
             ..Default::default()
         };
         while let Ok(s) = self.outputs.samples.pop() {
@@ -318,5 +352,40 @@ fn wall_clock_trips_the_watchdog_resumes_and_reruns_bit_for_bit() {
     let bits: Vec<u32> = run.sensors.iter().map(|s| s.status).collect();
     assert!(bits.contains(&STATUS_WATCHDOG));
     assert!(bits.iter().any(|b| b & STATUS_MALFORMED != 0));
+    assert_rerun_identical(&run);
+}
+
+#[test]
+fn an_actuator_parameter_changes_the_limit_between_frames_and_reruns() {
+    let mut l = start(Mode::Lockstep);
+    let board = Board::new(l.wing);
+    board.ask(&volts(0, 0, 0.0, FLAG_ENABLE | FLAG_RESTART).encode());
+    let mut k = 1u64;
+    let mut tick = |board: &Board, u0: f64| {
+        let s = board.ask(&volts(k as u32, k, u0, FLAG_ENABLE).encode());
+        if s.tick == k {
+            k += 1;
+        }
+        s
+    };
+    for _ in 0..200 {
+        tick(&board, 8.0);
+    }
+    // max_drive 18 V -> 5 V: 8 V is refused from the next frame on, 4 V is taken.
+    let st = l.set_parameter("max_drive", 5.0);
+    assert!(st.accepted, "{st:?}");
+    let r = tick(&board, 8.0);
+    assert_eq!(r.status, STATUS_LIMIT);
+    let before = r.tick;
+    let r = tick(&board, 4.0);
+    assert_eq!((r.tick, r.status), (before + 1, 0));
+    // A value outside its range is refused by the check, before it reaches the loop.
+    assert!(parameters::setting("max_drive", &Value::Double(-1.0)).is_err());
+    // The motor's resistance: taken, and the rerun gets there too.
+    assert!(l.set_parameter("motor_resistance", 8.0).accepted);
+    for _ in 0..200 {
+        tick(&board, 4.0);
+    }
+    let run = l.finish();
     assert_rerun_identical(&run);
 }

@@ -205,6 +205,8 @@ impl RerunReport {
 enum Action {
     Coefficients(crate::model::Coefficients),
     Model(Box<WingModel>),
+    /// An actuator constant (hardware in the loop).
+    Actuator(crate::config::parameters::Setting),
     Reset,
 }
 
@@ -254,6 +256,12 @@ fn actions(run: &RecordedRun, problems: &mut Vec<String>) -> Vec<(u64, Action)> 
                     ));
                     continue;
                 };
+                if let Ok(s @ crate::config::parameters::Setting::Actuator(..)) =
+                    crate::config::parameters::setting(&p.name, &value)
+                {
+                    out.push((step, Action::Actuator(s)));
+                    continue;
+                }
                 match crate::config::parameters::with_value(&params, &p.name, &value) {
                     Ok(mut next) => {
                         // The loop reports the coefficients in force after the swap.
@@ -480,15 +488,16 @@ fn last_recorded_step(run: &RecordedRun) -> u64 {
     states.max(statuses).max(drives)
 }
 
-/// Applies the recorded controls due at the engine's step; false (and a problem) if one was
-/// due before it.
+/// Applies the recorded controls due at the engine's step (one due before it is a problem);
+/// true if an actuator constant changed.
 fn apply_due(
     engine: &mut Engine,
     actions: &mut std::iter::Peekable<std::vec::IntoIter<(u64, Action)>>,
     observer: &mut Observer,
     problems: &mut Vec<String>,
-) {
+) -> bool {
     let idx = engine.step_index();
+    let mut actuator = false;
     while let Some((s, _)) = actions.peek() {
         if *s > idx {
             break;
@@ -509,12 +518,30 @@ fn apply_due(
                     problems.push(format!("step {idx}: recorded parameter rejected: {e}"));
                 }
             }
+            Action::Actuator(setting) => {
+                let applied = engine.actuator().copied().and_then(|mut a| {
+                    setting.apply_actuator(&mut a);
+                    engine.set_actuator(a)
+                });
+                match applied {
+                    Some(Ok(_)) => actuator = true,
+                    Some(Err(e)) => problems.push(format!(
+                        "step {idx}: recorded {} rejected: {e}",
+                        setting.name()
+                    )),
+                    None => problems.push(format!(
+                        "step {idx}: {} recorded but no external actuator",
+                        setting.name()
+                    )),
+                }
+            }
             Action::Reset => {
                 engine.reset();
                 observer.new_epoch();
             }
         }
     }
+    actuator
 }
 
 /// Feeds the recorded controls into a fresh engine and compares its messages with the recording.
@@ -633,7 +660,9 @@ fn rerun_hil(run: &RecordedRun, hil: &RecordedHil) -> Result<RerunReport, BagErr
 
     loop {
         observer.observe(rig.engine());
-        apply_due(rig.engine_mut(), &mut actions, &mut observer, &mut problems);
+        if apply_due(rig.engine_mut(), &mut actions, &mut observer, &mut problems) {
+            rig.sync_limits();
+        }
         let idx = rig.engine().step_index();
         while inputs.peek().is_some_and(|(s, _, _)| *s <= idx) {
             let Some((s, _, input)) = inputs.next() else {

@@ -8,8 +8,10 @@
 //! [`crate::msgs::convert`]. A change is parsed once into a [`Setting`], a small `Copy` value
 //! that the real-time loop applies to the parameters in force at its step.
 
+use crate::model::actuator::{ACTUATOR_KIND_PARAMETER, ACTUATOR_PARAMETERS, ActuatorParameter};
 use crate::model::{
-    ChordReading, CoefficientBounds, InertiaReading, LiftDirection, WingModel, WingParameters,
+    ActuatorParams, ChordReading, CoefficientBounds, InertiaReading, LiftDirection, WingModel,
+    WingParameters,
 };
 use thiserror::Error;
 
@@ -170,6 +172,22 @@ const STRINGS: &[&str] = &["chord_model", "inertia_model", "lift_direction"];
 /// The four coefficient parameters (what the command topic sets too).
 pub const COEFFICIENTS: [&str; 4] = ["k_phi", "k_theta", "k_psi", "m_max"];
 
+/// The actuator's parameters (name, value) for `a`: its kind (`actuator`, a string, fixed at
+/// start) and every constant of [`ACTUATOR_PARAMETERS`]. The node declares them with a board
+/// in the loop.
+pub fn actuator_values(a: &ActuatorParams) -> Vec<(&'static str, Value)> {
+    let mut out = vec![(
+        ACTUATOR_KIND_PARAMETER,
+        Value::String(a.kind.name().to_string()),
+    )];
+    out.extend(
+        ACTUATOR_PARAMETERS
+            .iter()
+            .map(|p| (p.name, Value::Double((p.get)(a)))),
+    );
+    out
+}
+
 /// Every parameter name the node declares, in declaration order.
 pub fn names() -> Vec<&'static str> {
     DOUBLES
@@ -229,6 +247,9 @@ pub enum Setting {
     Chord(ChordReading),
     Inertia(InertiaReading),
     LiftDirection(LiftDirection),
+    /// An actuator constant: index into [`ACTUATOR_PARAMETERS`], value (inside its range). It
+    /// changes the actuator in force, not the wing's parameters.
+    Actuator(usize, f64),
 }
 
 impl Setting {
@@ -240,10 +261,11 @@ impl Setting {
             Setting::Chord(_) => "chord_model",
             Setting::Inertia(_) => "inertia_model",
             Setting::LiftDirection(_) => "lift_direction",
+            Setting::Actuator(i, _) => ACTUATOR_PARAMETERS[*i].name,
         }
     }
 
-    /// Sets it in `p`.
+    /// Sets it in `p` (an actuator constant leaves `p` as it is: see [`Self::apply_actuator`]).
     pub fn apply(&self, p: &mut WingParameters) {
         match *self {
             Setting::Double(i, v) => (DOUBLES[i].2)(p, v),
@@ -251,6 +273,18 @@ impl Setting {
             Setting::Chord(c) => p.options.chord = c,
             Setting::Inertia(m) => p.options.inertia = m,
             Setting::LiftDirection(d) => p.options.lift_direction = d,
+            Setting::Actuator(..) => {}
+        }
+    }
+
+    /// Sets it in the actuator's parameters `a`; false if it is not an actuator constant.
+    pub fn apply_actuator(&self, a: &mut ActuatorParams) -> bool {
+        match *self {
+            Setting::Actuator(i, v) => {
+                (ACTUATOR_PARAMETERS[i].set)(a, v);
+                true
+            }
+            _ => false,
         }
     }
 }
@@ -268,6 +302,23 @@ pub fn setting(name: &str, value: &Value) -> Result<Setting, ParameterError> {
             other => return Err(bad(format!("must be a double, got {other:?}"))),
         };
         return Ok(Setting::Double(i, v));
+    }
+    if let Some(i) = ACTUATOR_PARAMETERS.iter().position(|p| p.name == name) {
+        let v = match value {
+            Value::Double(v) => *v,
+            Value::Integer(i) => *i as f64,
+            other => return Err(bad(format!("must be a double, got {other:?}"))),
+        };
+        let p: &ActuatorParameter = &ACTUATOR_PARAMETERS[i];
+        p.check(v).map_err(|e| bad(e.to_string()))?;
+        return Ok(Setting::Actuator(i, v));
+    }
+    if name == ACTUATOR_KIND_PARAMETER {
+        return Err(bad(
+            "the drive source is chosen at start (params-file key `actuator`, --actuator): \
+             restart the node to change it"
+                .into(),
+        ));
     }
     if let Some(i) = BOOLS.iter().position(|b| b.0 == name) {
         return match value {
@@ -365,5 +416,42 @@ mod tests {
         let q =
             with_value(&p, "chord_model", &Value::String("printed-r1".into())).expect("reading");
         assert_ne!(q.options.chord, p.options.chord);
+    }
+
+    #[test]
+    fn actuator_constants_are_settings_checked_against_their_ranges() {
+        let a = ActuatorParams::for_kind(crate::model::ActuatorKind::DcMotor);
+        let values = actuator_values(&a);
+        assert_eq!(values[0], ("actuator", Value::String("dc_motor".into())));
+        assert_eq!(values.len(), 1 + ACTUATOR_PARAMETERS.len());
+        for (name, v) in &values[1..] {
+            let s = setting(name, v).expect(name);
+            let mut b = a;
+            assert!(s.apply_actuator(&mut b));
+            assert_eq!(b, a, "{name} round trips");
+            let mut p = WingParameters::default();
+            s.apply(&mut p);
+            assert_eq!(
+                p,
+                WingParameters::default(),
+                "{name} is not a wing parameter"
+            );
+        }
+        let mut b = a;
+        setting("motor_resistance", &Value::Integer(8))
+            .unwrap()
+            .apply_actuator(&mut b);
+        assert_eq!(b.dc.resistance, 8.0);
+        for (name, v, needle) in [
+            ("motor_resistance", Value::Double(-1.0), "motor_resistance"),
+            ("max_drive", Value::Double(f64::INFINITY), "max_drive"),
+            ("gear_efficiency", Value::Double(1.5), "gear_efficiency"),
+            ("max_current", Value::String("2".into()), "must be a double"),
+            ("actuator", Value::String("piezo".into()), "chosen at start"),
+        ] {
+            let e = setting(name, &v).unwrap_err();
+            assert_eq!(e.name, name);
+            assert!(e.reason.contains(needle), "{name}: {e}");
+        }
     }
 }

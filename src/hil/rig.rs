@@ -92,9 +92,18 @@ impl Rig {
     pub fn engine(&self) -> &Engine {
         &self.engine
     }
-    /// The engine, for the node's controls (commands, parameters, reset) between frames.
+    /// The engine, for the node's controls (commands, parameters, reset) between frames; call
+    /// [`Self::sync_limits`] after a change of the actuator's parameters.
     pub fn engine_mut(&mut self) -> &mut Engine {
         &mut self.engine
+    }
+
+    /// The session's limits from the actuator in force (`max_drive`, `max_current`).
+    pub fn sync_limits(&mut self) {
+        if let Some(a) = self.engine.actuator() {
+            let (d, c) = (a.max_drive, a.max_current);
+            self.session.set_limits(d, c);
+        }
     }
     pub fn session(&self) -> &Session {
         &self.session

@@ -216,6 +216,11 @@ impl HilLoop {
             return;
         }
         self.ports.apply(self.rig.engine_mut(), c);
+        if let Change::Parameter(s) = c.change
+            && matches!(s, crate::config::parameters::Setting::Actuator(..))
+        {
+            self.rig.sync_limits();
+        }
     }
 
     fn notices(&mut self, n: Notices, step: u64) {

@@ -310,6 +310,11 @@ impl Session {
     pub fn config(&self) -> &SessionConfig {
         &self.config
     }
+    /// New limits (the actuator's parameters changed) from the next frame and tick on.
+    pub fn set_limits(&mut self, max_drive: f64, max_current: f64) {
+        self.config.max_drive = max_drive;
+        self.config.max_current = max_current;
+    }
     pub fn counters(&self) -> &Counters {
         &self.counters
     }

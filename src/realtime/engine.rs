@@ -322,6 +322,27 @@ impl Engine {
         Ok(self.step)
     }
 
+    /// Puts `params` in force for the external actuator from the next step on (the same kind:
+    /// the source is chosen at construction); its state carries over. None: no external
+    /// actuator, nothing changed. A rejected value changes nothing.
+    pub fn set_actuator(&mut self, params: ActuatorParams) -> Option<Result<u64, ActuatorError>> {
+        let a = self.actuation.as_ref()?;
+        if params.kind != a.params().kind {
+            return Some(Err(ActuatorError::Kind {
+                value: params.kind.name().to_string(),
+            }));
+        }
+        match Actuation::new(params, &self.model) {
+            Ok(a) => {
+                self.actuation = Some(a);
+                self.rk.invalidate();
+                self.retune();
+                Some(Ok(self.step))
+            }
+            Err(e) => Some(Err(e)),
+        }
+    }
+
     /// Back to rest (all six states zero, §3.1); time and the step counter go on.
     pub fn reset(&mut self) {
         self.y = self.model.rest_state();

@@ -11,7 +11,7 @@
 use super::control::{Change, Control, Rejection, Source, StatusEvent};
 use super::wingbeat::CompletedWingbeat;
 use super::wingbeat_ring::{WingbeatReceiver, WingbeatSender, wingbeat_ring};
-use crate::config::parameters::{self, Setting};
+use crate::config::parameters::{self, ParameterError, Setting};
 use crate::realtime::pacing::{self, LoopStats, Rate};
 use crate::realtime::{Engine, Sample, StepEvent};
 use rtrb::{Consumer, Producer, RingBuffer};
@@ -260,8 +260,35 @@ impl Ports {
         }
     }
 
-    /// A parameter set in the parameters in force, their model rebuilt and swapped in.
+    /// A parameter set in the parameters in force, their model rebuilt and swapped in (an
+    /// actuator constant: the actuator's parameters in force, rebuilt).
     fn set_parameter(engine: &mut Engine, setting: Setting) -> Result<u64, Rejection> {
+        let refuse = |reason: String| {
+            Rejection::Parameter(ParameterError {
+                name: setting.name().to_string(),
+                reason,
+            })
+        };
+        if let Setting::Actuator(..) = setting {
+            let mut a = engine
+                .actuator()
+                .copied()
+                .ok_or_else(|| refuse("no external actuator is in force".into()))?;
+            setting.apply_actuator(&mut a);
+            return match engine.set_actuator(a) {
+                Some(Ok(step)) => Ok(step),
+                Some(Err(e)) => Err(refuse(e.to_string())),
+                None => Err(refuse("no external actuator is in force".into())),
+            };
+        }
+        if engine.control_rate().is_some() && setting.name() == "flap_frequency" {
+            // It is the time base of the step, which a whole number of fills one control tick.
+            return Err(refuse(
+                "with a control rate (hardware in the loop) the drive frequency sets the step: \
+                 it is fixed at start"
+                    .into(),
+            ));
+        }
         let mut next = *engine.model().params();
         setting.apply(&mut next);
         let model = parameters::build_model(&next, &engine.config().bounds, setting.name())?;

@@ -396,6 +396,11 @@ pub fn run(
     for (n, v) in crate::config::parameters::values(&config.params) {
         options = options.declare_parameter(n, super::params::to_ros(&v));
     }
+    if let Some(h) = &config.hil {
+        for (n, v) in crate::config::parameters::actuator_values(&h.drive.actuator) {
+            options = options.declare_parameter(n, super::params::to_ros(&v));
+        }
+    }
     let (pv, pa) = (callbacks.clone(), callbacks.clone());
     options = options
         .parameter_validator(Box::new(move |n, v| pv.validate(n, v)))
