@@ -2,7 +2,7 @@
 //! recorded topic names, types and QoS, so that a subscriber cannot tell it from the live node.
 //! Any ROS 2 MCAP works: each channel's `ros2msg` schema drives a decoder
 //! ([`crate::bag::dynamic`]) whose values re-encode to the recorded bytes through ros2-client.
-//! Received topics of a node recording (`~/command`, `/parameter_events`) are not replayed
+//! Received topics of a node recording (`~/command`, `/parameter_events`, `~/drive`) are not replayed
 //! unless asked for with `--topics` (a replay stands in for the node, not for its clients).
 
 use super::dds;
@@ -71,7 +71,12 @@ fn bag_error(e: BagError) -> RosError {
 fn wanted(topic: &str, only: &Option<Vec<String>>) -> bool {
     match only {
         Some(list) => list.iter().any(|t| t == topic),
-        None => topic != "/parameter_events" && !topic.ends_with("/command"),
+        // What the node received (commands, parameter changes, a board's drive frames).
+        None => {
+            topic != "/parameter_events"
+                && !topic.ends_with("/command")
+                && !topic.ends_with("/drive")
+        }
     }
 }
 
