@@ -23,6 +23,8 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
+mod common;
+
 /// A HIL loop on its thread over a fresh UDP port, with everything it hands out.
 struct Running {
     wing: SocketAddr,
@@ -388,4 +390,54 @@ fn an_actuator_parameter_changes_the_limit_between_frames_and_reruns() {
     }
     let run = l.finish();
     assert_rerun_identical(&run);
+}
+
+/// `flapwing node --hil ...` refuses what it cannot run before it starts anything (no DDS: each
+/// of these fails before the node's participant would be made).
+#[test]
+fn bad_hil_flags_are_refused_before_the_node_starts() {
+    use common::{assert_rejected, flapwing};
+    let hb = concat!(env!("CARGO_MANIFEST_DIR"), "/params/hummingbird-dc.yaml");
+    let node = |extra: &[&str]| {
+        let mut a = vec!["node", "--duration", "0"];
+        a.extend_from_slice(extra);
+        flapwing(&a)
+    };
+    assert_rejected(
+        &node(&["--hil", "tcp://127.0.0.1:1"]),
+        &["--hil", "unknown link"],
+    );
+    assert_rejected(&node(&["--hil", "udp://host:1"]), &["not an IP address"]);
+    assert_rejected(
+        &node(&["--hil", "udp://127.0.0.1:0"]),
+        &["external actuator", "actuator"],
+    );
+    assert_rejected(
+        &node(&["--params", hb, "--hil", "udp", "--control-rate", "0"]),
+        &["--control-rate"],
+    );
+    assert_rejected(
+        &node(&["--params", hb, "--hil", "udp", "--watchdog-ms", "-1"]),
+        &["--watchdog-ms"],
+    );
+    assert_rejected(&node(&["--lockstep"]), &["need --hil"]);
+    assert_rejected(
+        &node(&["--params", hb, "--hil", "udp", "--rate", "max"]),
+        &["--rate"],
+    );
+    assert_rejected(
+        &node(&["--params", hb, "--hil", "udp", "--actuator", "jet"]),
+        &["--actuator", "jet"],
+    );
+    assert_rejected(
+        &node(&["--params", hb, "--hil", "serial:///dev/ttyS0?baud=12345"]),
+        &["baud"],
+    );
+    // An address already bound: the link is opened before anything else, and says which.
+    let taken = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let addr = format!("udp://{}", taken.local_addr().unwrap());
+    assert_rejected(
+        &node(&["--params", hb, "--hil", &addr]),
+        &["cannot open the hardware-in-the-loop link", &addr],
+    );
 }

@@ -399,6 +399,12 @@ pub fn run(args: Args) -> Result<()> {
         actuator = file.actuator(&origin)?;
     }
     let hil = args.hil.setup(actuator)?;
+    if hil.is_some() && args.rate != Rate::Factor(1.0) {
+        bail!(
+            "--rate does not apply with --hil: the wall clock at --control-rate, or the board's \
+             frames in --lockstep, set the pace"
+        );
+    }
     let mut engine = EngineConfig::default();
     if let Some(n) = args.steps_per_beat {
         if n < 4 {

@@ -29,7 +29,8 @@ fn os_error() -> std::io::Error {
     std::io::Error::last_os_error()
 }
 
-fn speed(baud: u32) -> std::io::Result<libc::speed_t> {
+/// The termios speed of a standard baud rate (9600 ... 4000000), or why not.
+pub fn speed(baud: u32) -> std::io::Result<libc::speed_t> {
     Ok(match baud {
         9600 => libc::B9600,
         19200 => libc::B19200,

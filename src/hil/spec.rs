@@ -59,6 +59,7 @@ impl FromStr for LinkSpec {
                 match kv.split_once('=') {
                     Some(("baud", v)) => {
                         baud = v.parse().map_err(|_| bad("baud is not a number"))?;
+                        super::serial::speed(baud).map_err(|e| bad(&e.to_string()))?;
                     }
                     _ => return Err(bad("the only option is baud=N")),
                 }
@@ -116,6 +117,7 @@ mod tests {
             "udp://1.2.3.4:x",
             "serial://dev/tty",
             "serial:///dev/tty?speed=9600",
+            "serial:///dev/tty?baud=12345",
             "",
         ] {
             assert!(bad.parse::<LinkSpec>().is_err(), "{bad}");
