@@ -25,6 +25,7 @@ use flapwing::hil::runtime::{HilLoop, HilLoopConfig, HilTelemetry};
 use flapwing::hil::serial::{SerialLink, open_pty};
 use flapwing::hil::{HilConfig, Link, Mode, Rig, UdpLink};
 use flapwing::model::{DriveValue, WingModel, WingParameters};
+use flapwing::realtime::pacing::Rate;
 use flapwing::realtime::runtime::{Ports, Telemetry};
 use flapwing::realtime::{DriveConfig, Engine, EngineConfig};
 use std::io::{BufRead, BufReader, Write};
@@ -63,7 +64,7 @@ fn wing(mode: Mode, rate: f64, link: Box<dyn Link + Send>) {
     )
     .expect("rig");
     let telemetry = Arc::new(Telemetry::default());
-    let (ports, _controls, mut outputs) = Ports::new(rig.engine(), telemetry);
+    let (ports, _controls, mut outputs) = Ports::new(rig.engine(), Rate::Max, telemetry);
     let stop = Arc::new(AtomicBool::new(false));
     let (l, mut events) = HilLoop::new(
         rig,

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Checks that the layers point down (the project's guide): the physics, the loop, the messages
 # and the configuration know neither files nor DDS; `bag` knows files and never names `ros`,
-# ros2-client or RustDDS; `hil` (sockets and ttys) knows neither DDS nor files. Comments are not code: `//` lines are left out.
+# ros2-client or RustDDS; `ros` knows DDS and never names `bag`; `hil` (sockets and ttys) knows
+# neither; only `app` (and the CLI) join them. Comments are not code: `//` lines are left out.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
@@ -16,11 +17,17 @@ check() {
     status=1
   fi
 }
-DDS='crate::ros\b|ros2_client|rustdds'
+# names MOD: a path to the crate's module MOD, alone (`crate::bag`) or in a group (`crate::{bag, x}`).
+names() { echo "crate::$1\b|crate::\{[^}]*\b$1\b"; }
+DDS="$(names ros)|ros2_client|rustdds"
+BAG=$(names bag)
+ABOVE="$(names app)|$(names cli)"
 for pure in model solver analysis realtime msgs config study plot; do
-  check "$pure" "$DDS|crate::bag\b|crate::cli\b" "must not reach files, DDS or the CLI"
+  check "$pure" "$DDS|$BAG|$ABOVE" "must not reach files, DDS, the assembly or the CLI"
 done
-check bag "$DDS|crate::cli\b" "must not reach DDS (no ROS here)"
-check hil "$DDS|crate::bag\b|crate::cli\b" "must not reach DDS, files or the CLI (its ROS link is in ros)"
-[ "$status" -eq 0 ] && echo "check-layers: model, solver, analysis, realtime, msgs, config, study, plot below bag and ros; bag and hil below ros"
+check bag "$DDS|$ABOVE" "must not reach DDS (no ROS here) or the assembly"
+check ros "$BAG|$ABOVE" "must not reach files (no bag here) or the assembly"
+check hil "$DDS|$BAG|$ABOVE" "must not reach DDS, files or the assembly (its ROS link is in ros)"
+check app "$(names cli)" "must not reach the CLI"
+[ "$status" -eq 0 ] && echo "check-layers: model, solver, analysis, realtime, msgs, config, study, plot below bag and ros; hil below bag and ros; bag and ros independent; app above both"
 exit "$status"

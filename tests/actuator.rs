@@ -636,7 +636,12 @@ fn actuator_keys_in_a_params_file_are_checked_against_their_ranges() {
         ("    drive_waveform: square\n", "sine, split_cycle"),
     ] {
         let e = ParamsFile::parse(&file(body), "t").and_then(|f| f.actuator("t").map(|_| ()));
-        let msg = e.unwrap_err().to_string();
+        let e = e.unwrap_err();
+        // A key that does not read carries serde's message (with its line) as the source.
+        let msg = match std::error::Error::source(&e) {
+            Some(s) => format!("{e}: {s}"),
+            None => e.to_string(),
+        };
         assert!(msg.contains(needle), "{body}: {msg}");
     }
 }

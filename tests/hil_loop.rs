@@ -16,6 +16,7 @@ use flapwing::hil::{HilConfig, Mode, Rig, UdpLink};
 use flapwing::model::{WingModel, WingParameters};
 use flapwing::msgs::convert as mconv;
 use flapwing::realtime::control::{Change, Control};
+use flapwing::realtime::pacing::Rate;
 use flapwing::realtime::runtime::{LoopOutputs, Ports, Telemetry};
 use flapwing::realtime::{DriveConfig, Engine, EngineConfig};
 use std::net::{SocketAddr, UdpSocket};
@@ -62,7 +63,7 @@ fn start(mode: Mode) -> Running {
     let link = UdpLink::bind("127.0.0.1:0".parse().unwrap()).expect("bind");
     let wing = link.local_addr().unwrap();
     let telemetry = Arc::new(Telemetry::default());
-    let (ports, controls, outputs) = Ports::new(rig.engine(), telemetry);
+    let (ports, controls, outputs) = Ports::new(rig.engine(), Rate::Max, telemetry);
     let stop = Arc::new(AtomicBool::new(false));
     let (l, events) = HilLoop::new(
         rig,

@@ -1,29 +1,40 @@
 //! MCAP recordings in the ROS 2 profile: what the node and `simulate` write, and what
-//! `replay`, `inspect`, `export` and `repair` read. No ROS here (files only; the messages and
-//! the list of streams are [`crate::msgs`], `scripts/check-layers.sh` checks that nothing here
-//! names [`crate::ros`] or ros2-client): the DDS shell of `replay` is in [`crate::ros`].
+//! `replay`, `inspect`, `export` and `repair` read. No ROS here (files only; the messages, their
+//! CDR, the list of streams and the sink API are [`crate::msgs`]; `scripts/check-layers.sh`
+//! checks that nothing here names [`crate::ros`] or ros2-client, and that [`crate::ros`] never
+//! names this module): the node and `replay` are joined to DDS in [`crate::app`].
 //!
 //! - [`msgdef`]: the `.msg` language and the `ros2msg` schema layout;
 //! - [`schema`]: the `.msg` text of every type the project records;
 //! - [`qos`]: `offered_qos_profiles` text;
 //! - [`writer`]: the MCAP writer (ros2 profile, lazy channels, timed flushes);
 //! - [`recorder`]: the writer on its own thread, fed by a channel, flushing on a timer;
+//! - [`node_recording`]: a node's recording, fed as a sink of its streams;
 //! - [`dynamic`]: schema-driven CDR decoding into a `Value` tree, and its exact re-encoding;
-//! - [`reader`]: opening any MCAP file, finished or crashed, and iterating its messages;
+//! - [`reader`]: opening any MCAP file, finished or crashed; [`scan`]: reading one record by
+//!   record; [`messages`]: its messages, chunk by chunk;
+//! - [`chunk`]: one chunk unpacked and its CRC checked; [`integrity`]: the section CRCs and
+//!   what a damaged chunk is reported as;
 //! - [`inspect`], [`export`], [`repair`]: what the commands of the same names compute;
-//! - [`schedule`]: when `replay` sends each message;
+//! - [`playlist`]: what `replay` sends, and [`schedule`]: when it sends each message;
 //! - [`simulation`]: an offline run written as a recording (`simulate --mcap`);
 //! - [`rerun`]: a node recording's controls fed into a fresh engine and compared (`replay --to-node`).
 
+pub mod chunk;
 pub mod dynamic;
 pub mod export;
 pub mod inspect;
+pub mod integrity;
+pub mod messages;
 pub mod msgdef;
+pub mod node_recording;
+pub mod playlist;
 pub mod qos;
 pub mod reader;
 pub mod recorder;
 pub mod repair;
 pub mod rerun;
+pub mod scan;
 pub mod schedule;
 pub mod schema;
 pub mod simulation;
@@ -31,12 +42,7 @@ pub mod writer;
 
 use thiserror::Error;
 
-/// Name of the metadata record at the start of every recording the project writes: software
-/// version, source, parameters in force, model options (and the engine, for the node).
-pub const RUN_METADATA: &str = "flapwing";
-/// Name of the metadata record a node recording ends with: messages published or received per
-/// topic, as the node counted them.
-pub const END_METADATA: &str = "flapwing.published";
+pub use crate::msgs::run_info::{END_METADATA, RUN_METADATA};
 
 /// What can go wrong writing or reading a recording.
 #[derive(Debug, Error)]
@@ -72,10 +78,8 @@ pub enum BagError {
     },
     #[error("no topic with id {0}")]
     UnknownTopic(usize),
-    #[error("CDR encoding: {0}")]
-    Encode(String),
-    #[error("CDR decoding: {0}")]
-    Decode(String),
+    #[error(transparent)]
+    Cdr(#[from] crate::msgs::cdr::CdrError),
     #[error("{0}")]
     Format(String),
     /// A metadata value that does not parse (the JSON error as the source).
@@ -112,6 +116,50 @@ pub enum BagError {
         path: String,
         reason: String,
     },
+    /// A chunk failed its CRC (or could not be unpacked): none of its messages was used.
+    #[error("{}: {chunk}", path.display())]
+    DamagedChunk {
+        path: std::path::PathBuf,
+        chunk: Box<integrity::DamagedChunk>,
+    },
+    /// Every chunk is whole, but the data section's CRC fails: a record outside the chunks'
+    /// contents is damaged, which may be a metadata record a rerun takes its parameters from.
+    #[error(
+        "{}: the data section fails its CRC (recorded {recorded:08x}, computed {computed:08x}) although {} checked whole: a record outside the chunks' messages is damaged (the header, a metadata, schema or channel record, a chunk header or a message index)",
+        path.display(),
+        if *chunks == 1 { "its chunk was".to_owned() } else { format!("all {chunks} chunks were") }
+    )]
+    DataSection {
+        path: std::path::PathBuf,
+        recorded: u32,
+        computed: u32,
+        chunks: u64,
+    },
+    /// A finished file that cannot be read through: the rest of it from `damage.offset` on.
+    #[error(
+        "{}: unreadable from byte {} on ({} bytes), although its writer finished it: {}",
+        path.display(),
+        damage.offset,
+        damage.unreadable_bytes,
+        damage.reason
+    )]
+    Unreadable {
+        path: std::path::PathBuf,
+        damage: reader::Damage,
+    },
+}
+
+impl BagError {
+    /// True for damage found in a recording (exit code 1 at the command line), as opposed to a
+    /// bad argument or an unreadable file.
+    pub fn is_damage(&self) -> bool {
+        matches!(
+            self,
+            BagError::DamagedChunk { .. }
+                | BagError::DataSection { .. }
+                | BagError::Unreadable { .. }
+        )
+    }
 }
 
 impl From<mcap::McapError> for BagError {

@@ -1,8 +1,11 @@
-//! `flapwing node`: the wing as a ROS 2 node, integrated in real time (see `flapwing::ros`).
+//! `flapwing node`: the wing as a ROS 2 node, integrated in real time (see `flapwing::ros`),
+//! recording its streams when asked (`flapwing::app::node`).
 
 use anyhow::{Context, Result, bail};
 use clap::Args as ClapArgs;
 use flapwing::analysis::RunOptions;
+use flapwing::app::node::{NodeRun, RecordSetup};
+use flapwing::bag::node_recording::Recording;
 use flapwing::bag::recorder::RecorderConfig;
 use flapwing::bag::writer::{BagOptions, Compression};
 use flapwing::config::ParamsFile;
@@ -10,10 +13,12 @@ use flapwing::hil::{EncoderConfig, HilConfig, LinkSpec, Mode};
 use flapwing::model::WingParameters;
 use flapwing::model::{ActuatorKind, ActuatorParams};
 use flapwing::msgs::streams::Stream;
+use flapwing::readable::Readable;
 use flapwing::realtime::DriveConfig;
 use flapwing::realtime::EngineConfig;
+use flapwing::realtime::ceiling::WINGBEATS_PER_SECOND;
 use flapwing::realtime::pacing::Rate;
-use flapwing::ros::node::{self, Endpoints, HilSetup, HilSummary, NodeConfig, Recording, Summary};
+use flapwing::ros::node::{Endpoints, HilSetup, HilSummary, NodeConfig};
 use flapwing::ros::shutdown;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -34,7 +39,7 @@ pub struct Args {
     rate: Rate,
     /// Integration steps per drive period [default: 120: L and PL within 1e-4 of a converged
     /// solution at 305 of 309 measured periodic cases of Table 4.1's box, median 2e-6; stiff
-    /// springs get substeps on top; docs/model.md §15].
+    /// springs get substeps on top; docs/model.md §15]; 16 to 20000.
     #[arg(long, value_name = "N")]
     steps_per_beat: Option<u32>,
     /// Wall-clock publish rate of state/aero/power and /tf, Hz.
@@ -227,7 +232,7 @@ impl RecordArgs {
         if !(self.flush_ms.is_finite() && self.flush_ms >= 1.0) {
             bail!(
                 "--flush-ms {} must be a number of milliseconds >= 1",
-                self.flush_ms
+                Readable(self.flush_ms)
             );
         }
         Ok(Some(RecorderConfig {
@@ -276,7 +281,8 @@ fn print_start(e: &Endpoints, domain: u16, rate: Rate, hil: Option<&HilSetup>) {
     );
 }
 
-fn print_summary(s: &Summary) {
+fn print_summary(run: &NodeRun) {
+    let s = &run.summary;
     let p = &s.published;
     let published: Vec<String> = Stream::ALL
         .iter()
@@ -284,8 +290,8 @@ fn print_summary(s: &Summary) {
         .map(|st| format!("{} {}", st.topic("~").trim_start_matches("~/"), p.sent(*st)))
         .collect();
     println!(
-        "flapwing node: stopped after {:.2} s: {} steps ({:.3} simulated s, RTF {:.3}), {} wingbeats, \
-         {} divergences; published {} (errors {}; statuses retried {}, unsent {}); dropped samples {} wingbeats {} statuses {} \
+        "flapwing node: stopped after {:.2} s: {} steps ({:.3} simulated s, RTF {:.3}), {} wingbeats \
+         ({} not published: over {} per second), {} divergences; published {} (errors {}; statuses retried {}, unsent {}); dropped samples {} wingbeats {} statuses {} \
          commands {}; {} service calls; loop {} ticks, {} overruns, {} backlog skips, {} backpressure ticks, jitter p50 {:.0} us p99 {:.0} us \
          max {:.0} us",
         s.wall_seconds,
@@ -293,6 +299,8 @@ fn print_summary(s: &Summary) {
         s.sim_seconds,
         s.sim_seconds / s.wall_seconds.max(1e-9),
         s.wingbeats,
+        s.wingbeats_thinned,
+        WINGBEATS_PER_SECOND,
         s.divergences,
         published.join(" "),
         p.errors,
@@ -314,7 +322,7 @@ fn print_summary(s: &Summary) {
     if let Some(h) = &s.hil {
         print_hil(h);
     }
-    if let Some(r) = &s.recording {
+    if let Some(r) = &run.recording {
         print_recording(r);
     }
 }
@@ -407,18 +415,22 @@ pub fn run(args: Args) -> Result<()> {
     }
     let mut engine = EngineConfig::default();
     if let Some(n) = args.steps_per_beat {
-        if n < 4 {
-            bail!("--steps-per-beat {n} must be at least 4");
-        }
         engine.steps_per_beat = n;
+        engine.validate().context("--steps-per-beat")?;
     }
     if !(args.publish_rate.is_finite() && args.publish_rate > 0.0) {
-        bail!("--publish-rate {} must be a number > 0", args.publish_rate);
+        bail!(
+            "--publish-rate {} must be a number > 0",
+            Readable(args.publish_rate)
+        );
     }
     let duration = match args.duration {
         None => None,
         Some(d) if d.is_finite() && d >= 0.0 => Some(Duration::from_secs_f64(d)),
-        Some(d) => bail!("--duration {d} must be a number of seconds >= 0"),
+        Some(d) => bail!(
+            "--duration {} must be a number of seconds >= 0",
+            Readable(d)
+        ),
     };
     let domain = domain_id()?;
     let config = NodeConfig {
@@ -430,18 +442,26 @@ pub fn run(args: Args) -> Result<()> {
         rate: args.rate,
         publish_rate: args.publish_rate,
         duration,
-        record: args.record.config(args.record.record.as_ref())?,
-        record_extra: vec![(
-            "command_line",
-            std::env::args().collect::<Vec<_>>().join(" "),
-        )],
+        sinks: Default::default(),
         hil,
     };
+    let record = args
+        .record
+        .config(args.record.record.as_ref())?
+        .map(|config| RecordSetup {
+            config,
+            extra: vec![(
+                "command_line",
+                std::env::args().collect::<Vec<_>>().join(" "),
+            )],
+        });
     let stop = shutdown::install();
     let rate = config.rate;
     let hil = config.hil.clone();
-    let summary = node::run(config, stop, |e| print_start(e, domain, rate, hil.as_ref()))
-        .context("ROS 2 node")?;
-    print_summary(&summary);
+    let run = flapwing::app::node::run(config, record, stop, |e| {
+        print_start(e, domain, rate, hil.as_ref())
+    })
+    .context("ROS 2 node")?;
+    print_summary(&run);
     Ok(())
 }

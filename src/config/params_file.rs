@@ -2,12 +2,14 @@
 //! units. Parsing is kept apart from reading the file: [`ParamsFile::parse`] takes text.
 
 use crate::analysis::{Averaging, RunOptions};
-use crate::model::actuator::ACTUATOR_KIND_PARAMETER;
-use crate::model::actuator::ACTUATOR_PARAMETERS;
+use crate::model::actuator::{ACTUATOR_KIND_PARAMETER, ACTUATOR_PARAMETERS};
+use crate::model::limits::{self, CountLimit};
+use crate::model::validation::check_count;
 use crate::model::{
     ActuatorError, ActuatorKind, ActuatorParams, ChordReading, InertiaReading, LiftDirection,
     ModelError, WaveShape, WingParameters,
 };
+use crate::readable::Readable;
 use serde::Deserialize;
 use serde::de::value::MapAccessDeserializer;
 use serde::de::{DeserializeSeed, Error as _, IntoDeserializer, MapAccess, Visitor};
@@ -25,12 +27,24 @@ pub enum ConfigError {
         #[source]
         source: std::io::Error,
     },
-    #[error("{origin}: not valid YAML: {message}")]
-    Yaml { origin: String, message: String },
+    #[error("{origin}: not valid YAML")]
+    Yaml {
+        origin: String,
+        #[source]
+        source: serde_norway::Error,
+    },
     #[error("{origin}: no `{NODE_NAME}: ros__parameters:` section (ROS 2 parameter-file layout)")]
     NoSection { origin: String },
+    /// A key of the section that does not read (its path and line are in the source).
+    #[error("{origin}")]
+    Key {
+        origin: String,
+        #[source]
+        source: serde_norway::Error,
+    },
+    /// Run options that do not go together.
     #[error("{origin}: {message}")]
-    Key { origin: String, message: String },
+    Run { origin: String, message: String },
     #[error("{origin}: {error}")]
     Invalid { origin: String, error: ModelError },
     #[error("{origin}: {error}")]
@@ -262,9 +276,9 @@ impl ParamsFile {
     /// Parses the text of a parameter file; `origin` names it in errors.
     pub fn parse(text: &str, origin: &str) -> Result<Self, ConfigError> {
         let doc: serde_norway::Value =
-            serde_norway::from_str(text).map_err(|e| ConfigError::Yaml {
+            serde_norway::from_str(text).map_err(|source| ConfigError::Yaml {
                 origin: origin.into(),
-                message: e.to_string(),
+                source,
             })?;
         let mut key = None;
         if let serde_norway::Value::Mapping(map) = &doc {
@@ -280,9 +294,9 @@ impl ParamsFile {
         // line and column it is at.
         let de = serde_norway::Deserializer::from_str(text);
         DeserializeSeed::deserialize(Section(key), de)
-            .map_err(|e| ConfigError::Key {
+            .map_err(|source| ConfigError::Key {
                 origin: origin.into(),
-                message: e.to_string(),
+                source,
             })?
             .ok_or_else(|| ConfigError::NoSection {
                 origin: origin.into(),
@@ -376,18 +390,17 @@ impl ParamsFile {
             origin: origin.into(),
             error,
         })?;
-        validate_run(run).map_err(|message| ConfigError::Key {
+        validate_run(run).map_err(|message| ConfigError::Run {
             origin: origin.into(),
             message,
         })
     }
 }
 
-/// Checks the run options; the message names the field.
+/// Checks the run options against their ranges ([`limits`]); the message names the field.
 pub fn validate_run(run: &RunOptions) -> Result<(), String> {
-    if run.beats == 0 {
-        return Err("beats must be at least 1".into());
-    }
+    let count = |l: &'static CountLimit, v: u64| check_count(l, v).map_err(|e| e.to_string());
+    count(&limits::BEATS, u64::from(run.beats))?;
     if run.eval_beats == 0 || run.eval_beats > run.beats {
         return Err(format!(
             "eval_beats = {} must be between 1 and beats = {}",
@@ -400,34 +413,91 @@ pub fn validate_run(run: &RunOptions) -> Result<(), String> {
         ("transient_rtol", run.transient_rtol.unwrap_or(run.rtol)),
     ] {
         if !(v.is_finite() && v > 0.0) {
-            return Err(format!("{name} = {v} must be a finite number > 0"));
+            return Err(format!(
+                "{name} = {} must be a finite number > 0",
+                Readable(v)
+            ));
         }
     }
-    if run.samples_per_beat < 16 {
-        return Err(format!(
-            "samples_per_beat = {} must be at least 16",
-            run.samples_per_beat
-        ));
-    }
-    if run.max_steps == 0 {
-        return Err("max_steps must be at least 1".into());
-    }
-    Ok(())
+    count(&limits::SAMPLES_PER_BEAT, u64::from(run.samples_per_beat))?;
+    count(&limits::MAX_STEPS, run.max_steps)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    fn apply(body: &str) -> Result<WingParameters, ConfigError> {
+        let text = format!("flapwing:\n  ros__parameters:\n{body}");
+        let file = ParamsFile::parse(&text, "test.yaml")?;
+        let (mut p, mut run) = (WingParameters::default(), RunOptions::default());
+        file.apply(&mut p, &mut run, "test.yaml")?;
+        Ok(p)
+    }
+
+    #[test]
+    fn an_integer_for_a_double_is_that_double() {
+        let p = apply("    k_psi: 9\n    flap_frequency: 200\n").expect("integers");
+        assert_eq!(p.coefficients.k_psi, 9.0);
+        assert_eq!(p.insect.flap_frequency, 200.0);
+    }
+
+    #[test]
+    fn out_of_range_values_are_refused_with_their_range() {
+        let e = apply("    flap_frequency: 1.0e9\n").expect_err("1 GHz");
+        assert!(
+            e.to_string().starts_with(
+                "test.yaml: flap_frequency = 1e9 Hz is outside its valid range [10, 1000] Hz"
+            ),
+            "{e}"
+        );
+        let e = apply("    wing_length: .nan\n").expect_err("NaN");
+        assert!(
+            e.to_string().contains("wing_length = NaN is not a number"),
+            "{e}"
+        );
+        let e = apply("    k_theta: 1.0e308\n    k_phi: -.inf\n").expect_err("inf");
+        assert!(e.to_string().contains("k_phi = -inf"), "{e}");
+    }
+
+    #[test]
+    fn a_string_for_a_double_names_the_key() {
+        let e = apply("    air_density: \"dense\"\n").expect_err("string");
+        assert!(matches!(e, ConfigError::Key { .. }), "{e:?}");
+        // The key and its line are in the source (the YAML error), as the CLI prints it.
+        let source = std::error::Error::source(&e).map(|s| s.to_string());
+        let shown = format!("{e}: {}", source.unwrap_or_default());
+        assert!(shown.contains("air_density"), "{shown}");
+    }
+
+    #[test]
+    fn step_counts_are_bounded() {
+        let e = apply("    samples_per_beat: 100000\n").expect_err("samples");
+        assert!(
+            e.to_string().starts_with(
+                "test.yaml: samples_per_beat = 100000 is outside its valid range [16, 65536]"
+            ),
+            "{e}"
+        );
+        assert!(apply("    max_steps: 0\n").is_err());
+        assert!(apply("    beats: 100001\n    eval_beats: 10\n").is_err());
+        assert!(apply("    beats: 100000\n    samples_per_beat: 16\n").is_ok());
+    }
+
     #[test]
     fn a_bad_value_is_reported_at_its_line() {
         let text = "flapwing:\n  ros__parameters:\n    k_phi: 33.92\n    k_psi: eight\n";
         let e = ParamsFile::parse(text, "t.yaml").expect_err("bad value");
-        let shown = e.to_string();
+        assert!(matches!(e, ConfigError::Key { .. }), "{e:?}");
+        let source = std::error::Error::source(&e).map(|s| s.to_string());
+        let shown = format!("{e}: {}", source.unwrap_or_default());
         assert!(
-            shown.contains("k_psi") && shown.contains("line 4"),
+            shown.starts_with("t.yaml: ") && shown.contains("k_psi") && shown.contains("line 4"),
             "{shown}"
         );
+        let e = ParamsFile::parse("a: [", "u.yaml").expect_err("not YAML");
+        assert!(matches!(e, ConfigError::Yaml { .. }), "{e:?}");
+        assert!(std::error::Error::source(&e).is_some());
     }
 
     #[test]

@@ -8,7 +8,7 @@
 //! derivative of φ̇ = (ω_z cos ψ − ω_x sin ψ)/cos θ):
 //!   φ̈ = (g·a + h) / (1 + Ĵ_r g·b),   ω̇ = a − Ĵ_r φ̈ b.
 //! The reaction −J_r φ̈ acts along e_Z like every stroke torque of the model (docs/model.md §5,
-//! §8, §17).
+//! §8, §18).
 
 use super::actuator::{ActuatorError, ActuatorParams, ActuatorPower, DriveValue};
 use super::aero::{AeroLoads, LiftSide};

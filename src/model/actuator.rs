@@ -1,6 +1,6 @@
 //! What drives the stroke axis (issue 12 §1): the thesis's own sinusoid, or an external drive
 //! through an actuator. Pure: a drive value and the stroke's angle and rate in, the torque,
-//! current and power breakdown out, all SI. docs/model.md §17 and docs/hil.md give the
+//! current and power breakdown out, all SI. docs/model.md §18 and docs/hil.md give the
 //! equations and the sources of every default.
 //!
 //! - `internal`: M_max cos 2πft (2.10), the model's own drive; nothing here is used.

@@ -144,6 +144,11 @@ pub fn command_status(e: &StatusEvent) -> m::CommandStatus {
         }
         (Some(Rejection::Coefficient(err)), _) => (false, err.field().to_owned(), err.to_string()),
         (Some(Rejection::Parameter(err)), _) => (false, err.name.clone(), err.reason.clone()),
+        (Some(Rejection::Budget(err)), Source::Parameter(p)) => {
+            (false, p.to_owned(), err.to_string())
+        }
+        // A whole command over the budget: no one field is to blame.
+        (Some(Rejection::Budget(err)), _) => (false, String::new(), err.to_string()),
         (Some(err @ Rejection::QueueFull(_)), Source::Parameter(p)) => {
             (false, p.to_owned(), err.to_string())
         }

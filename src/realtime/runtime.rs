@@ -3,11 +3,15 @@
 //! in its ring at the tick boundary, each as a delta to what is in force then
 //! ([`control`](super::control)), runs the steps due ([`pacing::steps_due`], batch capped), and
 //! pushes decimated samples, completed wingbeats (figures and samples: the publisher side fits
-//! them, [`wingbeat_ring`](super::wingbeat_ring)) and statuses into preallocated rings. It never
-//! blocks, does no I/O, takes no lock and allocates nothing, except the message of a parameter
-//! change the model itself rejects (the controller checks each change before it is sent, so
-//! only one that raced another change gets that far): what does not fit in a ring is counted.
+//! them, [`wingbeat_ring`](super::wingbeat_ring), at most
+//! [`WINGBEATS_PER_SECOND`](super::ceiling::WINGBEATS_PER_SECOND) a second) and statuses into
+//! preallocated rings, and times its own stepping ([`Telemetry::step_cost`]). It never blocks,
+//! does no I/O, takes no lock and allocates nothing, except the message of a parameter change
+//! the model itself rejects (the controller checks each change before it is sent, so only one
+//! that raced another change gets that far): what does not fit in a ring is counted.
 
+use super::budget::{self, StepCost, StepTimer};
+use super::ceiling::EventCeiling;
 use super::control::{Change, Control, Rejection, Source, StatusEvent};
 use super::wingbeat::CompletedWingbeat;
 use super::wingbeat_ring::{WingbeatReceiver, WingbeatSender, wingbeat_ring};
@@ -45,6 +49,8 @@ pub struct Telemetry {
     pub divergences: AtomicU64,
     pub samples_dropped: AtomicU64,
     pub wingbeats_dropped: AtomicU64,
+    /// Wingbeats not handed out: over the ceiling on summaries per second.
+    pub wingbeats_thinned: AtomicU64,
     pub statuses_dropped: AtomicU64,
     /// Times the loop fell so far behind that it gave up the backlog.
     pub rebases: AtomicU64,
@@ -55,6 +61,9 @@ pub struct Telemetry {
     pub jitter_max_us: AtomicU64,
     /// Simulated seconds integrated so far.
     pub sim_seconds: AtomicU64,
+    /// Wall ns per step the loop measured (f64 bits; 0: not yet), at `step_substeps` substeps.
+    pub step_ns: AtomicU64,
+    pub step_substeps: AtomicU64,
     pub paused: AtomicBool,
     pub running: AtomicBool,
 }
@@ -70,6 +79,17 @@ impl Telemetry {
     pub fn sim_seconds(&self) -> f64 {
         f64_load(&self.sim_seconds)
     }
+    pub fn get(a: &AtomicU64) -> u64 {
+        a.load(Ordering::Relaxed)
+    }
+    /// What a step costs the loop, as last measured (None: not yet).
+    pub fn step_cost(&self) -> Option<StepCost> {
+        let ns = f64_load(&self.step_ns);
+        (ns > 0.0).then(|| StepCost {
+            ns_per_step: ns,
+            substeps: self.step_substeps.load(Ordering::Relaxed) as u32,
+        })
+    }
     /// What a loop other than [`Loop`] reports at the end of each of its ticks.
     pub fn set_progress(&self, steps: u64, sim_seconds: f64, stats: &LoopStats) {
         self.steps.store(steps, Ordering::Relaxed);
@@ -82,8 +102,10 @@ impl Telemetry {
         f64_store(&self.jitter_p50_us, stats.percentile(0.5));
         f64_store(&self.jitter_p99_us, stats.percentile(0.99));
     }
-    pub fn get(a: &AtomicU64) -> u64 {
-        a.load(Ordering::Relaxed)
+    pub fn set_step_cost(&self, c: StepCost) {
+        self.step_substeps
+            .store(u64::from(c.substeps), Ordering::Relaxed);
+        f64_store(&self.step_ns, c.ns_per_step);
     }
 }
 
@@ -151,12 +173,17 @@ pub struct Ports {
     wingbeats: WingbeatSender,
     statuses: Producer<StatusEvent>,
     telemetry: Arc<Telemetry>,
+    /// The pace every change must fit ([`budget::check`]).
+    rate: Rate,
     t0: Instant,
     t0_wall_ns: i64,
     /// Some: everything is stamped with this simulated time (ns) instead of the wall clock
     /// (hardware in the loop, in lockstep).
     sim_stamp_ns: Option<i64>,
     paused: bool,
+    /// At most [`WINGBEATS_PER_SECOND`](crate::realtime::ceiling::WINGBEATS_PER_SECOND)
+    /// wingbeats handed out per second of wall time.
+    ceiling: EventCeiling,
 }
 
 /// What [`Ports::apply`] did.
@@ -169,10 +196,11 @@ pub struct Applied {
 }
 
 impl Ports {
-    /// The rings for `engine`'s loop; returns the loop's ends, the control producer and the
-    /// publisher's ends.
+    /// The rings for `engine`'s loop, whose changes must fit `rate`; returns the loop's ends,
+    /// the control producer and the publisher's ends.
     pub fn new(
         engine: &Engine,
+        rate: Rate,
         telemetry: Arc<Telemetry>,
     ) -> (Self, Producer<Control>, LoopOutputs) {
         let (ctl_tx, ctl_rx) = RingBuffer::new(CONTROL_RING);
@@ -193,10 +221,12 @@ impl Ports {
             wingbeats: w_tx,
             statuses: st_tx,
             telemetry,
+            rate,
             t0: Instant::now(),
             t0_wall_ns,
             sim_stamp_ns: None,
             paused: false,
+            ceiling: EventCeiling::wingbeats(),
         };
         let outputs = LoopOutputs {
             samples: s_rx,
@@ -214,16 +244,16 @@ impl Ports {
         self.paused
     }
 
-    /// The stamp of what is made now: the wall clock (ns since the Unix epoch), or the
-    /// simulated time set by [`Self::set_sim_stamp`].
-    pub fn stamp_ns(&self) -> i64 {
-        self.sim_stamp_ns.unwrap_or_else(|| self.wall_ns())
-    }
-
     /// The wall clock, ns since the Unix epoch (the loop's statuses are stamped by it outside
     /// lockstep, so events ordered by it are in the loop's order).
     pub fn wall_ns(&self) -> i64 {
         self.t0_wall_ns + self.t0.elapsed().as_nanos() as i64
+    }
+
+    /// The stamp of what is made now: the wall clock, or the simulated time set by
+    /// [`Self::set_sim_stamp`].
+    pub fn stamp_ns(&self) -> i64 {
+        self.sim_stamp_ns.unwrap_or_else(|| self.wall_ns())
     }
 
     /// Stamps everything from now on with simulated time `ns` (None: the wall clock again).
@@ -260,9 +290,17 @@ impl Ports {
         }
     }
 
+    /// Whether the loop can integrate `model` at its pace at its last measured step cost
+    /// (the controller checked the change already; this catches one that raced another).
+    fn fits(&self, engine: &Engine, model: &crate::model::WingModel) -> Result<(), Rejection> {
+        let steps_per_beat = engine.config().steps_per_beat;
+        budget::check(model, self.rate, steps_per_beat, self.telemetry.step_cost())
+            .map_err(Rejection::Budget)
+    }
+
     /// A parameter set in the parameters in force, their model rebuilt and swapped in (an
     /// actuator constant: the actuator's parameters in force, rebuilt).
-    fn set_parameter(engine: &mut Engine, setting: Setting) -> Result<u64, Rejection> {
+    fn set_parameter(&self, engine: &mut Engine, setting: Setting) -> Result<u64, Rejection> {
         let refuse = |reason: String| {
             Rejection::Parameter(ParameterError {
                 name: setting.name().to_string(),
@@ -292,24 +330,44 @@ impl Ports {
         let mut next = *engine.model().params();
         setting.apply(&mut next);
         let model = parameters::build_model(&next, &engine.config().bounds, setting.name())?;
+        self.fits(engine, &model)?;
         Ok(engine.replace_model(model)?)
+    }
+
+    /// The four coefficients put in force, if the loop can integrate them at its pace
+    /// (stiffer springs take more substeps).
+    fn set_coefficients(
+        &self,
+        engine: &mut Engine,
+        c: crate::model::Coefficients,
+    ) -> Result<u64, Rejection> {
+        c.validate_within(&engine.config().bounds)?;
+        let mut model = *engine.model();
+        if model.set_coefficients(c).is_ok() {
+            self.fits(engine, &model)?;
+        }
+        Ok(engine.apply(c)?)
     }
 
     /// Applies one control to `engine` and reports its status.
     pub fn apply(&mut self, engine: &mut Engine, c: Control) -> Applied {
         let ticket = c.ticket;
         let step = engine.step_index();
+        let rebase = Applied {
+            rebase: true,
+            parameter: false,
+        };
         match c.change {
             Change::Command(c) => {
-                match engine.apply(c) {
+                match self.set_coefficients(engine, c) {
                     Ok(step) => self.status(engine, ticket, Source::Command, None, step),
-                    Err(e) => self.status(engine, ticket, Source::Command, Some(e.into()), step),
+                    Err(e) => self.status(engine, ticket, Source::Command, Some(e), step),
                 }
                 Applied::default()
             }
             Change::Parameter(setting) => {
                 let source = Source::Parameter(setting.name());
-                match Self::set_parameter(engine, setting) {
+                match self.set_parameter(engine, setting) {
                     Ok(step) => {
                         self.status(engine, ticket, source, None, step);
                         Applied {
@@ -319,10 +377,7 @@ impl Ports {
                     }
                     Err(e) => {
                         self.status(engine, ticket, source, Some(e), step);
-                        Applied {
-                            rebase: true,
-                            parameter: false,
-                        }
+                        rebase
                     }
                 }
             }
@@ -330,10 +385,7 @@ impl Ports {
                 engine.reset();
                 self.telemetry.wingbeats.store(0, Ordering::Relaxed);
                 self.status(engine, ticket, Source::Service("reset"), None, step);
-                Applied {
-                    rebase: true,
-                    parameter: false,
-                }
+                rebase
             }
             Change::Pause => {
                 self.paused = true;
@@ -345,10 +397,7 @@ impl Ports {
                 self.paused = false;
                 self.telemetry.paused.store(false, Ordering::Relaxed);
                 self.status(engine, ticket, Source::Service("resume"), None, step);
-                Applied {
-                    rebase: true,
-                    parameter: false,
-                }
+                rebase
             }
         }
     }
@@ -366,8 +415,8 @@ impl Ports {
         }
     }
 
-    /// What a step of `engine` produced: a completed wingbeat to the ring, a divergence
-    /// reported (on `~/command_status` too, and counted on /diagnostics).
+    /// What a step of `engine` produced: a completed wingbeat to the ring (under the ceiling),
+    /// a divergence reported (on `~/command_status` too, and counted on /diagnostics).
     pub fn step_event(&mut self, engine: &Engine, event: StepEvent<CompletedWingbeat>) {
         match event {
             StepEvent::Nothing => {}
@@ -376,10 +425,15 @@ impl Ports {
                 self.telemetry
                     .wingbeats_total
                     .fetch_add(1, Ordering::Relaxed);
-                let stamp = self.stamp_ns();
-                if self
+                // The ceiling counts wall time (simulated stamps go back at a board's restart).
+                let wall = self.wall_ns();
+                if !self.ceiling.admit(wall) {
+                    self.telemetry
+                        .wingbeats_thinned
+                        .fetch_add(1, Ordering::Relaxed);
+                } else if self
                     .wingbeats
-                    .push(stamp, w, engine.completed_samples())
+                    .push(self.stamp_ns(), w, engine.completed_samples())
                     .is_err()
                 {
                     self.telemetry
@@ -415,6 +469,8 @@ pub struct Loop {
     batch: usize,
     last_publish: Instant,
     sim_seconds: f64,
+    /// The stepping time measured for [`Telemetry::step_cost`].
+    timer: StepTimer,
 }
 
 /// Steps per wall second of `engine` at `rate` (None: unpaced).
@@ -443,7 +499,7 @@ impl Loop {
         telemetry: Arc<Telemetry>,
         stop: Arc<AtomicBool>,
     ) -> (Self, Producer<Control>, LoopOutputs) {
-        let (ports, ctl_tx, outputs) = Ports::new(&engine, telemetry);
+        let (ports, ctl_tx, outputs) = Ports::new(&engine, config.rate, telemetry);
         let decim = step_rate(&engine, config.rate)
             .map(|r| decimation(r, config.publish_rate))
             .unwrap_or(1);
@@ -459,6 +515,7 @@ impl Loop {
             batch,
             last_publish: Instant::now(),
             sim_seconds: 0.0,
+            timer: StepTimer::default(),
         };
         (l, ctl_tx, outputs)
     }
@@ -521,6 +578,7 @@ impl Loop {
                 base_steps = self.engine.step_index();
             }
 
+            let (stepping, steps_before) = (Instant::now(), self.engine.step_index());
             if !self.ports.paused() {
                 match self.config.rate {
                     Rate::Factor(_) => {
@@ -577,6 +635,11 @@ impl Loop {
                 }
             }
 
+            let stepped = self.engine.step_index() - steps_before;
+            if stepped > 0 {
+                self.timer
+                    .record(stepping.elapsed().as_nanos() as u64, stepped);
+            }
             let t = &telemetry;
             t.steps.store(self.engine.step_index(), Ordering::Relaxed);
             t.overruns.store(self.stats.overruns, Ordering::Relaxed);
@@ -586,6 +649,12 @@ impl Loop {
                 last_percentiles = start;
                 f64_store(&t.jitter_p50_us, self.stats.percentile(0.5));
                 f64_store(&t.jitter_p99_us, self.stats.percentile(0.99));
+                if let Some(ns_per_step) = self.timer.take() {
+                    t.set_step_cost(StepCost {
+                        ns_per_step,
+                        substeps: self.engine.substeps(),
+                    });
+                }
             }
 
             let now = Instant::now();
@@ -695,28 +764,29 @@ mod tests {
     fn free_running_waits_for_the_publisher_instead_of_dropping() {
         let (l, _ctl, mut out, telemetry, stop) = default_loop(Rate::Max);
         let h = std::thread::spawn(move || l.run());
-        // Free-running, WINGBEAT_RING wingbeats take well under a second; wait until the loop
-        // has stopped on the full ring (bounded: 60 s).
+        // Free-running, WINGBEAT_RING wingbeats under the ceiling on summaries per second take
+        // about half a second; wait until the loop has stopped on the full ring (bounded: 60 s).
         let t0 = Instant::now();
         while Telemetry::get(&telemetry.backpressure) == 0 && t0.elapsed() < Duration::from_secs(60)
         {
             std::thread::sleep(Duration::from_millis(10));
         }
-        let held = Telemetry::get(&telemetry.wingbeats_total);
+        // Handed out: the wingbeats under the ceiling on summaries per second.
+        let handed = || {
+            Telemetry::get(&telemetry.wingbeats_total)
+                - Telemetry::get(&telemetry.wingbeats_thinned)
+        };
+        let held = handed();
         assert!(
             Telemetry::get(&telemetry.backpressure) > 0,
             "no backpressure after {held} wingbeats"
         );
         std::thread::sleep(Duration::from_millis(100));
-        assert_eq!(
-            Telemetry::get(&telemetry.wingbeats_total),
-            held,
-            "stepped on with a full ring"
-        );
+        assert_eq!(handed(), held, "stepped on with a full ring");
         assert_eq!(
             out.wingbeats.len() as u64,
             held,
-            "every wingbeat is in the ring"
+            "every wingbeat handed out is in the ring"
         );
         // Draining fits each wingbeat, so the loop may go on meanwhile: at least `held` come out.
         let mut drained = 0;
@@ -726,21 +796,109 @@ mod tests {
         assert!(drained >= held, "{drained} of {held}");
         // Drained: it goes on.
         let t1 = Instant::now();
-        while Telemetry::get(&telemetry.wingbeats_total) == held
-            && t1.elapsed() < Duration::from_secs(60)
-        {
+        while handed() == held && t1.elapsed() < Duration::from_secs(60) {
             std::thread::sleep(Duration::from_millis(10));
         }
         stop.store(true, Ordering::Relaxed);
         h.join().expect("join");
-        assert!(
-            Telemetry::get(&telemetry.wingbeats_total) > held,
-            "did not resume"
-        );
+        assert!(handed() > held, "did not resume");
         assert_eq!(Telemetry::get(&telemetry.wingbeats_dropped), 0);
         assert!(
             held as usize >= WINGBEAT_RING - MAX_BATCH,
             "stopped early: {held}"
         );
+    }
+
+    /// Free-running, drained: the wingbeats handed out keep under the ceiling in every second
+    /// (their stamps are the times the ceiling admitted), and the loop measures its step cost.
+    #[test]
+    fn free_running_hands_out_at_most_the_ceiling_per_second() {
+        let (l, _ctl, mut out, telemetry, stop) = default_loop(Rate::Max);
+        let h = std::thread::spawn(move || l.run());
+        let mut stamps = Vec::new();
+        let t0 = Instant::now();
+        // At least 1.5 s (the ceiling binds over more than one window), and until the loop has
+        // measured its step cost (bounded: 60 s, a machine too loaded to run the loop at all).
+        while t0.elapsed() < Duration::from_millis(1500)
+            || (telemetry.step_cost().is_none() && t0.elapsed() < Duration::from_secs(60))
+        {
+            while let Some(w) = out.wingbeats.pop() {
+                stamps.push(w.stamp_ns);
+            }
+            while out.samples.pop().is_ok() {}
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        stop.store(true, Ordering::Relaxed);
+        h.join().expect("join");
+        let ceiling = crate::realtime::ceiling::WINGBEATS_PER_SECOND;
+        for (i, &t) in stamps.iter().enumerate() {
+            let n = stamps[i..]
+                .iter()
+                .take_while(|&&u| u < t + 1_000_000_000)
+                .count();
+            assert!(n <= ceiling, "{n} wingbeats in the second from {t}");
+        }
+        let total = Telemetry::get(&telemetry.wingbeats_total);
+        let thinned = Telemetry::get(&telemetry.wingbeats_thinned);
+        assert!(stamps.len() as u64 <= total - thinned);
+        let cost = telemetry.step_cost().expect("measured");
+        assert!(cost.ns_per_step > 0.0 && cost.substeps >= 1, "{cost:?}");
+    }
+
+    /// A change the loop could not integrate in real time is refused by the loop itself (here
+    /// it reached the loop without the controller's check, as one that raced another would):
+    /// a frequency, and stiffer springs that take more substeps; a change that fits is taken.
+    #[test]
+    fn the_loop_refuses_what_it_cannot_integrate_in_real_time() {
+        let (l, mut ctl, mut out, telemetry, stop) = default_loop(Rate::Factor(1.0));
+        // A slow machine: 10 µs a step, 100 000 steps/s, half of it usable. R3 at real time
+        // needs 28 800.
+        telemetry.set_step_cost(StepCost {
+            ns_per_step: 10_000.0,
+            substeps: 1,
+        });
+        let setting = |name, v| parameters::setting(name, &parameters::Value::Double(v));
+        let stiff = Coefficients {
+            k_theta: 50_000.0,
+            ..Coefficients::default()
+        };
+        for (ticket, change) in [
+            (
+                1,
+                Change::Parameter(setting("flap_frequency", 1000.0).expect("1 kHz")),
+            ),
+            (2, Change::Command(stiff)),
+            (
+                3,
+                Change::Parameter(setting("flap_frequency", 200.0).expect("200 Hz")),
+            ),
+        ] {
+            ctl.push(Control { ticket, change }).expect("push");
+        }
+        let h = std::thread::spawn(move || l.run());
+        let mut statuses = Vec::new();
+        let t0 = Instant::now();
+        while statuses.len() < 3 && t0.elapsed() < Duration::from_secs(60) {
+            while let Ok(st) = out.statuses.pop() {
+                statuses.push(st);
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        stop.store(true, Ordering::Relaxed);
+        let (engine, _) = h.join().expect("join");
+        assert_eq!(statuses.len(), 3, "{statuses:?}");
+        let Some(Rejection::Budget(e)) = &statuses[0].error else {
+            panic!("{:?}", statuses[0]);
+        };
+        assert_eq!((e.needed, e.frequency), (120_000.0, 1000.0));
+        assert!(e.to_string().starts_with("needs 120000 steps/s"), "{e}");
+        let Some(Rejection::Budget(e)) = &statuses[1].error else {
+            panic!("{:?}", statuses[1]);
+        };
+        assert!(e.substeps > 1, "{e:?}");
+        assert_eq!(statuses[1].coefficients(), Coefficients::default());
+        assert!(statuses[2].accepted(), "{:?}", statuses[2]);
+        assert_eq!(engine.model().frequency(), 200.0);
+        assert_eq!(engine.coefficients(), Coefficients::default());
     }
 }

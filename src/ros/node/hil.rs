@@ -10,11 +10,11 @@ use crate::hil::ring::{RingFeeder, ring_link};
 use crate::hil::runtime::{HilEvent, HilTelemetry};
 use crate::hil::session::Counters;
 use crate::hil::{HilConfig, Link, LinkSpec, Mode, SerialLink, UdpLink};
+use crate::msgs::sink::Fanout;
 use crate::msgs::streams::Stream;
 use crate::msgs::{self as m};
 use crate::realtime::DriveConfig;
 use crate::ros::RosError;
-use crate::ros::tap::Tap;
 use ros2_client::{Publisher, Subscription};
 use rtrb::Consumer;
 use std::sync::Arc;
@@ -112,32 +112,30 @@ const CLOCK_PERIOD: Duration = Duration::from_millis(1);
 
 impl HilSide {
     /// Records and publishes what the loop made; true if there was anything.
-    pub fn drain(&mut self, tap: Option<&Tap>, counts: &PublishCounters) -> bool {
+    pub fn drain(&mut self, sinks: &Fanout, counts: &PublishCounters) -> bool {
         let mut any = false;
         for _ in 0..EVENTS_PER_DRAIN {
             let Ok(e) = self.events.pop() else { break };
             any = true;
             match e {
                 HilEvent::Drive(r) => {
-                    if let Some(tap) = tap {
+                    if sinks.wants(Stream::Drive) {
                         let msg = convert::drive_sample(&r);
-                        tap.record(Stream::Drive, &msg, r.arrival_ns, r.arrival_ns);
+                        sinks.record(Stream::Drive, &msg, r.arrival_ns, r.arrival_ns);
                     }
                 }
                 HilEvent::Sensor { stamp_ns, frame } => {
                     let msg = convert::sensor_msg(&frame, stamp_ns, &self.frame_id);
                     match &self.sensors {
                         Some(p) => {
-                            send(p, Stream::Sensors, msg, tap, counts);
+                            send(p, Stream::Sensors, msg, sinks, counts);
                         }
-                        // Sent on the link by the loop: counted and recorded here.
+                        // Sent on the link by the loop: counted and handed to the sinks here.
                         None => {
                             counts.attempt(Stream::Sensors);
                             counts.result(Stream::Sensors, true);
-                            if let Some(tap) = tap {
-                                let now = wall_ns();
-                                tap.record(Stream::Sensors, &msg, now, now);
-                            }
+                            let now = wall_ns();
+                            sinks.record(Stream::Sensors, &msg, now, now);
                         }
                     }
                 }
@@ -151,7 +149,7 @@ impl HilSide {
                 let msg = m::Clock {
                     clock: m::Time::from_nanos(ns),
                 };
-                send(p, Stream::Clock, msg, tap, counts);
+                send(p, Stream::Clock, msg, sinks, counts);
                 any = true;
             }
         }

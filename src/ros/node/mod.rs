@@ -7,10 +7,13 @@
 //!   `parameters.rs`), the `~/command` subscription and each of `~/reset|pause|resume`
 //!   (`services.rs`), and /diagnostics at 1 Hz (`diagnostics.rs`);
 //! - with a board in the loop (`hil.rs`), the loop thread is [`crate::hil::runtime::HilLoop`]
-//!   and owns the link too; the publisher records its frames and publishes `~/sensors` and
-//!   `/clock`; a task feeds `~/drive` to the loop for a ROS board;
+//!   and owns the link too; the publisher hands its frames to the sinks and publishes
+//!   `~/sensors` and `/clock`; a task feeds `~/drive` to the loop for a ROS board;
 //! - the calling thread waits for the duration or a stop request, keeps the parameter store
 //!   equal to what is in force, then shuts the others down.
+//!
+//! Every message published, and every command and parameter change received, also goes to the
+//! sinks of [`NodeConfig::sinks`] (the recorder, when [`crate::app`] subscribes one).
 
 mod diagnostics;
 mod hil;
@@ -18,20 +21,20 @@ mod parameters;
 mod publishing;
 mod services;
 
-use super::tap::{self, RunInfo, Tap};
 use super::{RosError, dds, types};
-use crate::bag::recorder::{RecorderConfig, RecorderReport};
 use crate::hil::runtime::{HilLoop, HilLoopConfig, HilTelemetry};
 use crate::hil::session::Counters;
-use crate::hil::{Mode, Rig};
+use crate::hil::{LinkSpec, Mode, Rig};
 use crate::model::{WingModel, WingParameters};
 use crate::msgs::convert::Frames;
+use crate::msgs::sink::Fanout;
 use crate::msgs::streams::Stream;
 use crate::msgs::{self as m};
+use crate::realtime::budget::Pace;
+use crate::realtime::calibration;
 use crate::realtime::control::Controller;
 use crate::realtime::pacing::{LoopStats, Rate};
-use crate::realtime::runtime::Ports;
-use crate::realtime::runtime::{Loop, LoopConfig, Telemetry};
+use crate::realtime::runtime::{Loop, LoopConfig, Ports, Telemetry};
 use crate::realtime::{Engine, EngineConfig};
 use diagnostics::Diagnostics;
 pub use hil::HilSetup;
@@ -58,10 +61,8 @@ pub struct NodeConfig {
     pub publish_rate: f64,
     /// Stop after this wall time (None: until `stop`).
     pub duration: Option<Duration>,
-    /// Record everything to this MCAP file.
-    pub record: Option<RecorderConfig>,
-    /// Extra entries for the recording's metadata record (e.g. the command line).
-    pub record_extra: Vec<(&'static str, String)>,
+    /// Where the node's streams go besides DDS.
+    pub sinks: Arc<Fanout>,
     /// A board in the loop (None: the internal drive, paced by `rate`).
     pub hil: Option<HilSetup>,
 }
@@ -100,6 +101,8 @@ pub struct Summary {
     pub published: Published,
     pub samples_dropped: u64,
     pub wingbeats_dropped: u64,
+    /// Wingbeats not published: over the ceiling on summaries per second.
+    pub wingbeats_thinned: u64,
     pub statuses_dropped: u64,
     pub commands_dropped: u64,
     /// Requests to ~/reset, ~/pause, ~/resume answered.
@@ -112,7 +115,6 @@ pub struct Summary {
     pub jitter_p50_us: f64,
     pub jitter_p99_us: f64,
     pub jitter_max_us: f64,
-    pub recording: Option<Recording>,
     pub hil: Option<HilSummary>,
 }
 
@@ -132,29 +134,10 @@ pub struct HilSummary {
     pub link_error: Option<String>,
 }
 
-/// What a recording holds against what the node published and received.
-#[derive(Debug, Clone)]
-pub struct Recording {
-    /// None if the recorder could not start (the reason is in `start_error`).
-    pub report: Option<RecorderReport>,
-    pub start_error: Option<String>,
-    /// (topic, in the file, published or received): equal unless something was lost.
-    pub per_topic: Vec<(String, u64, u64)>,
-}
-
-impl Recording {
-    /// True if every message published or received is in the file.
-    pub fn complete(&self) -> bool {
-        self.report
-            .as_ref()
-            .is_some_and(|r| r.error.is_none() && r.lost == 0)
-            && self.per_topic.iter().all(|(_, file, sent)| file == sent)
-    }
-}
-
 /// The fully qualified names of the node's endpoints.
 #[derive(Debug, Clone)]
 pub struct Endpoints {
+    /// The node's fully qualified name: its private namespace `~`.
     pub node: String,
     pub topics: Vec<String>,
     pub services: Vec<String>,
@@ -281,26 +264,49 @@ fn topic_name(full: &str) -> Result<Name, RosError> {
 }
 
 /// Builds the node, runs it until `duration` or `stop`, and shuts it down cleanly.
-/// `on_start` is called once everything is up.
+/// `before_publishing` is called once the loop is built and before anything is published (a
+/// sink subscribed then sees every message), `on_start` once everything is up.
 pub fn run(
     config: NodeConfig,
     stop: &AtomicBool,
+    before_publishing: impl FnOnce(&Endpoints),
     on_start: impl FnOnce(&Endpoints),
 ) -> Result<Summary, RosError> {
     let bounds = config.engine.bounds;
     config.params.coefficients.validate_within(&bounds)?;
+    config.engine.validate()?;
     let model = WingModel::new(config.params)?;
+    let lockstep = config
+        .hil
+        .as_ref()
+        .is_some_and(|h| h.config.mode == Mode::Lockstep);
+    let engine = match &config.hil {
+        None => Engine::new(model, config.engine),
+        Some(setup) => Engine::with_drive(model, config.engine, setup.drive)?,
+    };
+    // Refused before anything starts if the loop cannot integrate the case at this rate (with
+    // a board: in real time on the wall clock; in lockstep the board waits for the wing).
+    let pace = Pace {
+        rate: match &config.hil {
+            None => config.rate,
+            Some(_) if lockstep => Rate::Max,
+            Some(_) => Rate::Factor(1.0),
+        },
+        steps_per_beat: config.engine.steps_per_beat,
+    };
+    let cost = calibration::calibrate(&engine);
+    pace.check(engine.model(), Some(cost))?;
     let ns = normalise_namespace(&config.namespace);
     let node_name = config.name.clone();
     let frames = Frames::new(&node_name);
     let private = private_ns(&ns, &node_name);
 
     let telemetry = Arc::new(Telemetry::default());
+    telemetry.set_step_cost(cost);
     let loop_stop = Arc::new(AtomicBool::new(false));
     let hil_telemetry = Arc::new(HilTelemetry::default());
     let (rt_loop, ring, outputs, decimation, hil_parts) = match &config.hil {
         None => {
-            let engine = Engine::new(model, config.engine);
             let loop_config = LoopConfig::new(config.rate, config.publish_rate);
             let (l, ring, outputs) =
                 Loop::new(engine, loop_config, telemetry.clone(), loop_stop.clone());
@@ -308,10 +314,9 @@ pub fn run(
             (RtLoop::Paced(Box::new(l)), ring, outputs, d, None)
         }
         Some(setup) => {
-            let engine = Engine::with_drive(model, config.engine, setup.drive)?;
             let rig = Rig::new(engine, setup.config)?;
             let (link, feeder) = hil::open_link(setup)?;
-            let (ports, ring, outputs) = Ports::new(rig.engine(), telemetry.clone());
+            let (ports, ring, outputs) = Ports::new(rig.engine(), pace.rate, telemetry.clone());
             let lc = HilLoopConfig {
                 publish_rate: config.publish_rate,
             };
@@ -323,61 +328,40 @@ pub fn run(
                 hil_telemetry.clone(),
                 loop_stop.clone(),
             );
-            (
-                RtLoop::Hil(Box::new(l)),
-                ring,
-                outputs,
-                1,
-                Some((events, feeder)),
-            )
+            let loop_ = RtLoop::Hil(Box::new(l));
+            (loop_, ring, outputs, 1, Some((events, feeder)))
         }
     };
-    let lockstep = config
-        .hil
-        .as_ref()
-        .is_some_and(|h| h.config.mode == Mode::Lockstep);
     let stamper = if lockstep {
         Stamper::Sim(hil_telemetry.clone())
     } else {
         Stamper::Wall
     };
-    let (controller, rejections) = Controller::new(ring, config.params, bounds);
+    let (controller, rejections) =
+        Controller::new(ring, config.params, bounds, pace, telemetry.clone());
     let controller = Arc::new(controller);
-    // ---- the recorder, before anything is published -----------------------------------------
-    let (recorder, tap, record_error) = match &config.record {
-        None => (None, None, None),
-        Some(rc) => {
-            let mut extra: Vec<(&'static str, String)> = vec![
-                ("rate", format!("{:?}", config.rate)),
-                ("publish_rate_hz", config.publish_rate.to_string()),
-                ("decimation", decimation.to_string()),
-                ("started_at_ns", wall_ns().to_string()),
-                (
-                    "flush_interval_ms",
-                    rc.flush_interval.as_millis().to_string(),
-                ),
-            ];
-            extra.extend(config.record_extra.iter().cloned());
-            if let Some(h) = &config.hil {
-                extra.push(("hil", h.metadata()));
-            }
-            let info = RunInfo {
-                source: "node",
-                node: &private,
-                params: &config.params,
-                engine: Some(&config.engine),
-                extra,
-            };
-            let hil = config.hil.is_some();
-            match tap::start(rc.clone(), &private, hil, tap::run_metadata(&info)) {
-                Ok((r, t)) => (Some(r), Some(t), None),
-                Err(e) => {
-                    log::error!("cannot record: {e}; the node runs without recording");
-                    (None, None, Some(e.to_string()))
+    let sinks = config.sinks.clone();
+    let endpoints = Endpoints {
+        node: private.clone(),
+        topics: Stream::ALL
+            .iter()
+            .filter(|s| **s != Stream::ParameterEvents)
+            .filter(|s| match s {
+                Stream::Drive | Stream::Sensors => {
+                    config.hil.as_ref().is_some_and(|h| h.link == LinkSpec::Ros)
                 }
-            }
-        }
+                Stream::Clock => lockstep,
+                _ => true,
+            })
+            .map(|s| s.topic(&private))
+            .collect(),
+        services: Trigger::ALL
+            .iter()
+            .map(|k| format!("{private}/{}", k.name()))
+            .collect(),
+        decimation,
     };
+    before_publishing(&endpoints);
 
     // ---- the ROS node -----------------------------------------------------------------
     let context = Context::with_options(ContextOptions::new().domain_id(config.domain_id))
@@ -389,18 +373,22 @@ pub fn run(
     let callbacks = Arc::new(ParamCallbacks {
         controller: controller.clone(),
         ready: AtomicBool::new(false),
-        tap: tap.clone(),
+        sinks: sinks.clone(),
         node_fqn: private.clone(),
     });
     let mut options = NodeOptions::new().enable_rosout(true);
-    for (n, v) in crate::config::parameters::values(&config.params) {
-        options = options.declare_parameter(n, super::params::to_ros(&v));
+    for (n, v, d) in crate::config::parameters::declarations(&config.params, &bounds) {
+        let v = super::params::to_ros(&v);
+        let d = super::params::descriptor_to_ros(&d, &v);
+        options = options.declare_parameter_with_descriptor(n, v, d);
     }
     if let Some(h) = &config.hil {
         for (n, v) in crate::config::parameters::actuator_values(&h.drive.actuator) {
             options = options.declare_parameter(n, super::params::to_ros(&v));
         }
     }
+    // `ros2 param set /flapwing k_psi 9` sends an integer: taken as 9.0, the type stays double.
+    options = options.integers_for_doubles(true);
     let (pv, pa) = (callbacks.clone(), callbacks.clone());
     options = options
         .parameter_validator(Box::new(move |n, v| pv.validate(n, v)))
@@ -485,24 +473,7 @@ pub fn run(
     }
     let spinner = node.spinner().map_err(dds("create spinner"))?;
     let rosout = super::rosout::attach(node.logging_handle());
-
-    let endpoints = Endpoints {
-        node: node.fully_qualified_name(),
-        topics: Stream::of_node(config.hil.is_some())
-            .filter(|s| *s != Stream::ParameterEvents)
-            .filter(|s| match s {
-                Stream::Drive | Stream::Sensors => drive_task.is_some(),
-                Stream::Clock => lockstep,
-                _ => true,
-            })
-            .map(|s| s.topic(&private))
-            .collect(),
-        services: Trigger::ALL
-            .iter()
-            .map(|k| format!("{private}/{}", k.name()))
-            .collect(),
-        decimation,
-    };
+    debug_assert_eq!(node.fully_qualified_name(), endpoints.node);
 
     // ---- threads and tasks ----------------------------------------------------------------
     let loop_thread = std::thread::Builder::new()
@@ -522,7 +493,7 @@ pub fn run(
         in_force: in_force_tx,
         frames,
         counts: counts.clone(),
-        tap: tap.clone(),
+        sinks: sinks.clone(),
         pending_statuses: VecDeque::new(),
         hil: hil_side,
         diag_wake: diag_wake.clone(),
@@ -556,7 +527,7 @@ pub fn run(
         runtime.spawn(services::commands(
             cmd_sub,
             controller.clone(),
-            tap.clone(),
+            sinks.clone(),
             commands_dropped.clone(),
         )),
         runtime.spawn(
@@ -566,8 +537,9 @@ pub fn run(
                 telemetry.clone(),
                 controller.clone(),
                 counts.clone(),
-                tap.clone(),
-                record_error.clone(),
+                sinks.clone(),
+            )
+            .with_hil(
                 config.hil.as_ref().map(|setup| hil::HilDiagnostics {
                     telemetry: hil_telemetry.clone(),
                     setup: setup.clone(),
@@ -639,10 +611,6 @@ pub fn run(
     drop(node);
     drop(context);
     let published = counts.snapshot();
-    let recording = config
-        .record
-        .as_ref()
-        .map(|_| finish_recording(recorder, tap, &published, record_error));
 
     let t = &telemetry;
     Ok(Summary {
@@ -654,6 +622,7 @@ pub fn run(
         published,
         samples_dropped: Telemetry::get(&t.samples_dropped),
         wingbeats_dropped: Telemetry::get(&t.wingbeats_dropped),
+        wingbeats_thinned: Telemetry::get(&t.wingbeats_thinned),
         statuses_dropped: Telemetry::get(&t.statuses_dropped),
         commands_dropped: commands_dropped.load(Ordering::Relaxed),
         service_calls: services.served.load(Ordering::Relaxed),
@@ -664,7 +633,6 @@ pub fn run(
         jitter_p50_us: stats.percentile(0.5),
         jitter_p99_us: stats.percentile(0.99),
         jitter_max_us: stats.max_jitter_us,
-        recording,
         hil: config.hil.as_ref().map(|setup| HilSummary {
             link: setup.link_name(),
             counters: hil_telemetry.counters(),
@@ -681,44 +649,4 @@ pub fn run(
 /// The loop has run and stopped on its own (its link failed).
 fn telemetry_stopped(t: &Telemetry) -> bool {
     !t.running.load(Ordering::Relaxed) && Telemetry::get(&t.ticks) > 0
-}
-
-/// Writes the end-of-run metadata record (messages per topic as the node counted them), finishes
-/// the file and compares the file's counts with the node's.
-fn finish_recording(
-    recorder: Option<crate::bag::recorder::Recorder>,
-    tap: Option<Tap>,
-    published: &Published,
-    start_error: Option<String>,
-) -> Recording {
-    let (Some(recorder), Some(tap)) = (recorder, tap) else {
-        return Recording {
-            report: None,
-            start_error,
-            per_topic: Vec::new(),
-        };
-    };
-    let sent = |s: Stream| {
-        if s.received() {
-            tap.count(s)
-        } else {
-            published.attempted[s.index()]
-        }
-    };
-    let end: std::collections::BTreeMap<String, String> = tap::topics_of(&tap)
-        .iter()
-        .map(|(topic, s)| (topic.clone(), sent(*s).to_string()))
-        .collect();
-    tap.handle().metadata(tap::END_METADATA, end);
-    let report = recorder.finish();
-    let per_topic = tap::topics_of(&tap)
-        .into_iter()
-        .zip(&report.counts)
-        .map(|((topic, s), c)| (topic, c.messages, sent(s)))
-        .collect();
-    Recording {
-        report: Some(report),
-        start_error,
-        per_topic,
-    }
 }
