@@ -118,15 +118,23 @@ pub fn run(bag: &Bag, config: &ReplayConfig, stop: &AtomicBool) -> Result<Replay
         ..ReplaySummary::default()
     };
     let mut lateness = Lateness::default();
-    let messages = &list.messages;
+    // A read error on a later pass (the file changed under the replay) ends it after cleanup.
+    let mut failure = None;
     if wait_until(
         started + Duration::from_secs_f64(config.delay.max(0.0)),
         stop,
     ) {
         'outer: loop {
             let t0 = Instant::now();
-            let first = messages.first().map(|m| m.log_time).unwrap_or(0);
-            for m in messages {
+            let first = list.first.unwrap_or(0);
+            for m in list.read() {
+                let m = match m {
+                    Ok(m) => m,
+                    Err(e) => {
+                        failure = Some(e);
+                        break 'outer;
+                    }
+                };
                 let due = t0 + schedule::due(m.log_time, first, config.rate);
                 if !wait_until(due, stop) {
                     break 'outer;
@@ -155,7 +163,7 @@ pub fn run(bag: &Bag, config: &ReplayConfig, stop: &AtomicBool) -> Result<Replay
                 }
             }
             summary.loops += 1;
-            if !config.repeat || messages.is_empty() {
+            if !config.repeat || list.count == 0 {
                 break;
             }
         }
@@ -175,5 +183,8 @@ pub fn run(bag: &Bag, config: &ReplayConfig, stop: &AtomicBool) -> Result<Replay
     std::thread::sleep(LINGER);
     drop(publishers);
     drop(node);
-    Ok(summary)
+    match failure {
+        Some(e) => Err(crate::bag::playlist::PlaylistError::File(e).into()),
+        None => Ok(summary),
+    }
 }

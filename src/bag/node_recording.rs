@@ -232,6 +232,7 @@ mod tests {
             path: path.clone(),
             options: BagOptions::default(),
             flush_interval: Duration::from_millis(10),
+            split: Default::default(),
         };
         let meta = BTreeMap::from([("node".to_string(), "/flapwing".to_string())]);
         let rec = NodeRecording::start(config, "/flapwing", meta).expect("starts");
