@@ -44,6 +44,7 @@ pub fn run(
     on_start: impl FnOnce(&Endpoints),
 ) -> Result<NodeRun, AppError> {
     let sinks = config.sinks.clone();
+    let hil = config.hil.as_ref().map(|h| h.metadata());
     let (params, engine, rate, publish_rate) = (
         config.params,
         config.engine,
@@ -67,6 +68,9 @@ pub fn run(
             ),
         ];
         extra.extend(setup.extra);
+        if let Some(h) = hil {
+            extra.push(("hil", h));
+        }
         let info = RunInfo {
             source: "node",
             node: &e.node,

@@ -75,7 +75,12 @@ pub struct Playlist<'a> {
 fn wanted(topic: &str, only: &Option<Vec<String>>) -> bool {
     match only {
         Some(list) => list.iter().any(|t| t == topic),
-        None => topic != "/parameter_events" && !topic.ends_with("/command"),
+        // What the node received (commands, parameter changes, a board's drive frames).
+        None => {
+            topic != "/parameter_events"
+                && !topic.ends_with("/command")
+                && !topic.ends_with("/drive")
+        }
     }
 }
 

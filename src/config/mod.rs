@@ -4,4 +4,6 @@
 pub mod parameters;
 mod params_file;
 
-pub use params_file::{ConfigError, NODE_NAME, ParamsFile, validate_run};
+pub use params_file::{
+    ActuatorKeys, ConfigError, NODE_NAME, ParamsFile, WAVEFORM_KEYS, WaveformKeys, validate_run,
+};
