@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Checks that the layers point down (the project's guide): the physics, the loop, the messages
 # and the configuration know neither files nor DDS; `bag` knows files and never names `ros`,
-# ros2-client or RustDDS; `ros` knows DDS and never names `bag`; only `app` (and the CLI) join
-# the two. Comments are not code: `//` lines are left out.
+# ros2-client or RustDDS; `ros` knows DDS and never names `bag`; `hil` (sockets and ttys) knows
+# neither; only `app` (and the CLI) join them. Comments are not code: `//` lines are left out.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
@@ -27,6 +27,7 @@ for pure in model solver analysis realtime msgs config study plot; do
 done
 check bag "$DDS|$ABOVE" "must not reach DDS (no ROS here) or the assembly"
 check ros "$BAG|$ABOVE" "must not reach files (no bag here) or the assembly"
+check hil "$DDS|$BAG|$ABOVE" "must not reach DDS, files or the assembly (its ROS link is in ros)"
 check app "$(names cli)" "must not reach the CLI"
-[ "$status" -eq 0 ] && echo "check-layers: model, solver, analysis, realtime, msgs, config, study, plot below bag and ros; bag and ros independent; app above both"
+[ "$status" -eq 0 ] && echo "check-layers: model, solver, analysis, realtime, msgs, config, study, plot below bag and ros; hil below bag and ros; bag and ros independent; app above both"
 exit "$status"

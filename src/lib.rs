@@ -12,6 +12,7 @@
 //!   engine values (neither DDS nor a file format);
 //! - [`bag`]: MCAP recordings (files only);
 //! - [`ros`]: the ROS 2 node and a raw-CDR node over DDS (DDS only);
+//! - [`hil`]: hardware in the loop: the frame codec, the lockstep and watchdog rules, the links;
 //! - [`app`]: the node with its recording, and `replay`: `ros` and `bag` joined;
 //! - [`plot`]: the figures (SVG/PNG);
 //! - [`readable`]: numbers in messages, at most six significant digits;
@@ -24,6 +25,7 @@ pub mod analysis;
 pub mod app;
 pub mod bag;
 pub mod config;
+pub mod hil;
 pub mod model;
 pub mod msgs;
 pub mod plot;

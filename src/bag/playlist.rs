@@ -2,6 +2,11 @@
 //! offered QoS) and their messages in log-time order, cut to the window; each message as
 //! little-endian CDR decoded and re-encoded through its channel's schema ([`super::dynamic`]),
 //! so any ROS 2 recording replays. The sending (DDS, timing) is elsewhere.
+//!
+//! A first read checks every CRC (nothing is replayed from a damaged recording unless asked)
+//! and finds the channels and the first log time in the window; [`Playlist::read`] then reads
+//! the file again, a chunk at a time, each time it is played: a recording of hours is never
+//! held in memory. Messages outside chunks (rare) come in file order.
 
 use super::BagError;
 use super::dynamic::Decoder;
@@ -48,8 +53,13 @@ impl PlayChannel {
 
 /// The messages to replay and their channels.
 pub struct Playlist<'a> {
-    /// Sorted by log time.
-    pub messages: Vec<BagMessage<'a>>,
+    bag: &'a Bag,
+    selection: Selection,
+    span: schedule::Span,
+    /// Log time of the first message to replay (None: there is none).
+    pub first: Option<u64>,
+    /// Messages to replay.
+    pub count: u64,
     /// By channel id: every channel a message of `messages` is on.
     pub channels: BTreeMap<u16, PlayChannel>,
     /// The node that made the recording (`flapwing` metadata), if it says.
@@ -65,7 +75,12 @@ pub struct Playlist<'a> {
 fn wanted(topic: &str, only: &Option<Vec<String>>) -> bool {
     match only {
         Some(list) => list.iter().any(|t| t == topic),
-        None => topic != "/parameter_events" && !topic.ends_with("/command"),
+        // What the node received (commands, parameter changes, a board's drive frames).
+        None => {
+            topic != "/parameter_events"
+                && !topic.ends_with("/command")
+                && !topic.ends_with("/drive")
+        }
     }
 }
 
@@ -109,25 +124,18 @@ impl<'a> Playlist<'a> {
     /// --start-offset`).
     pub fn new(bag: &'a Bag, selection: &Selection) -> Result<Self, PlaylistError> {
         check_topics(bag, &selection.topics)?;
-        let mut messages = Vec::new();
+        let origin = bag.time_span().map(|(a, _)| a).unwrap_or(0);
+        let span = schedule::Span::new(origin, selection.start, selection.duration);
+        let mut channels = BTreeMap::new();
+        let (mut first, mut count) = (None::<u64>, 0u64);
         let mut read = bag.read(selection.read);
         for m in &mut read {
             let m = m?;
-            if wanted(m.topic(), &selection.topics) {
-                messages.push(m);
+            if !(wanted(m.topic(), &selection.topics) && span.contains(m.log_time)) {
+                continue;
             }
-        }
-        let data_section = read.data_section()?;
-        let skipped = read.skipped().to_vec();
-        let truncated = bag.damage().or(read.lost()).map(|d| d.reason.clone());
-        messages.sort_by_key(|m| m.log_time);
-        let origin = bag.time_span().map(|(a, _)| a).unwrap_or(0);
-        let log_times: Vec<u64> = messages.iter().map(|m| m.log_time).collect();
-        let range = schedule::window(&log_times, origin, selection.start, selection.duration);
-        let messages: Vec<BagMessage<'a>> = messages.drain(range).collect();
-
-        let mut channels = BTreeMap::new();
-        for m in &messages {
+            count += 1;
+            first = Some(first.map_or(m.log_time, |f| f.min(m.log_time)));
             let ch = m.channel;
             if channels.contains_key(&ch.id) {
                 continue;
@@ -144,16 +152,33 @@ impl<'a> Playlist<'a> {
             };
             channels.insert(ch.id, channel);
         }
+        let data_section = read.data_section()?;
+        let skipped = read.skipped().to_vec();
+        let truncated = bag.damage().or(read.lost()).map(|d| d.reason.clone());
         let recorded_node = bag
             .metadata_record(RUN_METADATA)
             .and_then(|m| m.get("node").cloned());
         Ok(Self {
-            messages,
+            bag,
+            selection: selection.clone(),
+            span,
+            first,
+            count,
             channels,
             recorded_node,
             truncated,
             skipped,
             data_section,
+        })
+    }
+}
+
+impl<'a> Playlist<'a> {
+    /// The messages to replay, read again from the file, in log-time order.
+    pub fn read(&self) -> impl Iterator<Item = Result<BagMessage<'a>, BagError>> + '_ {
+        self.bag.read(self.selection.read).filter(move |m| match m {
+            Ok(m) => wanted(m.topic(), &self.selection.topics) && self.span.contains(m.log_time),
+            Err(_) => true,
         })
     }
 }

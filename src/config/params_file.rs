@@ -2,11 +2,17 @@
 //! units. Parsing is kept apart from reading the file: [`ParamsFile::parse`] takes text.
 
 use crate::analysis::{Averaging, RunOptions};
+use crate::model::actuator::{ACTUATOR_KIND_PARAMETER, ACTUATOR_PARAMETERS};
 use crate::model::limits::{self, CountLimit};
 use crate::model::validation::check_count;
-use crate::model::{ChordReading, InertiaReading, LiftDirection, ModelError, WingParameters};
+use crate::model::{
+    ActuatorError, ActuatorKind, ActuatorParams, ChordReading, InertiaReading, LiftDirection,
+    ModelError, WaveShape, WingParameters,
+};
 use crate::readable::Readable;
 use serde::Deserialize;
+use serde::de::value::MapAccessDeserializer;
+use serde::de::{DeserializeSeed, Error as _, IntoDeserializer, MapAccess, Visitor};
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
@@ -41,6 +47,11 @@ pub enum ConfigError {
     Run { origin: String, message: String },
     #[error("{origin}: {error}")]
     Invalid { origin: String, error: ModelError },
+    #[error("{origin}: {error}")]
+    Actuator {
+        origin: String,
+        error: ActuatorError,
+    },
 }
 
 /// Every key a parameter file may set. Absent keys keep the built-in defaults.
@@ -92,33 +103,167 @@ pub struct ParamsFile {
     pub max_steps: Option<u64>,
     pub samples_per_beat: Option<u32>,
     pub averaging: Option<Averaging>,
+    /// The drive source and its constants (`actuator` and the keys of
+    /// [`crate::model::actuator::ACTUATOR_PARAMETERS`]), and the built-in waveform's keys.
+    #[serde(skip)]
+    pub actuator: ActuatorKeys,
+}
+
+/// The actuator's keys of a parameter file, as given (absent keys keep the kind's defaults).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ActuatorKeys {
+    pub kind: Option<ActuatorKind>,
+    /// (name, value) of every numeric actuator key set, in file order.
+    pub values: Vec<(&'static str, f64)>,
+    pub waveform: WaveformKeys,
+}
+
+/// The built-in drive waveform's keys (`simulate`, and the engine fed its own waveform).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct WaveformKeys {
+    /// `drive_waveform`: sine | split_cycle.
+    pub shape: Option<WaveShape>,
+    /// `drive_amplitude`, V or N·m.
+    pub amplitude: Option<f64>,
+    /// `drive_offset`, V or N·m.
+    pub offset: Option<f64>,
+    /// `drive_bias`, V: the piezo's bias rail.
+    pub bias: Option<f64>,
+    /// `split_cycle`, in (−½, ½).
+    pub split: Option<f64>,
+}
+
+/// The waveform's params-file keys.
+pub const WAVEFORM_KEYS: [&str; 5] = [
+    "drive_waveform",
+    "drive_amplitude",
+    "drive_offset",
+    "drive_bias",
+    "split_cycle",
+];
+
+impl ActuatorKeys {
+    /// Reads the value of `key` from `map` when it is an actuator or waveform key; false
+    /// when the key is another one (the map's value then not read).
+    fn take<'de, A: MapAccess<'de>>(&mut self, key: &str, map: &mut A) -> Result<bool, A::Error> {
+        let number = |map: &mut A| -> Result<f64, A::Error> {
+            let v: serde_norway::Value = map.next_value()?;
+            v.as_f64()
+                .ok_or_else(|| A::Error::custom(format!("{key}: expected a number, found {v:?}")))
+        };
+        let text = |map: &mut A| -> Result<String, A::Error> {
+            let v: serde_norway::Value = map.next_value()?;
+            v.as_str()
+                .map(str::to_string)
+                .ok_or_else(|| A::Error::custom(format!("{key}: expected a string, found {v:?}")))
+        };
+        let w = &mut self.waveform;
+        match key {
+            ACTUATOR_KIND_PARAMETER => {
+                let name = text(map)?;
+                self.kind = Some(ActuatorKind::from_name(&name).ok_or_else(|| {
+                    A::Error::custom(ActuatorError::Kind { value: name }.to_string())
+                })?);
+            }
+            "drive_waveform" => {
+                let name = text(map)?;
+                w.shape = Some(WaveShape::from_name(&name).ok_or_else(|| {
+                    A::Error::custom(format!(
+                        "drive_waveform = `{name}` is not one of sine, split_cycle"
+                    ))
+                })?);
+            }
+            "drive_amplitude" => w.amplitude = Some(number(map)?),
+            "drive_offset" => w.offset = Some(number(map)?),
+            "drive_bias" => w.bias = Some(number(map)?),
+            "split_cycle" => w.split = Some(number(map)?),
+            _ => match ACTUATOR_PARAMETERS.iter().find(|p| p.name == key) {
+                Some(p) => self.values.push((p.name, number(map)?)),
+                None => return Ok(false),
+            },
+        }
+        Ok(true)
+    }
+}
+
+/// The parameters of a section: the actuator's keys read into [`ActuatorKeys`], every other
+/// key into [`ParamsFile`] straight from the text (errors keep their line and column).
+struct Parameters(ParamsFile);
+
+impl<'de> Deserialize<'de> for Parameters {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visit;
+        impl<'de> Visitor<'de> for Visit {
+            type Value = Parameters;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a mapping of parameter names to values")
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<Parameters, A::Error> {
+                let mut keys = ActuatorKeys::default();
+                let filter = ActuatorFilter {
+                    inner: map,
+                    keys: &mut keys,
+                };
+                let mut file = ParamsFile::deserialize(MapAccessDeserializer::new(filter))?;
+                file.actuator = keys;
+                Ok(Parameters(file))
+            }
+        }
+        d.deserialize_map(Visit)
+    }
+}
+
+/// A map of parameters with the actuator's keys taken out on the way.
+struct ActuatorFilter<'k, A> {
+    inner: A,
+    keys: &'k mut ActuatorKeys,
+}
+
+impl<'de, A: MapAccess<'de>> MapAccess<'de> for ActuatorFilter<'_, A> {
+    type Error = A::Error;
+    fn next_key_seed<K: DeserializeSeed<'de>>(
+        &mut self,
+        seed: K,
+    ) -> Result<Option<K::Value>, A::Error> {
+        while let Some(key) = self.inner.next_key::<String>()? {
+            if !self.keys.take(&key, &mut self.inner)? {
+                return seed
+                    .deserialize(IntoDeserializer::<A::Error>::into_deserializer(key))
+                    .map(Some);
+            }
+        }
+        Ok(None)
+    }
+    fn next_value_seed<V: DeserializeSeed<'de>>(&mut self, seed: V) -> Result<V::Value, A::Error> {
+        self.inner.next_value_seed(seed)
+    }
 }
 
 /// The `ros__parameters` of node `.0` in a parameter file; every other node's section skipped.
 struct Section<'a>(&'a str);
 
-impl<'de> serde::de::DeserializeSeed<'de> for Section<'_> {
+impl<'de> DeserializeSeed<'de> for Section<'_> {
     type Value = Option<ParamsFile>;
     fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
         d.deserialize_map(self)
     }
 }
 
-impl<'de> serde::de::Visitor<'de> for Section<'_> {
+impl<'de> Visitor<'de> for Section<'_> {
     type Value = Option<ParamsFile>;
     fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
         f.write_str("a mapping of node names to their parameters")
     }
-    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
         #[derive(Deserialize)]
         struct Node {
             #[serde(rename = "ros__parameters")]
-            parameters: Option<ParamsFile>,
+            parameters: Option<Parameters>,
         }
         let mut out = None;
         while let Some(k) = map.next_key::<String>()? {
             if k == self.0 && out.is_none() {
-                out = map.next_value::<Node>()?.parameters;
+                out = map.next_value::<Node>()?.parameters.map(|p| p.0);
             } else {
                 map.next_value::<serde::de::IgnoredAny>()?;
             }
@@ -148,7 +293,7 @@ impl ParamsFile {
         // The section parsed from the text itself, so that an error names the key and the
         // line and column it is at.
         let de = serde_norway::Deserializer::from_str(text);
-        serde::de::DeserializeSeed::deserialize(Section(key), de)
+        DeserializeSeed::deserialize(Section(key), de)
             .map_err(|source| ConfigError::Key {
                 origin: origin.into(),
                 source,
@@ -156,6 +301,22 @@ impl ParamsFile {
             .ok_or_else(|| ConfigError::NoSection {
                 origin: origin.into(),
             })
+    }
+
+    /// The actuator the file sets up (`internal` when it names none): the kind's defaults, then
+    /// every key given, each checked against its range.
+    pub fn actuator(&self, origin: &str) -> Result<ActuatorParams, ConfigError> {
+        let keys = &self.actuator;
+        let mut a = ActuatorParams::for_kind(keys.kind.unwrap_or_default());
+        let err = |error| ConfigError::Actuator {
+            origin: origin.into(),
+            error,
+        };
+        for (name, v) in &keys.values {
+            a.set(name, *v).map_err(err)?;
+        }
+        a.validate().map_err(err)?;
+        Ok(a)
     }
 
     /// Reads and parses a file.

@@ -7,8 +7,12 @@
 //! - [`coefficients`]: k̂φ, k̂θ, k̂ψ, M̂max (§2.6);
 //! - [`lift_switch`]: the lift's switch at ω_z = 0 (2.41) for an integrator that locates it;
 //! - [`limits`]: the valid range of every physical parameter, cited;
-//! - [`validation`]: the one check of a parameter set against them.
+//! - [`validation`]: the one check of a parameter set against them;
+//! - [`actuator`], [`waveform`], [`actuated`]: what drives the stroke when it is not the
+//!   internal sinusoid (issue 12; docs/model.md §18).
 
+pub mod actuated;
+pub mod actuator;
 pub mod aero;
 pub mod coefficients;
 pub mod dickinson;
@@ -18,7 +22,10 @@ pub mod lift_switch;
 pub mod limits;
 pub mod morphology;
 pub mod validation;
+pub mod waveform;
 
+pub use actuated::{ActuatedWing, Actuation, ActuatorSample};
+pub use actuator::{ActuatorError, ActuatorKind, ActuatorParams, DriveValue};
 pub use aero::{AeroConstants, AeroLoads, AeroModel, LiftDirection};
 pub use coefficients::{CoefficientBounds, CoefficientError, Coefficients};
 pub use dynamics::{PowerFigures, STATE_LEN, State, WingModel, WingOutputs};
@@ -26,6 +33,7 @@ pub use morphology::{
     BetaChord, ChordMoments, ChordReading, Inertia, InertiaReading, Morphology, TABLE_2_1_INERTIA,
 };
 pub use validation::ModelError;
+pub use waveform::{WaveShape, Waveform};
 
 use serde::{Deserialize, Serialize};
 

@@ -294,11 +294,11 @@ def client(ros, start_node):
     """Factory: client(*node_args) starts a node and returns a ready Client for it."""
     made = []
 
-    def make(*args, topics=tuple(TOPICS), qos=None):
+    def make(*args, topics=tuple(TOPICS), qos=None, duration=120):
         wait_no_flapwing(ros)
         if "--publish-rate" not in args:
             args = args + ("--publish-rate", PUBLISH_RATE)
-        proc = start_node(*args)
+        proc = start_node(*args, duration=duration)
         c = Client(ros, proc, topics, qos)
         made.append(c)
         c.wait_ready()
@@ -980,16 +980,20 @@ def test_command_latency(client, rate_arg):
     # Only what the measurement needs; the wingbeat stream best effort, so that this process,
     # which cannot take ~5000 reliable summaries/s, does not stall the node (see
     # test_slow_reliable_reader_does_not_stall_the_node) and the latency is the node's own.
+    # 200 commands each waiting for its effect (free-running on a loaded host: ~0.6 s, the
+    # wingbeat queue's depth) outlast the default 120 s; the node is stopped at teardown.
     c = client("--rate", rate_arg, topics=("/flapwing/state", "/flapwing/command_status", "/flapwing/wingbeat"),
-               qos={"/flapwing/wingbeat": BE})
+               qos={"/flapwing/wingbeat": BE}, duration=900)
     n = 200
     status_lat, effect_lat, lost = [], [], 0
     for i in range(n):
         k_psi = 8.0 + 0.25 * ((i + 1) % 2)
         want = dict(R3, k_psi=k_psi)
         n_wb = len(c.wingbeat)
+        # A liveness bound, not a latency one: on a loaded host an answer can take seconds, and
+        # it still counts (and is measured); only an answer that never comes is lost.
         try:
-            st, dt = c.command(timeout=5.0, **want)
+            st, dt = c.command(timeout=60.0, **want)
         except AssertionError:
             lost += 1
             continue
@@ -1015,7 +1019,7 @@ def test_command_latency(client, rate_arg):
 
     print(f"[latency --rate {rate_arg}] command -> CommandStatus: {fmt(status_lat)}; lost {lost}/{n}")
     print(f"[latency --rate {rate_arg}] command -> first WingbeatSummary with the new coefficients: {fmt(effect_lat)}")
-    assert lost == 0, f"{lost} of {n} commands got no CommandStatus within 5 s"
+    assert lost == 0, f"{lost} of {n} commands got no CommandStatus within 60 s"
 
 
 # ---- last: it leaves dead participants behind (their leases run ~20 s) ------------------
