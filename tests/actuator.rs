@@ -52,10 +52,11 @@ fn a_torque_source_fed_the_internal_sinusoid_is_the_internal_run() {
         actuation: &actuation,
         waveform: &waveform,
     };
-    // The adaptive solver chooses its steps from its error estimate, so the last bit of the
-    // torque (M_max cos 2πft in N m, scaled, against 2π M̂ cos 2πt̂) can move a step: the two
-    // runs agree to the solver's own error, which shrinks with its tolerance.
-    for (rtol, tol) in [(1e-6, 1e-6), (1e-10, 1e-9)] {
+    // Both runs step through the same loop on the same regularised switch, but the adaptive
+    // solver chooses its steps from its error estimate, so the last bit of the torque
+    // (M_max cos 2πft in N m, scaled, against 2π M̂ cos 2πt̂) can move a step: the two agree
+    // well inside the solver's own error (measured: 5.2e-8 at 1e-6, 7.5e-13 at 1e-10).
+    for (rtol, tol) in [(1e-6, 2e-7), (1e-10, 5e-12)] {
         let run = RunOptions {
             rtol,
             atol: rtol * 1e-3,

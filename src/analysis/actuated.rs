@@ -6,14 +6,12 @@
 //! the drive (the input power, the power loading, the power balance's input) are taken from the
 //! actuator's torque instead of the internal sinusoid's.
 
-use super::protocol::{Outcome, RunOptions, Trajectory};
+use super::protocol::{self, RunOptions, Trajectory};
 use super::summary::{self, PowerBalance, RunSummary, SeriesRow};
 use super::wingbeat::StrokeCycle;
-use crate::model::actuated::{ACTUATED_STATE_LEN, ActuatedState, ActuatedWing, wing_state};
+use crate::model::actuated::{ACTUATED_STATE_LEN, ActuatedWing};
 use crate::model::{ActuatorSample, STATE_LEN, WingOutputs};
-use crate::solver::{Dopri5, Dopri5Options, SolverError};
 use serde::Serialize;
-use std::f64::consts::FRAC_PI_2;
 
 /// A driven run: the wing's trajectory and the actuator's state at each kept sample.
 #[derive(Debug, Clone)]
@@ -44,121 +42,17 @@ pub struct ActuatorSummary {
     pub power_balance_residual: f64,
 }
 
-/// Integrates the driven wing from rest with the protocol of §3.1 (no transient tolerance,
-/// no solver points: the figures are time averages).
+/// Integrates the driven wing from rest with the protocol of §3.1, stepped exactly as the
+/// internal drive's run ([`protocol::integrate`] on the regularised switch): a torque source fed
+/// the internal sinusoid is the internal run to rounding.
 pub fn run(wing: &ActuatedWing, opts: &RunOptions) -> ActuatedTrajectory {
-    let t_end = f64::from(opts.beats);
-    let t_eval = f64::from(opts.beats.saturating_sub(opts.eval_beats));
-    let dt = 1.0 / f64::from(opts.samples_per_beat.max(1));
-    let sopts = Dopri5Options {
-        rtol: opts.rtol,
-        atol: opts.atol,
-        max_steps: opts.max_steps,
-        h_max: 0.05,
-        ..Default::default()
-    };
     let y0 = crate::model::Actuation::rest_state(wing.model);
-    let mut solver = Dopri5::new(wing, 0.0, y0, sopts);
-    let first = if opts.keep_transient {
-        0
-    } else {
-        (t_eval / dt).round() as u64
-    };
-    let mut traj = Trajectory {
-        samples: Vec::new(),
-        solver_points: Vec::new(),
-        stroke_minima: Vec::new(),
-        period_states: vec![wing_state(&y0)],
-        window: (t_eval, t_end),
-        outcome: Outcome::Completed,
-        stats: Default::default(),
-    };
     let mut states = Vec::new();
-    let mut k_next = first;
-    let mut keep = |t: f64, y: &ActuatedState, traj: &mut Trajectory| {
-        traj.samples.push((t, wing_state(y)));
-        states.push(y[STATE_LEN]);
-    };
-    if first == 0 {
-        keep(0.0, &y0, &mut traj);
-        k_next = 1;
-    }
-    let mut next_period = 1u32;
-    let mut rate_prev = 0.0;
-    let mut buf: ActuatedState = [0.0; ACTUATED_STATE_LEN];
-    while solver.t() < t_end {
-        if let Err(e) = solver.step(wing, t_end) {
-            traj.outcome = Outcome::Stalled {
-                t: wing.model.seconds(solver.t()),
-                reason: match e {
-                    SolverError::TooManySteps { max_steps, .. } => {
-                        format!("step budget of {max_steps} steps used up")
-                    }
-                    other => other.to_string(),
-                },
-            };
-            break;
-        }
-        let (t0, t1) = (solver.t_prev(), solver.t());
-        let y1 = *solver.y();
-        if let Some((angle, value)) = diverged(&y1, opts.divergence_limit) {
-            traj.outcome = Outcome::Diverged {
-                t: wing.model.seconds(t1),
-                angle,
-                value,
-            };
-            break;
-        }
-        // A stroke minimum: φ̇ (the derivative's first component) from − to +, by bisection.
-        let rate = solver.dy()[0];
-        if rate_prev < 0.0 && rate >= 0.0 {
-            let (mut a, mut b) = (t0, t1);
-            while b - a > 1e-12 {
-                let m = 0.5 * (a + b);
-                solver.interpolate(m, &mut buf);
-                if crate::model::WingModel::stroke_rate(&wing_state(&buf)) < 0.0 {
-                    a = m;
-                } else {
-                    b = m;
-                }
-            }
-            traj.stroke_minima.push(0.5 * (a + b));
-        }
-        rate_prev = rate;
-        while (k_next as f64 * dt) <= t1 + 1e-12 * t1.max(1.0) {
-            let tk = k_next as f64 * dt;
-            solver.interpolate(tk.min(t1), &mut buf);
-            keep(tk, &buf, &mut traj);
-            k_next += 1;
-        }
-        while f64::from(next_period) <= t1 + 1e-12 {
-            solver.interpolate(f64::from(next_period).min(t1), &mut buf);
-            traj.period_states.push(wing_state(&buf));
-            next_period += 1;
-        }
-    }
-    traj.stats = solver.stats();
+    let traj = protocol::integrate(wing, wing.model, y0, opts, |y| states.push(y[STATE_LEN]));
     ActuatedTrajectory {
         wing: traj,
         actuator_states: states,
     }
-}
-
-fn diverged(y: &ActuatedState, limit: f64) -> Option<(&'static str, f64)> {
-    for (i, name) in ["stroke", "deviation", "rotation"].iter().enumerate() {
-        let lim = if i == 1 {
-            limit.min(FRAC_PI_2 - 1e-6)
-        } else {
-            limit
-        };
-        if !y[i].is_finite() || y[i].abs() > lim {
-            return Some((name, y[i]));
-        }
-    }
-    if y[3..].iter().any(|v| !v.is_finite()) {
-        return Some(("angular velocity or actuator current", f64::NAN));
-    }
-    None
 }
 
 /// The driven observables of every kept sample (t̂, wing outputs, actuator sample).

@@ -4,7 +4,7 @@
 
 use crate::model::lift_switch::Regularised;
 use crate::model::{STATE_LEN, State, WingModel};
-use crate::solver::{Dopri5, Dopri5Options, SolverError, SolverStats};
+use crate::solver::{Dopri5, Dopri5Options, SolverError, SolverStats, SwitchedSystem};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
 
@@ -132,6 +132,26 @@ const REFINE: usize = 4;
 
 /// Runs the protocol.
 pub fn run(model: &WingModel, opts: &RunOptions) -> Trajectory {
+    let y0 = model.rest_state();
+    if opts.locate_switch {
+        integrate(model, model, y0, opts, |_| {})
+    } else {
+        integrate(&Regularised(model), model, y0, opts, |_| {})
+    }
+}
+
+/// The protocol's stepping loop on a switched form of the wing whose first six states are the
+/// wing's (eq. 3.2; any further ones, as an actuator's, follow): the same steps, tolerance
+/// schedule, samples and minima whatever drives it. `keep` sees the full state of each uniform
+/// sample, after the wing's six are kept in the trajectory.
+pub(crate) fn integrate<const N: usize, S: SwitchedSystem<N>>(
+    sys: &S,
+    model: &WingModel,
+    y0: [f64; N],
+    opts: &RunOptions,
+    mut keep: impl FnMut(&[f64; N]),
+) -> Trajectory {
+    const { assert!(N >= STATE_LEN) };
     let t_end = f64::from(opts.beats);
     let t_eval = f64::from(opts.beats.saturating_sub(opts.eval_beats));
     let dt = 1.0 / f64::from(opts.samples_per_beat.max(1));
@@ -149,47 +169,37 @@ pub fn run(model: &WingModel, opts: &RunOptions) -> Trajectory {
         h_max: 0.05,
         ..Default::default()
     };
-    let y0 = model.rest_state();
-    let regularised = Regularised(model);
-    let mut solver = if opts.locate_switch {
-        Dopri5::new_switched(model, 0.0, y0, sopts)
-    } else {
-        Dopri5::new_switched(&regularised, 0.0, y0, sopts)
-    };
+    let mut solver = Dopri5::new_switched(sys, 0.0, y0, sopts);
     let sample_start = if opts.keep_transient { 0.0 } else { t_eval };
     let mut traj = Trajectory {
         samples: Vec::with_capacity(((t_end - sample_start) / dt) as usize + 2),
         solver_points: Vec::new(),
         stroke_minima: Vec::new(),
-        period_states: vec![y0],
+        period_states: vec![wing_part(&y0)],
         window: (t_eval, t_end),
         outcome: Outcome::Completed,
         stats: SolverStats::default(),
     };
     let mut k_next = (sample_start / dt).round() as u64;
     if sample_start == 0.0 {
-        traj.samples.push((0.0, y0));
+        traj.samples.push((0.0, wing_part(&y0)));
+        keep(&y0);
         k_next = 1;
     }
     let solver_points = opts.averaging == Averaging::SolverPoints;
     if solver_points && t_eval <= 0.0 {
-        traj.solver_points.push((0.0, y0));
+        traj.solver_points.push((0.0, wing_part(&y0)));
     }
     let mut next_period = 1u32;
-    let mut rate_prev = WingModel::stroke_rate(&y0);
-    let mut buf: State = [0.0; STATE_LEN];
+    let mut rate_prev = WingModel::stroke_rate(&wing_part(&y0));
+    let mut buf = [0.0; N];
     while solver.t() < t_end {
         if !switched && solver.t() >= t_eval {
             solver.set_tolerances(opts.rtol, opts.atol);
             switched = true;
         }
         let stop = if switched { t_end } else { t_eval };
-        let stepped = if opts.locate_switch {
-            solver.step_switched(model, stop)
-        } else {
-            solver.step_switched(&regularised, stop)
-        };
-        if let Err(e) = stepped {
+        if let Err(e) = solver.step_switched(sys, stop) {
             traj.outcome = Outcome::Stalled {
                 t: model.seconds(solver.t()),
                 reason: match e {
@@ -202,8 +212,7 @@ pub fn run(model: &WingModel, opts: &RunOptions) -> Trajectory {
             break;
         }
         let (t0, t1) = (solver.t_prev(), solver.t());
-        let y1 = *solver.y();
-        if let Some((angle, value)) = diverged(&y1, opts.divergence_limit) {
+        if let Some((angle, value)) = diverged(solver.y(), opts.divergence_limit) {
             traj.outcome = Outcome::Diverged {
                 t: model.seconds(t1),
                 angle,
@@ -226,13 +235,14 @@ pub fn run(model: &WingModel, opts: &RunOptions) -> Trajectory {
                 break;
             }
             solver.interpolate(tk.min(t1), &mut buf);
-            traj.samples.push((tk, buf));
+            traj.samples.push((tk, wing_part(&buf)));
+            keep(&buf);
             k_next += 1;
         }
         // Period boundaries.
         while f64::from(next_period) <= t1 + 1e-12 {
             solver.interpolate(f64::from(next_period).min(t1), &mut buf);
-            traj.period_states.push(buf);
+            traj.period_states.push(wing_part(&buf));
             next_period += 1;
         }
         // Solver output points (Refine = 4) inside the window, for the means that take them.
@@ -241,7 +251,7 @@ pub fn run(model: &WingModel, opts: &RunOptions) -> Trajectory {
                 let tj = t0 + (t1 - t0) * j as f64 / REFINE as f64;
                 if tj >= t_eval {
                     solver.interpolate(tj, &mut buf);
-                    traj.solver_points.push((tj, buf));
+                    traj.solver_points.push((tj, wing_part(&buf)));
                 }
             }
         }
@@ -250,12 +260,20 @@ pub fn run(model: &WingModel, opts: &RunOptions) -> Trajectory {
     traj
 }
 
+/// The wing's six states of a longer state.
+#[inline]
+fn wing_part<const N: usize>(y: &[f64; N]) -> State {
+    let mut w = [0.0; STATE_LEN];
+    w.copy_from_slice(&y[..STATE_LEN]);
+    w
+}
+
 /// Where φ̇ crosses from − to + between `a` and `b` (times with the rates there) on the last
 /// step's dense output: regula falsi, Illinois variant, to 1e-12 of a drive period (a dozen
 /// evaluations of the interpolant where bisection took forty).
-fn stroke_minimum(solver: &Dopri5<STATE_LEN>, a: (f64, f64), b: (f64, f64)) -> f64 {
+fn stroke_minimum<const N: usize>(solver: &Dopri5<N>, a: (f64, f64), b: (f64, f64)) -> f64 {
     let ((mut ta, mut ra), (mut tb, mut rb)) = (a, b);
-    let mut buf: State = [0.0; STATE_LEN];
+    let mut buf = [0.0; N];
     let mut kept = 0i8;
     for _ in 0..100 {
         if tb - ta < 1e-12 {
@@ -268,7 +286,7 @@ fn stroke_minimum(solver: &Dopri5<STATE_LEN>, a: (f64, f64), b: (f64, f64)) -> f
             0.5 * (ta + tb)
         };
         solver.interpolate(m, &mut buf);
-        let r = WingModel::stroke_rate(&buf);
+        let r = WingModel::stroke_rate(&wing_part(&buf));
         if r == 0.0 {
             return m;
         }
@@ -289,7 +307,7 @@ fn stroke_minimum(solver: &Dopri5<STATE_LEN>, a: (f64, f64), b: (f64, f64)) -> f
     0.5 * (ta + tb)
 }
 
-fn diverged(y: &State, limit: f64) -> Option<(&'static str, f64)> {
+fn diverged<const N: usize>(y: &[f64; N], limit: f64) -> Option<(&'static str, f64)> {
     let names = ["stroke", "deviation", "rotation"];
     for (i, name) in names.iter().enumerate() {
         let lim = if i == 1 {
@@ -302,7 +320,12 @@ fn diverged(y: &State, limit: f64) -> Option<(&'static str, f64)> {
         }
     }
     if y[3..].iter().any(|v| !v.is_finite()) {
-        return Some(("angular velocity", f64::NAN));
+        let what = if N > STATE_LEN {
+            "angular velocity or actuator current"
+        } else {
+            "angular velocity"
+        };
+        return Some((what, f64::NAN));
     }
     None
 }

@@ -15,7 +15,7 @@ use super::aero::{AeroLoads, LiftSide};
 use super::dynamics::{STATE_LEN, State, WingModel, WingOutputs};
 use super::kinematics::{self, JointAxes, Trig};
 use super::waveform::Waveform;
-use crate::solver::OdeSystem;
+use crate::solver::{Branch, OdeSystem, SwitchedSystem};
 use nalgebra::Vector3;
 
 /// The states of a driven wing for the adaptive solver: the wing's six, then the actuator's
@@ -256,6 +256,66 @@ impl OdeSystem<ACTUATED_STATE_LEN> for ActuatedWing<'_> {
         );
         dy[..STATE_LEN].copy_from_slice(&d);
         dy[STATE_LEN] = s.state_rate;
+    }
+}
+
+/// A step's start for [`ActuatedWing`]'s switched form: θ, ψ and their sines and cosines,
+/// carried to each stage by series as for the internal drive ([`Trig::advanced`]).
+#[derive(Debug, Clone, Copy)]
+pub struct ActuatedStepStart {
+    theta: f64,
+    psi: f64,
+    trig: Trig,
+}
+
+/// The driven wing on the model's regularised switch, stepped as the internal drive is
+/// ([`super::lift_switch::Regularised`]): never leaving [`Branch::Blended`], its steps held to
+/// the switch's width near ω_z = 0, the trig of a step shared by its stages. The drive comes
+/// from the waveform at each stage (any waveform, not only a sinusoid).
+impl SwitchedSystem<ACTUATED_STATE_LEN> for ActuatedWing<'_> {
+    const SWITCH: usize = super::lift_switch::OMEGA_Z;
+    type Anchor = ActuatedStepStart;
+
+    fn anchor(&self, _: f64, y: &ActuatedState) -> ActuatedStepStart {
+        ActuatedStepStart {
+            theta: y[1],
+            psi: y[2],
+            trig: Trig::new(y[1], y[2]),
+        }
+    }
+
+    #[inline]
+    fn rhs_on(
+        &self,
+        _: Branch,
+        a: &ActuatedStepStart,
+        t_hat: f64,
+        y: &ActuatedState,
+        dy: &mut ActuatedState,
+    ) {
+        let w = wing_state(y);
+        let trig = a.trig.advanced(w[1] - a.theta, w[2] - a.psi, w[1], w[2]);
+        let mut d = [0.0; STATE_LEN];
+        let u = self.drive(t_hat);
+        let s = self.actuation.rhs_observed(
+            self.model,
+            &u,
+            &w,
+            y[STATE_LEN],
+            &trig,
+            &mut d,
+            LiftSide::FromState,
+        );
+        dy[..STATE_LEN].copy_from_slice(&d);
+        dy[STATE_LEN] = s.state_rate;
+    }
+
+    fn band(&self, _: &ActuatedState) -> f64 {
+        f64::INFINITY
+    }
+
+    fn transition_width(&self, y: &ActuatedState) -> f64 {
+        super::lift_switch::transition_width(self.model, y)
     }
 }
 

@@ -17,7 +17,7 @@ use crate::solver::{Branch, SwitchedSystem};
 use std::f64::consts::TAU;
 
 /// The index of ω̂_z in the state (eq. 3.2).
-const OMEGA_Z: usize = 5;
+pub(crate) const OMEGA_Z: usize = 5;
 
 /// The wing on its own regularised switch throughout (the protocol's default): an integrator
 /// never leaves [`Branch::Blended`] on it (its band is unbounded), and holds its steps near
@@ -44,8 +44,18 @@ impl SwitchedSystem<6> for Regularised<'_> {
     }
 
     fn transition_width(&self, y: &State) -> f64 {
-        self.0.aero().switch_width * (y[3] * y[3] + y[OMEGA_Z] * y[OMEGA_Z]).sqrt()
+        transition_width(self.0, y)
     }
+}
+
+/// The regularised switch's width in ω̂_z at the wing's state `y` (its first six components):
+/// δW · |(ω̂_x, ω̂_z)|, shared by every system stepped on the regularised switch; 0 (no switch
+/// to resolve) without aerodynamics, where nothing depends on ω_z's sign.
+pub(crate) fn transition_width(model: &WingModel, y: &[f64]) -> f64 {
+    if !model.params().options.aerodynamics {
+        return 0.0;
+    }
+    model.aero().switch_width * (y[3] * y[3] + y[OMEGA_Z] * y[OMEGA_Z]).sqrt()
 }
 
 /// The largest shift of a crossing, relative to W, taken as an exact switch (see
