@@ -608,8 +608,18 @@ impl<'a> Cursor<'a> {
             )));
         }
         let raw = self.take(n)?;
-        // The length counts the NUL; tolerate a writer that left it out (or wrote 0 for "").
-        let text = raw.strip_suffix(&[0]).unwrap_or(raw);
+        // The length counts the NUL. A length of 0 for "" is tolerated (one DDS writes it); a
+        // last byte that is not NUL is refused, because the typed decoder (cdr_encoding) drops
+        // it and the two would read different strings from the same bytes.
+        let text = match raw.split_last() {
+            None => raw,
+            Some((0, text)) => text,
+            Some((last, _)) => {
+                return Err(Fail::new(format!(
+                    "string of {n} bytes ends in {last:#04x}, not its NUL terminator"
+                )));
+            }
+        };
         match std::str::from_utf8(text) {
             Ok(s) => Ok(s.to_owned()),
             Err(e) => Err(Fail::new(format!("string is not UTF-8 ({e})"))),
@@ -918,6 +928,19 @@ mod tests {
         );
         let e = d.decode(&[0, 2, 0, 0, 1]).expect_err("pl_cdr");
         assert!(e.to_string().contains("00 02"), "{e}");
+        // A string whose last counted byte is not its NUL (the typed decoder would drop it).
+        let d = Decoder::for_type("std_msgs/Header").expect("header");
+        let e = d
+            .decode(&[0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 2, 0, 0, 0, b'a', b'R'])
+            .expect_err("no NUL");
+        assert!(
+            e.to_string().contains("frame_id") && e.to_string().contains("0x52"),
+            "{e}"
+        );
+        let empty = d
+            .decode(&[0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0])
+            .expect("a length of 0 for an empty string");
+        assert_eq!(empty.path("frame_id").and_then(Value::as_str), Some(""));
 
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         for (ty, bytes) in &samples {
