@@ -240,6 +240,29 @@ struct FieldLayout {
 struct TypeLayout {
     name: &'static str,
     fields: Vec<FieldLayout>,
+    /// The fewest bytes a value of the type takes on the wire (alignment aside).
+    min_size: usize,
+}
+
+/// Types nested deeper than this are refused: the checks and the decoding recurse once per
+/// level, and a schema is input (rosidl types nest a handful of levels).
+pub const MAX_DEPTH: usize = 64;
+
+impl Primitive {
+    /// Bytes on the wire; a string's length word for strings.
+    fn wire_size(self) -> usize {
+        match self {
+            Primitive::Bool
+            | Primitive::Byte
+            | Primitive::Char
+            | Primitive::Int8
+            | Primitive::Uint8 => 1,
+            Primitive::Int16 | Primitive::Uint16 => 2,
+            Primitive::Int32 | Primitive::Uint32 | Primitive::Float32 => 4,
+            Primitive::Int64 | Primitive::Uint64 | Primitive::Float64 => 8,
+            Primitive::String | Primitive::WString => 4,
+        }
+    }
 }
 
 /// A compiled schema: every type reachable from the root, resolved, checked (no missing type,
@@ -323,11 +346,13 @@ impl Decoder {
             types.push(TypeLayout {
                 name: intern(&def.name),
                 fields,
+                min_size: 0,
             });
             i += 1;
         }
-        let decoder = Self { types };
+        let mut decoder = Self { types };
         decoder.check_acyclic()?;
+        decoder.size_types()?;
         Ok(decoder)
     }
 
@@ -349,9 +374,64 @@ impl Decoder {
         self.types[0].name
     }
 
+    fn elem_size(&self, e: Elem) -> usize {
+        match e {
+            Elem::Prim(p) => p.wire_size(),
+            Elem::Msg(t) => self.types[t].min_size,
+        }
+    }
+
+    /// Each type's minimum wire size, leaves first; refuses a fixed array of elements that take
+    /// no bytes (`T[n]` of a type made of `[0]` arrays), whose values the payload would not bound.
+    fn size_types(&mut self) -> Result<(), BagError> {
+        fn size(d: &mut Decoder, t: usize, done: &mut [bool]) -> Result<usize, BagError> {
+            if done[t] {
+                return Ok(d.types[t].min_size);
+            }
+            let mut total = 0usize;
+            for i in 0..d.types[t].fields.len() {
+                let f = d.types[t].fields[i].clone();
+                if let Elem::Msg(m) = f.elem {
+                    size(d, m, done)?;
+                }
+                let elem = d.elem_size(f.elem);
+                let bytes = match f.arity {
+                    Arity::Single => elem,
+                    Arity::Fixed(0) => 0,
+                    Arity::Fixed(n) if elem == 0 => {
+                        return Err(schema_error(
+                            d.types[t].name,
+                            format!(
+                                "field {} is a fixed array of {n} elements that take no bytes",
+                                f.name
+                            ),
+                        ));
+                    }
+                    Arity::Fixed(n) => n.saturating_mul(elem),
+                    Arity::Bounded(_) | Arity::Unbounded => 4,
+                };
+                total = total.saturating_add(bytes);
+            }
+            d.types[t].min_size = total;
+            done[t] = true;
+            Ok(total)
+        }
+        let mut done = vec![false; self.types.len()];
+        size(self, 0, &mut done).map(|_| ())
+    }
+
     fn check_acyclic(&self) -> Result<(), BagError> {
-        // 0 = unvisited, 1 = on the stack, 2 = done.
-        fn visit(d: &Decoder, t: usize, state: &mut [u8]) -> Result<(), BagError> {
+        // 0 = unvisited, 1 = on the stack, 2 = done; `depth` counts the types on the stack.
+        fn visit(d: &Decoder, t: usize, state: &mut [u8], depth: usize) -> Result<(), BagError> {
+            if depth > MAX_DEPTH {
+                return Err(schema_error(
+                    d.types[0].name,
+                    format!(
+                        "types nest more than {MAX_DEPTH} deep (at {})",
+                        d.types[t].name
+                    ),
+                ));
+            }
             state[t] = 1;
             for f in &d.types[t].fields {
                 if let Elem::Msg(m) = f.elem {
@@ -365,7 +445,7 @@ impl Decoder {
                                 ),
                             ));
                         }
-                        0 => visit(d, m, state)?,
+                        0 => visit(d, m, state, depth + 1)?,
                         _ => {}
                     }
                 }
@@ -374,7 +454,7 @@ impl Decoder {
             Ok(())
         }
         let mut state = vec![0u8; self.types.len()];
-        visit(self, 0, &mut state)
+        visit(self, 0, &mut state, 1)
     }
 
     /// Decodes one message: the 4-byte encapsulation header (00 01 little endian, 00 00 big
@@ -448,10 +528,11 @@ impl Decoder {
         let count = match f.arity {
             Arity::Single => return self.decode_elem(f.elem, c),
             Arity::Fixed(n) => {
-                // Every element takes at least one byte: refuse before allocating.
-                if n > c.remaining() {
+                // Refused before allocating if the bytes left cannot hold the elements.
+                let need = n.saturating_mul(self.elem_size(f.elem));
+                if need > c.remaining() {
                     return Err(Fail::new(format!(
-                        "fixed array of {n} elements, only {} bytes left",
+                        "fixed array of {n} elements needs at least {need} bytes, only {} left",
                         c.remaining()
                     )));
                 }
@@ -475,9 +556,10 @@ impl Decoder {
             }
             Arity::Unbounded => c.u32()? as usize,
         };
-        if count > c.remaining() {
+        let need = count.saturating_mul(self.elem_size(f.elem).max(1));
+        if need > c.remaining() {
             return Err(Fail::new(format!(
-                "sequence count {count} exceeds the {} bytes left",
+                "sequence count {count} needs at least {need} bytes, only {} left",
                 c.remaining()
             )));
         }
@@ -977,6 +1059,40 @@ mod tests {
         let cyclic = format!("B b\n{}\nMSG: a/B\nT t\n", msgdef::SEPARATOR);
         let e = Decoder::from_schema("a/msg/T", &cyclic).expect_err("cycle");
         assert!(e.to_string().contains("itself"), "{e}");
+        // Fixed arrays of elements that take no bytes would let 4 bytes make millions of values.
+        let zero = format!(
+            "B[60] b\n{s}\nMSG: a/B\nC[60] c\n{s}\nMSG: a/C\nint8[0] z\n",
+            s = msgdef::SEPARATOR
+        );
+        let e = Decoder::from_schema("a/msg/T", &zero).expect_err("zero-size elements");
+        assert!(e.to_string().contains("take no bytes"), "{e}");
+        let d = Decoder::from_schema("a/msg/T", "int8[0] z\nint8 x\n").expect("[0] alone");
+        assert_eq!(
+            d.decode(&[0, 1, 0, 0, 5]).expect("decodes").get("x"),
+            Some(&Value::I8(5))
+        );
+        // A chain of types deeper than MAX_DEPTH is refused, not a stack overflow.
+        let mut deep = String::from("T1 t\n");
+        for k in 1..=10 * MAX_DEPTH {
+            deep.push_str(&format!(
+                "{}\nMSG: a/T{k}\nT{} t\n",
+                msgdef::SEPARATOR,
+                k + 1
+            ));
+        }
+        deep.push_str(&format!(
+            "{}\nMSG: a/T{}\nint8 x\n",
+            msgdef::SEPARATOR,
+            10 * MAX_DEPTH + 1
+        ));
+        let e = Decoder::from_schema("a/msg/T0", &deep).expect_err("deep");
+        assert!(e.to_string().contains("nest more than"), "{e}");
+        // A fixed array of 8-byte elements is sized by its elements, not by its count.
+        let d = Decoder::from_schema("a/msg/T", "float64[4] xs\n").expect("fixed");
+        let e = d
+            .decode(&[0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0])
+            .expect_err("short");
+        assert!(e.to_string().contains("needs at least 32 bytes"), "{e}");
         // An empty message carries rosidl's one-byte placeholder.
         let d = Decoder::from_schema("std_msgs/msg/Empty", "").expect("empty");
         let v = d.decode(&[0, 1, 0, 0, 0]).expect("decode");
