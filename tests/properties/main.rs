@@ -3,3 +3,4 @@
 
 mod alloc;
 mod cdr;
+mod schemas;
