@@ -165,6 +165,23 @@ fn split_arity(ty: &str) -> Result<(&str, Arity), String> {
     Ok((base, arity))
 }
 
+/// A field, constant, package or type name as rosidl allows it: a letter, then letters, digits
+/// and underscores.
+fn is_name(s: &str) -> bool {
+    s.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
+        && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+}
+
+/// `Type`, `pkg/Type` or `pkg/msg/Type`, each part a name.
+fn is_type_name(s: &str) -> bool {
+    match s.split('/').collect::<Vec<_>>().as_slice() {
+        [t] => is_name(t),
+        [p, t] => is_name(p) && is_name(t),
+        [p, "msg", t] => is_name(p) && is_name(t),
+        _ => false,
+    }
+}
+
 /// Resolves a field's type name against the package of the definition that uses it:
 /// `Header` is `std_msgs/Header` (ROS 1 habit kept by rosidl), a bare name is the same
 /// package, `pkg/msg/Type` is `pkg/Type`.
@@ -203,10 +220,34 @@ pub fn parse(type_name: &str, text: &str) -> Result<MsgDef, BagError> {
         })?;
         let rest = rest.trim();
         let (base, arity) = split_arity(ty).map_err(|r| bad(type_name, line_no, r))?;
+        if Primitive::parse(base).is_none() && !is_type_name(base) {
+            return Err(bad(type_name, line_no, format!("bad type name `{base}`")));
+        }
+        let unique = |name: &str| {
+            if def.fields.iter().any(|f| f.name == name)
+                || def.constants.iter().any(|c| c.name == name)
+            {
+                Err(bad(
+                    type_name,
+                    line_no,
+                    format!("`{name}` is defined twice"),
+                ))
+            } else {
+                Ok(())
+            }
+        };
         // A constant: `type NAME=value` (the `=` may have spaces around it).
         if let Some((name, value)) = rest.split_once('=') {
             let name = name.trim();
             if !name.contains(char::is_whitespace) {
+                if !is_name(name) {
+                    return Err(bad(
+                        type_name,
+                        line_no,
+                        format!("bad constant name `{name}`"),
+                    ));
+                }
+                unique(name)?;
                 let primitive = Primitive::parse(base).ok_or_else(|| {
                     bad(
                         type_name,
@@ -226,9 +267,10 @@ pub fn parse(type_name: &str, text: &str) -> Result<MsgDef, BagError> {
             Some((n, d)) => (n, Some(d.trim().to_owned())),
             None => (rest, None),
         };
-        if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+        if !is_name(name) {
             return Err(bad(type_name, line_no, format!("bad field name `{name}`")));
         }
+        unique(name)?;
         let base = match Primitive::parse(base) {
             Some(p) => BaseType::Primitive(p),
             None => BaseType::Message(resolve(package, base)),
@@ -357,6 +399,24 @@ mod tests {
             d.fields[5].base,
             BaseType::Message("geometry_msgs/Pose".into())
         );
+    }
+
+    #[test]
+    fn names_are_checked_and_defined_once() {
+        for (text, why) in [
+            ("= _\n", "bad type name `=`"),
+            ("int32 _x\n", "bad field name `_x`"),
+            ("int32 9x\n", "bad field name `9x`"),
+            ("a/b/c x\n", "bad type name `a/b/c`"),
+            ("[3] x\n", "bad type name ``"),
+            ("int32 x\nfloat64 x\n", "`x` is defined twice"),
+            ("int32 X=1\nint32 X=2\n", "`X` is defined twice"),
+            ("int32 -X=1\n", "bad constant name `-X`"),
+        ] {
+            let e = parse("pkg/T", text).expect_err(text);
+            assert!(e.to_string().contains(why), "{text:?}: {e}");
+        }
+        assert!(parse("pkg/T", "pkg/msg/Type_1 a_b1\nHeader h\n").is_ok());
     }
 
     #[test]
