@@ -3,4 +3,5 @@
 
 mod alloc;
 mod cdr;
+mod msgdef;
 mod schemas;
