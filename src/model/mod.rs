@@ -6,8 +6,12 @@
 //! - [`dynamics`]: springs, input torque, gravity, Euler's equations, lift and power (§2.2, 2.5-2.8);
 //! - [`coefficients`]: k̂φ, k̂θ, k̂ψ, M̂max (§2.6);
 //! - [`limits`]: the valid range of every physical parameter, cited;
-//! - [`validation`]: the one check of a parameter set against them.
+//! - [`validation`]: the one check of a parameter set against them;
+//! - [`actuator`], [`waveform`], [`actuated`]: what drives the stroke when it is not the
+//!   internal sinusoid (issue 12; docs/model.md §18).
 
+pub mod actuated;
+pub mod actuator;
 pub mod aero;
 pub mod coefficients;
 pub mod dickinson;
@@ -16,7 +20,10 @@ pub mod kinematics;
 pub mod limits;
 pub mod morphology;
 pub mod validation;
+pub mod waveform;
 
+pub use actuated::{ActuatedWing, Actuation, ActuatorSample};
+pub use actuator::{ActuatorError, ActuatorKind, ActuatorParams, DriveValue};
 pub use aero::{AeroConstants, AeroLoads, AeroModel, LiftDirection};
 pub use coefficients::{CoefficientBounds, CoefficientError, Coefficients};
 pub use dynamics::{STATE_LEN, State, WingModel, WingOutputs};
@@ -24,6 +31,7 @@ pub use morphology::{
     BetaChord, ChordMoments, ChordReading, Inertia, InertiaReading, Morphology, TABLE_2_1_INERTIA,
 };
 pub use validation::ModelError;
+pub use waveform::{WaveShape, Waveform};
 
 use serde::{Deserialize, Serialize};
 

@@ -184,6 +184,14 @@ ros_message! {
 }
 
 ros_message! {
+    /// rosgraph_msgs/Clock: the simulated time, on `/clock`.
+    #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+    pub struct Clock in "rosgraph_msgs" {
+        clock: Time = "builtin_interfaces/Time",
+    }
+}
+
+ros_message! {
     /// tf2_msgs/TFMessage.
     #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
     pub struct TFMessage in "tf2_msgs" {
@@ -444,6 +452,39 @@ impl WingCommand {
 }
 
 ros_message! {
+    /// flapwing_msgs/DriveSample: a HIL drive frame ([`crate::hil::DriveFrame`]).
+    #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+    pub struct DriveSample in "flapwing_msgs" {
+        header: Header = "std_msgs/Header",
+        seq: u32 = "uint32",
+        tick: u64 = "uint64",
+        u0: f64 = "float64",
+        u1: f64 = "float64",
+        flags: u32 = "uint32",
+        arrival_step: u64 = "uint64",
+        malformed: u8 = "uint8",
+    }
+}
+
+ros_message! {
+    /// flapwing_msgs/SensorFrame: a HIL sensor frame ([`crate::hil::SensorFrame`]).
+    #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+    pub struct SensorFrame in "flapwing_msgs" {
+        header: Header = "std_msgs/Header",
+        seq: u32 = "uint32",
+        tick: u64 = "uint64",
+        time: f64 = "float64",
+        phi: f64 = "float64",
+        theta: f64 = "float64",
+        psi: f64 = "float64",
+        current: f64 = "float64",
+        lift: f64 = "float64",
+        torque: f64 = "float64",
+        status: u32 = "uint32",
+    }
+}
+
+ros_message! {
     /// flapwing_msgs/CommandStatus.
     #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
     pub struct CommandStatus in "flapwing_msgs" {
@@ -502,6 +543,8 @@ ros_message! {
 pub const FLAPWING_MESSAGES: &[(&str, &[(&str, &str)])] = &[
     ("Coefficients", Coefficients::FIELDS),
     ("CommandStatus", CommandStatus::FIELDS),
+    ("DriveSample", DriveSample::FIELDS),
+    ("SensorFrame", SensorFrame::FIELDS),
     ("FourierSeries", FourierSeries::FIELDS),
     ("WingAero", WingAero::FIELDS),
     ("WingCommand", WingCommand::FIELDS),

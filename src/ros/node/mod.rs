@@ -6,6 +6,9 @@
 //! - tokio tasks: ros2-client's spinner (discovery, the parameter services, whose callbacks are
 //!   `parameters.rs`), the `~/command` subscription and each of `~/reset|pause|resume`
 //!   (`services.rs`), and /diagnostics at 1 Hz (`diagnostics.rs`);
+//! - with a board in the loop (`hil.rs`), the loop thread is [`crate::hil::runtime::HilLoop`]
+//!   and owns the link too; the publisher hands its frames to the sinks and publishes
+//!   `~/sensors` and `/clock`; a task feeds `~/drive` to the loop for a ROS board;
 //! - the calling thread waits for the duration or a stop request, keeps the parameter store
 //!   equal to what is in force, then shuts the others down.
 //!
@@ -13,11 +16,15 @@
 //! sinks of [`NodeConfig::sinks`] (the recorder, when [`crate::app`] subscribes one).
 
 mod diagnostics;
+mod hil;
 mod parameters;
 mod publishing;
 mod services;
 
 use super::{RosError, dds, types};
+use crate::hil::runtime::{HilLoop, HilLoopConfig, HilTelemetry};
+use crate::hil::session::Counters;
+use crate::hil::{LinkSpec, Mode, Rig};
 use crate::model::{WingModel, WingParameters};
 use crate::msgs::convert::Frames;
 use crate::msgs::sink::Fanout;
@@ -27,9 +34,10 @@ use crate::realtime::budget::Pace;
 use crate::realtime::calibration;
 use crate::realtime::control::Controller;
 use crate::realtime::pacing::{LoopStats, Rate};
-use crate::realtime::runtime::{Loop, LoopConfig, Telemetry};
+use crate::realtime::runtime::{Loop, LoopConfig, Ports, Telemetry};
 use crate::realtime::{Engine, EngineConfig};
 use diagnostics::Diagnostics;
+pub use hil::HilSetup;
 use parameters::ParamCallbacks;
 use publishing::{PublisherSide, Publishers};
 use ros2_client::{Context, ContextOptions, Name, NodeName, NodeOptions, ServiceMapping};
@@ -55,6 +63,8 @@ pub struct NodeConfig {
     pub duration: Option<Duration>,
     /// Where the node's streams go besides DDS.
     pub sinks: Arc<Fanout>,
+    /// A board in the loop (None: the internal drive, paced by `rate`).
+    pub hil: Option<HilSetup>,
 }
 
 /// Messages published per stream, indexed by [`Stream::index`] (the received streams stay 0):
@@ -105,6 +115,23 @@ pub struct Summary {
     pub jitter_p50_us: f64,
     pub jitter_p99_us: f64,
     pub jitter_max_us: f64,
+    pub hil: Option<HilSummary>,
+}
+
+/// What the board's link did.
+#[derive(Debug, Clone)]
+pub struct HilSummary {
+    pub link: String,
+    pub counters: Counters,
+    pub ticks: u64,
+    pub sim_seconds: f64,
+    /// Frames and sensor frames lost for the recording and `~/sensors` (the ring was full).
+    pub events_dropped: u64,
+    pub send_errors: u64,
+    /// `~/drive` frames lost before the loop (the ROS link's ring was full).
+    pub drives_dropped: u64,
+    /// Why the link stopped the loop, if it failed.
+    pub link_error: Option<String>,
 }
 
 /// The fully qualified names of the node's endpoints.
@@ -170,6 +197,44 @@ fn wall_ns() -> i64 {
         .unwrap_or(0)
 }
 
+/// The stamp of what the node makes outside its loop: the wall clock, or in lockstep the
+/// simulated time the loop has reached.
+#[derive(Clone)]
+pub(crate) enum Stamper {
+    Wall,
+    Sim(Arc<HilTelemetry>),
+}
+
+impl Stamper {
+    pub fn now_ns(&self) -> i64 {
+        match self {
+            Stamper::Wall => wall_ns(),
+            Stamper::Sim(t) => t.sim_ns.load(Ordering::Relaxed),
+        }
+    }
+}
+
+/// The loop thread: paced by the wall clock, or by a board's link.
+enum RtLoop {
+    Paced(Box<Loop>),
+    Hil(Box<HilLoop>),
+}
+
+impl RtLoop {
+    fn run(self) -> (Engine, LoopStats, Option<std::io::Error>) {
+        match self {
+            RtLoop::Paced(l) => {
+                let (e, s) = l.run();
+                (e, s, None)
+            }
+            RtLoop::Hil(l) => {
+                let (rig, s, err) = l.run();
+                (rig.engine().clone(), s, err)
+            }
+        }
+    }
+}
+
 /// "/", "ns", "/ns/" → "/", "/ns", "/ns".
 fn normalise_namespace(ns: &str) -> String {
     let t = ns.trim_matches('/');
@@ -211,10 +276,22 @@ pub fn run(
     config.params.coefficients.validate_within(&bounds)?;
     config.engine.validate()?;
     let model = WingModel::new(config.params)?;
-    let engine = Engine::new(model, config.engine);
-    // Refused before anything starts if the loop cannot integrate the case at this rate.
+    let lockstep = config
+        .hil
+        .as_ref()
+        .is_some_and(|h| h.config.mode == Mode::Lockstep);
+    let engine = match &config.hil {
+        None => Engine::new(model, config.engine),
+        Some(setup) => Engine::with_drive(model, config.engine, setup.drive)?,
+    };
+    // Refused before anything starts if the loop cannot integrate the case at this rate (with
+    // a board: in real time on the wall clock; in lockstep the board waits for the wing).
     let pace = Pace {
-        rate: config.rate,
+        rate: match &config.hil {
+            None => config.rate,
+            Some(_) if lockstep => Rate::Max,
+            Some(_) => Rate::Factor(1.0),
+        },
         steps_per_beat: config.engine.steps_per_beat,
     };
     let cost = calibration::calibrate(&engine);
@@ -227,10 +304,39 @@ pub fn run(
     let telemetry = Arc::new(Telemetry::default());
     telemetry.set_step_cost(cost);
     let loop_stop = Arc::new(AtomicBool::new(false));
-    let loop_config = LoopConfig::new(config.rate, config.publish_rate);
-    let (rt_loop, ring, outputs) =
-        Loop::new(engine, loop_config, telemetry.clone(), loop_stop.clone());
-    let decimation = rt_loop.decimation();
+    let hil_telemetry = Arc::new(HilTelemetry::default());
+    let (rt_loop, ring, outputs, decimation, hil_parts) = match &config.hil {
+        None => {
+            let loop_config = LoopConfig::new(config.rate, config.publish_rate);
+            let (l, ring, outputs) =
+                Loop::new(engine, loop_config, telemetry.clone(), loop_stop.clone());
+            let d = l.decimation();
+            (RtLoop::Paced(Box::new(l)), ring, outputs, d, None)
+        }
+        Some(setup) => {
+            let rig = Rig::new(engine, setup.config)?;
+            let (link, feeder) = hil::open_link(setup)?;
+            let (ports, ring, outputs) = Ports::new(rig.engine(), pace.rate, telemetry.clone());
+            let lc = HilLoopConfig {
+                publish_rate: config.publish_rate,
+            };
+            let (l, events) = HilLoop::new(
+                rig,
+                link,
+                ports,
+                lc,
+                hil_telemetry.clone(),
+                loop_stop.clone(),
+            );
+            let loop_ = RtLoop::Hil(Box::new(l));
+            (loop_, ring, outputs, 1, Some((events, feeder)))
+        }
+    };
+    let stamper = if lockstep {
+        Stamper::Sim(hil_telemetry.clone())
+    } else {
+        Stamper::Wall
+    };
     let (controller, rejections) =
         Controller::new(ring, config.params, bounds, pace, telemetry.clone());
     let controller = Arc::new(controller);
@@ -240,6 +346,13 @@ pub fn run(
         topics: Stream::ALL
             .iter()
             .filter(|s| **s != Stream::ParameterEvents)
+            .filter(|s| match s {
+                Stream::Drive | Stream::Sensors => {
+                    config.hil.as_ref().is_some_and(|h| h.link == LinkSpec::Ros)
+                }
+                Stream::Clock => lockstep,
+                _ => true,
+            })
             .map(|s| s.topic(&private))
             .collect(),
         services: Trigger::ALL
@@ -268,6 +381,11 @@ pub fn run(
         let v = super::params::to_ros(&v);
         let d = super::params::descriptor_to_ros(&d, &v);
         options = options.declare_parameter_with_descriptor(n, v, d);
+    }
+    if let Some(h) = &config.hil {
+        for (n, v) in crate::config::parameters::actuator_values(&h.drive.actuator) {
+            options = options.declare_parameter(n, super::params::to_ros(&v));
+        }
     }
     // `ros2 param set /flapwing k_psi 9` sends an integer: taken as 9.0, the type stays double.
     options = options.integers_for_doubles(true);
@@ -305,6 +423,54 @@ pub fn run(
             .map_err(dds("create service"))?;
         servers.push((kind, server));
     }
+    // ---- a board in the loop: ~/sensors and ~/drive (ROS link), /clock (lockstep) ----------
+    let drives_dropped = Arc::new(AtomicU64::new(0));
+    let mut drive_task = None;
+    let mut hil_side = None;
+    if let (Some(setup), Some((events, feeder))) = (&config.hil, hil_parts) {
+        let ros_link = feeder.is_some();
+        let sensors = if ros_link {
+            Some(publishing::publisher(&mut node, &private, Stream::Sensors)?)
+        } else {
+            None
+        };
+        let clock = if lockstep {
+            Some(publishing::publisher(&mut node, &private, Stream::Clock)?)
+        } else {
+            None
+        };
+        if let Some(feeder) = feeder {
+            let qos = super::qos::of(Stream::Drive.qos());
+            let topic = node
+                .create_topic(
+                    &topic_name(&Stream::Drive.topic(&private))?,
+                    types::type_name::<m::DriveSample>(),
+                    &qos,
+                )
+                .map_err(dds("create topic"))?;
+            let sub = node
+                .create_subscription::<m::DriveSample>(&topic, Some(qos))
+                .map_err(dds("create subscription"))?;
+            drive_task = Some((sub, feeder));
+        }
+        hil_side = Some(hil::HilSide {
+            events,
+            sensors,
+            clock,
+            telemetry: hil_telemetry.clone(),
+            frame_id: frames.body.clone(),
+            last_clock_ns: i64::MIN,
+            last_clock_at: Instant::now() - Duration::from_secs(1),
+        });
+        log::info!(
+            "hardware in the loop: {} {}, {} at {} Hz, watchdog {} ms",
+            setup.link_name(),
+            if lockstep { "lockstep" } else { "wall clock" },
+            setup.drive.actuator.kind.name(),
+            setup.drive.control_rate.unwrap_or(0.0),
+            setup.config.watchdog * 1e3
+        );
+    }
     let spinner = node.spinner().map_err(dds("create spinner"))?;
     let rosout = super::rosout::attach(node.logging_handle());
     debug_assert_eq!(node.fully_qualified_name(), endpoints.node);
@@ -316,6 +482,7 @@ pub fn run(
         .map_err(|e| RosError::Thread(format!("flapwing-rt: {e}")))?;
 
     let counts = Arc::new(PublishCounters::default());
+    let diag_wake = Arc::new(tokio::sync::Notify::new());
     let (in_force_tx, mut in_force_rx) = tokio::sync::watch::channel(config.params);
     let pub_done = Arc::new(AtomicBool::new(false));
     let side = PublisherSide {
@@ -328,6 +495,9 @@ pub fn run(
         counts: counts.clone(),
         sinks: sinks.clone(),
         pending_statuses: VecDeque::new(),
+        hil: hil_side,
+        diag_wake: diag_wake.clone(),
+        stamper: stamper.clone(),
     };
     let (done2, initial) = (pub_done.clone(), config.params);
     let pub_thread = std::thread::Builder::new()
@@ -369,9 +539,22 @@ pub fn run(
                 counts.clone(),
                 sinks.clone(),
             )
+            .with_hil(
+                config.hil.as_ref().map(|setup| hil::HilDiagnostics {
+                    telemetry: hil_telemetry.clone(),
+                    setup: setup.clone(),
+                    drives_dropped: drives_dropped.clone(),
+                    last: Counters::default(),
+                }),
+                diag_wake.clone(),
+                stamper.clone(),
+            )
             .run(),
         ),
     ];
+    if let Some((sub, feeder)) = drive_task {
+        tasks.push(runtime.spawn(hil::drives(sub, feeder, drives_dropped.clone())));
+    }
     for (kind, server) in servers {
         let reply = format!("rr{private}/{}Reply", kind.name());
         tasks.push(runtime.spawn(services::serve(server, kind, services.clone(), reply)));
@@ -390,6 +573,13 @@ pub fn run(
         if config.duration.is_some_and(|d| started.elapsed() >= d) {
             break;
         }
+        // A link that failed stops the loop: the node stops too, and says why.
+        if config.hil.is_some()
+            && telemetry_stopped(&telemetry)
+            && started.elapsed() > Duration::from_millis(100)
+        {
+            break;
+        }
         // The parameter store follows what is in force: at once after a change, and every
         // 100 ms besides (a value ros2-client stored after a later change was settled).
         if in_force_rx.has_changed().unwrap_or(false)
@@ -405,7 +595,7 @@ pub fn run(
 
     // ---- shut down: loop, then publisher (drains), then ROS ----------------------------
     loop_stop.store(true, Ordering::SeqCst);
-    let (engine, stats): (Engine, LoopStats) = loop_thread
+    let (engine, stats, link_error): (Engine, LoopStats, Option<std::io::Error>) = loop_thread
         .join()
         .map_err(|_| RosError::Thread("flapwing-rt panicked".into()))?;
     pub_done.store(true, Ordering::Release);
@@ -443,5 +633,20 @@ pub fn run(
         jitter_p50_us: stats.percentile(0.5),
         jitter_p99_us: stats.percentile(0.99),
         jitter_max_us: stats.max_jitter_us,
+        hil: config.hil.as_ref().map(|setup| HilSummary {
+            link: setup.link_name(),
+            counters: hil_telemetry.counters(),
+            ticks: hil_telemetry.ticks.load(Ordering::Relaxed),
+            sim_seconds: hil_telemetry.sim_ns.load(Ordering::Relaxed) as f64 * 1e-9,
+            events_dropped: hil_telemetry.events_dropped.load(Ordering::Relaxed),
+            send_errors: hil_telemetry.send_errors.load(Ordering::Relaxed),
+            drives_dropped: drives_dropped.load(Ordering::Relaxed),
+            link_error: link_error.map(|e| e.to_string()),
+        }),
     })
+}
+
+/// The loop has run and stopped on its own (its link failed).
+fn telemetry_stopped(t: &Telemetry) -> bool {
+    !t.running.load(Ordering::Relaxed) && Telemetry::get(&t.ticks) > 0
 }
