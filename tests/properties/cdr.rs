@@ -196,6 +196,9 @@ fn typed_table() -> HashMap<&'static str, Typed> {
         ParameterValue,
         Parameter,
         ParameterEvent,
+        Clock,
+        DriveSample,
+        SensorFrame,
     )
 }
 
