@@ -402,7 +402,8 @@ impl<W: Write + Seek> Parts<W> {
 
     /// Finishes the open part and opens the next in its place.
     fn rotate(&mut self, writer: &mut BagWriter<W>) -> Result<(), BagError> {
-        let next = (self.open)(self.done.len() + 1)?;
+        let mut next = (self.open)(self.done.len() + 1)?;
+        next.continue_sequences(writer);
         let old = std::mem::replace(writer, next);
         self.finish_part(old)
     }

@@ -206,6 +206,16 @@ impl<W: Write + Seek> BagWriter<W> {
         Ok(())
     }
 
+    /// Numbers each topic's messages on from where `previous` left off (a split recording's
+    /// next part: a topic's sequence numbers run through the parts as through one file).
+    pub fn continue_sequences<V: Write + Seek>(&mut self, previous: &BagWriter<V>) {
+        for t in &mut self.topics {
+            if let Some(p) = previous.topics.iter().find(|p| p.name == t.name) {
+                t.sequence = p.sequence;
+            }
+        }
+    }
+
     /// Messages per declared topic so far.
     pub fn counts(&self) -> Vec<TopicCount> {
         self.topics
