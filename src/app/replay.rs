@@ -8,8 +8,8 @@
 use super::AppError;
 use crate::bag::integrity::{CrcCheck, DamagedChunk};
 use crate::bag::messages::ReadOptions;
+use crate::bag::parts::Recording;
 use crate::bag::playlist::{Playlist, Selection};
-use crate::bag::reader::Bag;
 use crate::bag::schedule::{self, Lateness};
 use crate::config::parameters::ParameterError;
 use crate::ros::raw::{RawNode, RawPublisher};
@@ -78,8 +78,13 @@ fn wait_until(t: Instant, stop: &AtomicBool) -> bool {
     false
 }
 
-/// Republishes the messages of `bag` until done or `stop`.
-pub fn run(bag: &Bag, config: &ReplayConfig, stop: &AtomicBool) -> Result<ReplaySummary, AppError> {
+/// Republishes the messages of `recording` (a file, or a bag folder's parts in sequence) until
+/// done or `stop`.
+pub fn run(
+    recording: &impl Recording,
+    config: &ReplayConfig,
+    stop: &AtomicBool,
+) -> Result<ReplaySummary, AppError> {
     if !(config.rate.is_finite() && config.rate > 0.0) {
         return Err(ParameterError {
             name: "rate".into(),
@@ -93,7 +98,7 @@ pub fn run(bag: &Bag, config: &ReplayConfig, stop: &AtomicBool) -> Result<Replay
         duration: config.duration,
         read: config.read,
     };
-    let list = Playlist::new(bag, &selection)?;
+    let list = Playlist::new(recording, &selection)?;
     let full_name = config
         .node
         .clone()

@@ -17,7 +17,8 @@ use super::BagError;
 use super::dynamic::{Decoder, Value};
 use super::integrity::{CrcCheck, DamagedChunk};
 use super::messages::ReadOptions;
-use super::reader::{Bag, BagMessage, ChannelInfo, Damage};
+use super::parts::{Parts, Recording};
+use super::reader::{BagMessage, ChannelInfo, Damage};
 use std::collections::{BTreeMap, HashMap};
 use std::fmt::Write as _;
 use std::io::Write;
@@ -239,7 +240,7 @@ impl Job<'_> {
 
 /// Selects the channels to export: all, or those of the named topics (a missing leading `/`
 /// is tolerated); an unknown topic is an error naming the topics there are.
-fn select<'a>(bag: &'a Bag, topics: Option<&[String]>) -> Result<Vec<&'a ChannelInfo>, BagError> {
+fn select<'a>(bag: &'a Parts, topics: Option<&[String]>) -> Result<Vec<&'a ChannelInfo>, BagError> {
     let Some(wanted) = topics else {
         return Ok(bag.channels().collect());
     };
@@ -274,9 +275,10 @@ fn select<'a>(bag: &'a Bag, topics: Option<&[String]>) -> Result<Vec<&'a Channel
 
 /// Writes one CSV per selected topic into `dir` (created if missing). A damaged chunk (or a
 /// data section that fails its CRC) stops the export before any CSV file is written, unless
-/// `options` skip damage: then the report lists what was left out.
+/// `options` skip damage: then the report lists what was left out. The parts of a bag folder
+/// are exported as one recording, into one CSV per topic.
 pub fn export_csv(
-    bag: &Bag,
+    recording: &impl Recording,
     dir: &Path,
     topics: Option<&[String]>,
     options: ReadOptions,
@@ -287,6 +289,8 @@ pub fn export_csv(
             dir.display()
         )));
     }
+    let parts = recording.parts();
+    let bag = &parts;
     let channels = select(bag, topics)?;
 
     let mut report = ExportReport::default();

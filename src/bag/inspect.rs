@@ -4,10 +4,12 @@
 //! [`verify`] reads every chunk and checks every CRC (`inspect --verify`, like `mcap doctor`).
 
 use super::BagError;
+use super::folder::{BagSet, LeftOut};
 use super::integrity::{CrcCheck, DamagedChunk};
 use super::messages::ReadOptions;
+use super::parts::Recording;
 use super::qos::QosInfo;
-use super::reader::{Bag, Damage, FileHeader, MetadataRecord};
+use super::reader::{Bag, ChannelInfo, Damage, FileHeader, MetadataRecord};
 use serde::Serialize;
 use std::path::Path;
 
@@ -171,11 +173,12 @@ fn rate(messages: u64, span: Option<(u64, u64)>, bag_span: Option<(u64, u64)>) -
     }
 }
 
-/// The report of an opened recording.
-pub fn info(bag: &Bag) -> BagInfo {
-    let span = bag.time_span();
-    let mut topics: Vec<TopicInfo> = bag
-        .channels()
+/// The topics of `channels`, sorted by name, their rates over their own spans (or `span`).
+fn topics<'a>(
+    channels: impl Iterator<Item = &'a ChannelInfo>,
+    span: Option<(u64, u64)>,
+) -> Vec<TopicInfo> {
+    let mut topics: Vec<TopicInfo> = channels
         .map(|c| TopicInfo {
             name: c.topic.clone(),
             type_name: c.schema_name().to_owned(),
@@ -189,6 +192,13 @@ pub fn info(bag: &Bag) -> BagInfo {
         })
         .collect();
     topics.sort_by(|a, b| a.name.cmp(&b.name).then(a.type_name.cmp(&b.type_name)));
+    topics
+}
+
+/// The report of an opened recording.
+pub fn info(bag: &Bag) -> BagInfo {
+    let span = bag.time_span();
+    let topics = topics(bag.channels(), span);
     BagInfo {
         file: bag.path().display().to_string(),
         size_bytes: bag.size(),
@@ -232,6 +242,82 @@ pub fn inspect(path: &Path, verify: bool) -> Result<BagInfo, BagError> {
         report.verification = Some(self::verify(&bag));
     }
     Ok(report)
+}
+
+/// What `inspect` reports about a bag folder: its files as one recording (topics summed over
+/// them), and each file as `inspect` reports one.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FolderInfo {
+    pub folder: String,
+    /// How the files were found: `metadata.yaml` or `file names`.
+    pub order: &'static str,
+    /// Files beside the listed ones, a crashed recording's open part.
+    pub notes: Vec<String>,
+    /// Files that would not open (only when asked to skip damage).
+    pub left_out: Vec<LeftOut>,
+    pub size_bytes: u64,
+    pub messages: u64,
+    /// The message count `metadata.yaml` gives, if it gives one.
+    pub metadata_yaml_messages: Option<u64>,
+    pub start_ns: Option<u64>,
+    pub end_ns: Option<u64>,
+    pub start_utc: Option<String>,
+    pub end_utc: Option<String>,
+    pub duration_ns: u64,
+    pub topics: Vec<TopicInfo>,
+    pub files: Vec<BagInfo>,
+}
+
+impl FolderInfo {
+    /// With `--verify`: every file whole and none left out (None without `--verify`).
+    pub fn whole(&self) -> Option<bool> {
+        let checks: Vec<bool> = self
+            .files
+            .iter()
+            .filter_map(|f| f.verification.as_ref().map(Verification::whole))
+            .collect();
+        (!checks.is_empty()).then(|| checks.iter().all(|&w| w) && self.left_out.is_empty())
+    }
+}
+
+/// The report of a bag folder; `verify`: every chunk of every file read too.
+pub fn folder_info(set: &BagSet, verify: bool) -> FolderInfo {
+    let parts = set.parts();
+    let span = parts.time_span();
+    let listing = set.listing();
+    let metadata_yaml_messages = listing
+        .filter(|l| l.from_metadata_yaml)
+        .and_then(|_| std::fs::read_to_string(set.path().join("metadata.yaml")).ok())
+        .and_then(|y| super::rosbag2::message_count(&y));
+    FolderInfo {
+        folder: set.path().display().to_string(),
+        order: match listing {
+            Some(l) if l.from_metadata_yaml => "metadata.yaml",
+            _ => "file names",
+        },
+        notes: listing.map(|l| l.notes.clone()).unwrap_or_default(),
+        left_out: set.left_out().to_vec(),
+        size_bytes: set.bags().iter().map(Bag::size).sum(),
+        messages: parts.message_count(),
+        metadata_yaml_messages,
+        start_ns: span.map(|s| s.0),
+        end_ns: span.map(|s| s.1),
+        start_utc: span.map(|s| utc_iso8601(s.0)),
+        end_utc: span.map(|s| utc_iso8601(s.1)),
+        duration_ns: span.map_or(0, |(a, b)| b.saturating_sub(a)),
+        topics: topics(parts.channels(), span),
+        files: set
+            .bags()
+            .iter()
+            .map(|b| {
+                let mut report = info(b);
+                if verify {
+                    report.verification = Some(self::verify(b));
+                }
+                report
+            })
+            .collect(),
+    }
 }
 
 #[cfg(test)]

@@ -140,6 +140,9 @@ pub struct DamagedChunk {
     pub messages: Option<u64>,
     #[serde(serialize_with = "as_text")]
     pub fault: ChunkFault,
+    /// The file it is in, when several files are read as one recording.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
 }
 
 fn as_text<S: serde::Serializer>(f: &ChunkFault, s: S) -> Result<S::Ok, S::Error> {
@@ -148,11 +151,11 @@ fn as_text<S: serde::Serializer>(f: &ChunkFault, s: S) -> Result<S::Ok, S::Error
 
 impl std::fmt::Display for DamagedChunk {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "damaged chunk at byte {} ({} bytes",
-            self.offset, self.length
-        )?;
+        write!(f, "damaged chunk at byte {}", self.offset)?;
+        if let Some(file) = &self.file {
+            write!(f, " of {file}")?;
+        }
+        write!(f, " ({} bytes", self.length)?;
         match (self.start_ns, self.end_ns) {
             (Some(a), Some(b)) => write!(
                 f,

@@ -16,6 +16,8 @@
 //!   [`source`]: the file's bytes, read a piece at a time (memory bounded by a chunk);
 //! - [`chunk`]: one chunk unpacked and its CRC checked; [`integrity`]: the section CRCs and
 //!   what a damaged chunk is reported as;
+//! - [`folder`]: a path as a recording, one file or a bag folder's files; [`parts`]: several
+//!   files read as one recording;
 //! - [`inspect`], [`export`], [`repair`]: what the commands of the same names compute;
 //! - [`playlist`]: what `replay` sends, and [`schedule`]: when it sends each message;
 //! - [`simulation`]: an offline run written as a recording (`simulate --mcap`);
@@ -24,11 +26,13 @@
 pub mod chunk;
 pub mod dynamic;
 pub mod export;
+pub mod folder;
 pub mod inspect;
 pub mod integrity;
 pub mod messages;
 pub mod msgdef;
 pub mod node_recording;
+pub mod parts;
 pub mod playlist;
 pub mod qos;
 pub mod reader;
@@ -86,6 +90,12 @@ pub enum BagError {
     Cdr(#[from] crate::msgs::cdr::CdrError),
     #[error("{0}")]
     Format(String),
+    /// A file a bag folder's `metadata.yaml` lists is not there.
+    #[error("{}: listed in {} but missing", path.display(), listing.display())]
+    MissingPart {
+        path: std::path::PathBuf,
+        listing: std::path::PathBuf,
+    },
     /// A metadata value that does not parse (the JSON error as the source).
     #[error("metadata {key}")]
     Metadata {

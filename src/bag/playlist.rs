@@ -12,7 +12,8 @@ use super::BagError;
 use super::dynamic::Decoder;
 use super::integrity::{CrcCheck, DamagedChunk};
 use super::messages::ReadOptions;
-use super::reader::{Bag, BagMessage};
+use super::parts::{Parts, Recording};
+use super::reader::BagMessage;
 use super::schedule;
 use crate::config::parameters::ParameterError;
 use crate::msgs::run_info::RUN_METADATA;
@@ -53,7 +54,7 @@ impl PlayChannel {
 
 /// The messages to replay and their channels.
 pub struct Playlist<'a> {
-    bag: &'a Bag,
+    bag: Parts<'a>,
     selection: Selection,
     span: schedule::Span,
     /// Log time of the first message to replay (None: there is none).
@@ -80,7 +81,7 @@ fn wanted(topic: &str, only: &Option<Vec<String>>) -> bool {
 }
 
 /// Every asked-for topic is in the recording.
-fn check_topics(bag: &Bag, only: &Option<Vec<String>>) -> Result<(), ParameterError> {
+fn check_topics(bag: &Parts, only: &Option<Vec<String>>) -> Result<(), ParameterError> {
     let Some(list) = only else { return Ok(()) };
     let missing: Vec<&str> = list
         .iter()
@@ -116,9 +117,13 @@ fn split_type(schema: &str, topic: &str) -> Result<(String, String), BagError> {
 impl<'a> Playlist<'a> {
     /// The messages of `bag` that `selection` asks for. The window is measured from the
     /// recording's first message, whatever topics are replayed (as `ros2 bag play
-    /// --start-offset`).
-    pub fn new(bag: &'a Bag, selection: &Selection) -> Result<Self, PlaylistError> {
-        check_topics(bag, &selection.topics)?;
+    /// --start-offset`). The parts of a bag folder play one after the other, on one timeline.
+    pub fn new(
+        recording: &'a impl Recording,
+        selection: &Selection,
+    ) -> Result<Self, PlaylistError> {
+        let bag = recording.parts();
+        check_topics(&bag, &selection.topics)?;
         let origin = bag.time_span().map(|(a, _)| a).unwrap_or(0);
         let span = schedule::Span::new(origin, selection.start, selection.duration);
         let mut channels = BTreeMap::new();
@@ -148,8 +153,12 @@ impl<'a> Playlist<'a> {
             channels.insert(ch.id, channel);
         }
         let data_section = read.data_section()?;
-        let skipped = read.skipped().to_vec();
-        let truncated = bag.damage().or(read.lost()).map(|d| d.reason.clone());
+        let skipped = read.skipped();
+        let truncated = bag
+            .damage()
+            .map(|d| bag.damage_reason(d))
+            .or(read.lost().map(|d| d.reason.clone()));
+        drop(read);
         let recorded_node = bag
             .metadata_record(RUN_METADATA)
             .and_then(|m| m.get("node").cloned());
@@ -170,7 +179,7 @@ impl<'a> Playlist<'a> {
 
 impl<'a> Playlist<'a> {
     /// The messages to replay, read again from the file, in log-time order.
-    pub fn read(&self) -> impl Iterator<Item = Result<BagMessage<'a>, BagError>> + '_ {
+    pub fn read(&self) -> impl Iterator<Item = Result<BagMessage<'_>, BagError>> + '_ {
         self.bag.read(self.selection.read).filter(move |m| match m {
             Ok(m) => wanted(m.topic(), &self.selection.topics) && self.span.contains(m.log_time),
             Err(_) => true,

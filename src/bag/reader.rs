@@ -759,6 +759,7 @@ impl Bag {
             topics,
             messages,
             fault,
+            file: None,
         }
     }
 

@@ -17,7 +17,8 @@
 
 use super::integrity::{CrcCheck, DamagedChunk};
 use super::messages::ReadOptions;
-use super::reader::{Bag, Damage};
+use super::parts::{Parts, Recording};
+use super::reader::Damage;
 use super::writer::{cdr_bytes, from_cdr};
 use super::{BagError, RUN_METADATA};
 use crate::model::{WingModel, WingParameters};
@@ -77,7 +78,7 @@ const CONTROL_TYPES: [&str; 2] = [
 
 /// Whether a damaged chunk may have held controls (statuses or parameter events): then nothing
 /// after its start can be rerun faithfully.
-fn held_controls(bag: &Bag, chunk: &DamagedChunk) -> bool {
+fn held_controls(bag: &Parts, chunk: &DamagedChunk) -> bool {
     chunk.topics.is_empty()
         || chunk.topics.iter().any(|t| {
             bag.channels_on(t)
@@ -90,8 +91,11 @@ impl RecordedRun {
     /// gives what its closed chunks hold, and `truncated` says where it ends). A damaged chunk,
     /// or a data section that fails its CRC (the parameters come from a metadata record only
     /// that CRC covers), is an error unless `options` skip damage; a skipped chunk that held
-    /// controls ends the comparison at its start.
-    pub fn from_bag(bag: &Bag, options: ReadOptions) -> Result<Self, BagError> {
+    /// controls ends the comparison at its start. The parts of a bag folder are one run; a
+    /// part left out (it would not open) ends the comparison where the parts after it begin.
+    pub fn from_bag(recording: &impl Recording, options: ReadOptions) -> Result<Self, BagError> {
+        let parts = recording.parts();
+        let bag = &parts;
         let mut run = RecordedRun::default();
         let (mut statuses, mut events, mut states, mut aero, mut power, mut beats) = (
             Vec::new(),
@@ -116,19 +120,33 @@ impl RecordedRun {
             }
         }
         run.data_section = read.data_section()?;
-        run.skipped = read.skipped().to_vec();
+        run.skipped = read.skipped();
         run.lost = read.lost().cloned();
-        run.truncated = bag.damage().or(run.lost.as_ref()).map(|d| d.reason.clone());
-        let cutoff = run
+        drop(read);
+        run.truncated = bag
+            .damage()
+            .map(|d| bag.damage_reason(d))
+            .or(run.lost.as_ref().map(|d| d.reason.clone()));
+        let chunk_cutoff = run
             .skipped
             .iter()
             .filter(|c| held_controls(bag, c))
             .map(|c| c.start_ns.unwrap_or(0))
             .min();
+        let gap = bag.first_gap_end();
+        let cutoff = match (chunk_cutoff, gap) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        };
         if let Some(c) = cutoff {
             run.truncated = Some(format!(
-                "compared up to log time {} ({c} ns): a damaged chunk skipped there may have held commands or parameter changes",
-                crate::bag::inspect::utc_iso8601(c)
+                "compared up to log time {} ({c} ns): {}",
+                crate::bag::inspect::utc_iso8601(c),
+                if chunk_cutoff == cutoff {
+                    "a damaged chunk skipped there may have held commands or parameter changes"
+                } else {
+                    "a part of the recording left out before it may have held commands or parameter changes"
+                }
             ));
         }
         run.statuses = before(statuses, cutoff);

@@ -157,6 +157,14 @@ pub fn relative_file_paths(yaml: &str) -> Result<Vec<String>, String> {
         .collect()
 }
 
+/// The total message count a `metadata.yaml` gives.
+pub fn message_count(yaml: &str) -> Option<u64> {
+    let doc: serde_norway::Value = serde_norway::from_str(yaml).ok()?;
+    doc.get("rosbag2_bagfile_information")?
+        .get("message_count")?
+        .as_u64()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -214,6 +222,7 @@ mod tests {
             info["files"][1]["duration"]["nanoseconds"].as_u64(),
             Some(150)
         );
+        assert_eq!(message_count(&y), Some(9));
         assert!(relative_file_paths("rosbag2_bagfile_information: {storage_identifier: sqlite3, relative_file_paths: []}").is_err());
     }
 }

@@ -152,6 +152,7 @@ fn damaged(
         topics: Vec::new(),
         messages: None,
         fault,
+        file: None,
     }
 }
 

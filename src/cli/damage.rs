@@ -3,8 +3,10 @@
 //! around, a data section that fails its CRC.
 
 use flapwing::bag::BagError;
+use flapwing::bag::folder::BagSet;
 use flapwing::bag::integrity::{CrcCheck, DamagedChunk, skipped_summary};
 use flapwing::bag::reader::{Bag, Damage};
+use std::path::Path;
 
 /// The `--skip-damaged` help, shared by the commands that have the flag.
 pub const SKIP_HELP: &str = "Go on past a damaged chunk (one that fails its CRC) without its messages, and list at the end what was left out. Default: stop with exit code 1 before any output.";
@@ -27,9 +29,32 @@ pub fn warn_summary(bag: &Bag) {
     }
 }
 
+/// Before a read of a file or folder: each file's unusable summary, what was found beside a
+/// folder's listed files, and the files left out because they would not open.
+pub fn warn_set(set: &BagSet) {
+    for bag in set.bags() {
+        warn_summary(bag);
+    }
+    for note in set
+        .listing()
+        .map(|l| l.notes.as_slice())
+        .unwrap_or_default()
+    {
+        eprintln!("flapwing: note: {note}");
+    }
+    for l in set.left_out() {
+        eprintln!("flapwing: warning: skipped {}: {}", l.file, l.reason);
+    }
+}
+
 /// What a read that skipped damage left out.
-pub fn report_skipped(bag: &Bag, skipped: &[DamagedChunk], lost: Option<&Damage>, data: CrcCheck) {
-    let file = bag.path().display();
+pub fn report_skipped(
+    path: &Path,
+    skipped: &[DamagedChunk],
+    lost: Option<&Damage>,
+    data: CrcCheck,
+) {
+    let file = path.display();
     for c in skipped {
         eprintln!("flapwing: warning: {file}: skipped {c}");
     }

@@ -4,14 +4,14 @@
 use anyhow::Result;
 use clap::Args as ClapArgs;
 use flapwing::bag::export;
+use flapwing::bag::folder::BagSet;
 use flapwing::bag::messages::ReadOptions;
-use flapwing::bag::reader::Bag;
 use std::path::PathBuf;
 
 #[derive(ClapArgs, Debug)]
 pub struct Args {
-    /// The recording.
-    #[arg(value_name = "FILE.mcap")]
+    /// The recording: a file, or a bag folder (its files exported as one recording).
+    #[arg(value_name = "FILE.mcap|FOLDER")]
     file: PathBuf,
     /// Write one CSV file per topic into DIR (created if missing).
     #[arg(long, value_name = "DIR")]
@@ -24,21 +24,23 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<()> {
-    let bag = Bag::open(&args.file)?;
-    super::damage::warn_summary(&bag);
+    let set = BagSet::open(&args.file, args.skip_damaged)?;
+    super::damage::warn_set(&set);
     let report = export::export_csv(
-        &bag,
+        &set,
         &args.csv,
         args.topics.as_deref(),
         ReadOptions::skipping(args.skip_damaged),
     )?;
-    if let Some(d) = bag.damage() {
-        eprintln!(
-            "flapwing: note: {} is damaged or unfinished ({}); exported its {} readable messages",
-            args.file.display(),
-            d.reason,
-            bag.message_count()
-        );
+    for bag in set.bags() {
+        if let Some(d) = bag.damage() {
+            eprintln!(
+                "flapwing: note: {} is damaged or unfinished ({}); exported its {} readable messages",
+                bag.path().display(),
+                d.reason,
+                bag.message_count()
+            );
+        }
     }
     for s in &report.skipped {
         eprintln!("flapwing: warning: {} skipped: {}", s.topic, s.reason);
@@ -60,7 +62,7 @@ pub fn run(args: Args) -> Result<()> {
         args.csv.display()
     );
     super::damage::report_skipped(
-        &bag,
+        set.path(),
         &report.skipped_chunks,
         report.lost.as_ref(),
         report.data_section,

@@ -1,19 +1,21 @@
 //! `flapwing inspect FILE.mcap`: what a recording holds (like `ros2 bag info`), whether the
 //! writer finished it, and its metadata records, from the summary alone. `--verify` reads every
 //! chunk and checks every CRC (like `mcap doctor`): exit code 1 if anything is damaged.
-//! `--json` for scripts.
+//! `--json` for scripts. A bag folder (a split recording) is reported as one recording, topics
+//! summed over its files, then file by file (`--verify` checks each).
 
 use anyhow::Result;
 use clap::Args as ClapArgs;
-use flapwing::bag::inspect::{self, BagInfo, Verification};
+use flapwing::bag::folder::BagSet;
+use flapwing::bag::inspect::{self, BagInfo, FolderInfo, Verification};
 use flapwing::bag::integrity::CrcCheck;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(ClapArgs, Debug)]
 pub struct Args {
-    /// The recording.
-    #[arg(value_name = "FILE.mcap")]
+    /// The recording: a file, or a bag folder (its files as one recording).
+    #[arg(value_name = "FILE.mcap|FOLDER")]
     file: PathBuf,
     /// Print the report as JSON.
     #[arg(long)]
@@ -25,6 +27,19 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<ExitCode> {
+    if args.file.is_dir() {
+        let set = BagSet::open(&args.file, false)?;
+        let info = inspect::folder_info(&set, args.verify);
+        if args.json {
+            println!("{}", serde_json::to_string_pretty(&info)?);
+        } else {
+            print!("{}", render_folder(&info));
+        }
+        return Ok(match info.whole() {
+            Some(false) => ExitCode::from(1),
+            _ => ExitCode::SUCCESS,
+        });
+    }
     let info = inspect::inspect(&args.file, args.verify)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&info)?);
@@ -244,6 +259,111 @@ fn render(info: &BagInfo) -> String {
     }
     if info.attachments > 0 {
         out.push_str(&format!("Attachments:       {}\n", info.attachments));
+    }
+    out
+}
+
+/// The state of one file in a word or two.
+fn file_state(info: &BagInfo) -> String {
+    let state = match (&info.damage, info.finished) {
+        (None, true) => "finished".to_owned(),
+        (None, false) => "unfinished, every message readable".to_owned(),
+        (Some(d), true) => format!("damaged from byte {}", d.offset),
+        (Some(d), false) => format!("UNFINISHED (crashed?) from byte {}", d.offset),
+    };
+    match info.verification.as_ref().map(Verification::whole) {
+        Some(true) => format!("{state}, verified whole"),
+        Some(false) => format!(
+            "{state}, DAMAGED (`flapwing inspect --verify {}`)",
+            info.file
+        ),
+        None => state,
+    }
+}
+
+fn render_folder(info: &FolderInfo) -> String {
+    let mut out = String::new();
+    let line = |out: &mut String, k: &str, v: String| out.push_str(&format!("{k:<19}{v}\n"));
+    line(&mut out, "Folder:", info.folder.clone());
+    line(
+        &mut out,
+        "Files:",
+        format!("{} (in the order of {})", info.files.len(), info.order),
+    );
+    line(&mut out, "Size:", size(info.size_bytes));
+    for n in &info.notes {
+        line(&mut out, "Note:", n.clone());
+    }
+    for l in &info.left_out {
+        line(&mut out, "Left out:", format!("{}: {}", l.file, l.reason));
+    }
+    line(
+        &mut out,
+        "Duration:",
+        format!("{:.9} s", info.duration_ns as f64 * 1e-9),
+    );
+    match (&info.start_utc, info.start_ns, &info.end_utc, info.end_ns) {
+        (Some(s), Some(sn), Some(e), Some(en)) => {
+            line(&mut out, "Start:", format!("{s} ({sn} ns)"));
+            line(&mut out, "End:", format!("{e} ({en} ns)"));
+        }
+        _ => {
+            line(&mut out, "Start:", "-".into());
+            line(&mut out, "End:", "-".into());
+        }
+    }
+    let yaml = match info.metadata_yaml_messages {
+        Some(n) if n == info.messages => " (as metadata.yaml says)".to_owned(),
+        Some(n) => format!(" (metadata.yaml says {n})"),
+        None => String::new(),
+    };
+    line(&mut out, "Messages:", format!("{}{yaml}", info.messages));
+    out.push_str(&format!("Topics:            {}\n", info.topics.len()));
+    let width = info.topics.iter().map(|t| t.name.len()).max().unwrap_or(0);
+    let twidth = info
+        .topics
+        .iter()
+        .map(|t| t.type_name.len())
+        .max()
+        .unwrap_or(0);
+    for t in &info.topics {
+        out.push_str(&format!(
+            "  {:<width$}  {:<twidth$}  {:>8} msgs  {:>11}  {}\n",
+            t.name,
+            if t.type_name.is_empty() {
+                "-"
+            } else {
+                &t.type_name
+            },
+            t.messages,
+            t.rate_hz.map_or("-".to_owned(), |r| format!("{r:.3} Hz")),
+            t.qos_summary(),
+        ));
+    }
+    out.push_str("Files in order:\n");
+    for f in &info.files {
+        out.push_str(&format!(
+            "  {}  {}  {} msgs  {}\n",
+            f.file,
+            size(f.size_bytes),
+            f.messages,
+            file_state(f)
+        ));
+    }
+    if let Some(whole) = info.whole() {
+        line(
+            &mut out,
+            "Verified:",
+            if whole {
+                format!(
+                    "whole: every chunk of every file read, {} messages",
+                    info.messages
+                )
+            } else {
+                "DAMAGED: see the files above (`flapwing inspect --verify FILE` for each)"
+                    .to_owned()
+            },
+        );
     }
     out
 }

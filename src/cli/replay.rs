@@ -4,8 +4,8 @@
 use anyhow::{Context, Result, bail};
 use clap::Args as ClapArgs;
 use flapwing::app::replay::{self, ReplayConfig, ReplaySummary};
+use flapwing::bag::folder::BagSet;
 use flapwing::bag::messages::ReadOptions;
-use flapwing::bag::reader::Bag;
 use flapwing::bag::rerun::{self, RecordedRun, RerunReport};
 use flapwing::readable::Readable;
 use flapwing::ros::shutdown;
@@ -13,7 +13,8 @@ use std::path::PathBuf;
 
 #[derive(ClapArgs, Debug)]
 pub struct Args {
-    /// The recording (MCAP, ROS 2 profile).
+    /// The recording (MCAP, ROS 2 profile): a file, or a bag folder (its files in sequence).
+    #[arg(value_name = "FILE.mcap|FOLDER")]
     file: PathBuf,
     /// Playback speed: 1.0 = as recorded, 2.0 = twice as fast.
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
@@ -96,10 +97,10 @@ fn to_node(args: &Args) -> Result<()> {
             Readable(args.tolerance)
         );
     }
-    let bag = Bag::open(&args.file)?;
-    super::damage::warn_summary(&bag);
+    let set = BagSet::open(&args.file, args.skip_damaged)?;
+    super::damage::warn_set(&set);
     let run =
-        RecordedRun::from_bag(&bag, ReadOptions::skipping(args.skip_damaged)).map_err(|e| {
+        RecordedRun::from_bag(&set, ReadOptions::skipping(args.skip_damaged)).map_err(|e| {
             // Damage errors name the file already.
             if e.is_damage() {
                 anyhow::Error::new(e)
@@ -128,7 +129,12 @@ fn to_node(args: &Args) -> Result<()> {
     } else {
         print_rerun(&report, args.tolerance);
     }
-    super::damage::report_skipped(&bag, &run.skipped, run.lost.as_ref(), run.data_section);
+    super::damage::report_skipped(
+        set.path(),
+        &run.skipped,
+        run.lost.as_ref(),
+        run.data_section,
+    );
     if !report.reproduced(args.tolerance) {
         std::process::exit(1);
     }
@@ -182,7 +188,7 @@ pub fn run(args: Args) -> Result<()> {
             Readable(args.delay)
         );
     }
-    let bag = Bag::open(&args.file)?;
+    let set = BagSet::open(&args.file, args.skip_damaged)?;
     let config = ReplayConfig {
         rate: args.rate,
         repeat: args.repeat,
@@ -195,9 +201,9 @@ pub fn run(args: Args) -> Result<()> {
         read: ReadOptions::skipping(args.skip_damaged),
     };
     let stop = shutdown::install();
-    super::damage::warn_summary(&bag);
-    let summary = replay::run(&bag, &config, stop).context("replay")?;
+    super::damage::warn_set(&set);
+    let summary = replay::run(&set, &config, stop).context("replay")?;
     print_replay(&summary);
-    super::damage::report_skipped(&bag, &summary.skipped, None, summary.data_section);
+    super::damage::report_skipped(set.path(), &summary.skipped, None, summary.data_section);
     Ok(())
 }
