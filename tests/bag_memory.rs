@@ -1,0 +1,136 @@
+//! Reading a recording costs memory bounded by a chunk, not by the file: a 200 MB recording of
+//! the node's shape (state, aero, power, /tf at 1 kHz, uncompressed so that it is quick to write
+//! and read here) is read by `inspect --verify` and `export --csv` (all topics), each in a child
+//! process whose peak resident set size (`wait4`'s rusage) must stay under half the file's size.
+//! A reader that held the file would need more than the file. No wall-clock bound: the time is
+//! printed only (benches/long_recording.sh measures the 2 GB case).
+
+use flapwing::bag::writer::{BagOptions, BagWriter, Compression, cdr_bytes};
+use flapwing::model::{WingModel, WingParameters};
+use flapwing::msgs::convert::{self, Frames};
+use flapwing::msgs::streams::Stream;
+use flapwing::realtime::{Engine, EngineConfig};
+use std::path::Path;
+use std::process::Command;
+
+const MB: u64 = 1 << 20;
+const SIZE: u64 = 200 * MB;
+
+/// Writes `SIZE` bytes of recording: a pool of samples encoded once, written with advancing
+/// times, a chunk closed every 100 samples (100 ms, as the recorder's flush timer does).
+fn write_recording(path: &Path) -> u64 {
+    const POOL: usize = 500;
+    let streams = [Stream::State, Stream::Aero, Stream::Power, Stream::Tf];
+    let mut engine = Engine::new(
+        WingModel::new(WingParameters::default()).expect("model"),
+        EngineConfig::default(),
+    );
+    let frames = Frames::new("flapwing");
+    let pool: Vec<[Vec<u8>; 4]> = (0..POOL)
+        .map(|i| {
+            for _ in 0..48 {
+                engine.step();
+            }
+            let s = engine.sample();
+            let ns = i as i64 * 1_000_000;
+            [
+                cdr_bytes(&convert::wing_state(&s, ns, &frames)).expect("cdr"),
+                cdr_bytes(&convert::wing_aero(&s, ns, &frames)).expect("cdr"),
+                cdr_bytes(&convert::wing_power(&s, ns, &frames)).expect("cdr"),
+                cdr_bytes(&convert::transform(&s, ns, &frames)).expect("cdr"),
+            ]
+        })
+        .collect();
+    let file = std::fs::File::create(path).expect("create");
+    let options = BagOptions {
+        compression: Compression::None,
+        ..BagOptions::default()
+    };
+    let mut w =
+        BagWriter::new(std::io::BufWriter::with_capacity(1 << 20, file), options).expect("writer");
+    let ids: Vec<_> = streams
+        .iter()
+        .map(|s| {
+            w.add_topic(&s.topic("/flapwing"), s.type_name(), s.qos())
+                .expect("topic")
+        })
+        .collect();
+    let t0 = 1_797_000_000_000_000_000u64;
+    let (mut sample, mut written) = (0u64, 0u64);
+    while written < SIZE {
+        let t = t0 + sample * 1_000_000;
+        for (k, data) in pool[sample as usize % POOL].iter().enumerate() {
+            w.write(ids[k], t, t, data).expect("write");
+        }
+        sample += 1;
+        if sample.is_multiple_of(100) {
+            w.flush().expect("flush");
+        }
+        if sample.is_multiple_of(1000) {
+            written = std::fs::metadata(path).expect("size").len();
+        }
+    }
+    w.finish().expect("finish");
+    sample * 4
+}
+
+/// Runs `flapwing ARGS` to the end; its peak resident set size in bytes.
+fn peak_rss(args: &[&str]) -> u64 {
+    let child = Command::new(env!("CARGO_BIN_EXE_flapwing"))
+        .args(args)
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .expect("spawn flapwing");
+    let pid = child.id() as libc::pid_t;
+    let mut status = 0;
+    // SAFETY: an all-zero rusage (integers and timevals) is a valid value.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    // SAFETY: waits for our own child, which std has not waited for (the Child is forgotten
+    // after, so it never waits again); both pointers are to live locals.
+    let got = unsafe { libc::wait4(pid, &mut status, 0, &mut usage) };
+    std::mem::forget(child);
+    assert_eq!(got, pid, "wait4: {}", std::io::Error::last_os_error());
+    assert!(
+        libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0,
+        "flapwing {args:?} failed ({status})"
+    );
+    // Linux gives ru_maxrss in KiB.
+    usage.ru_maxrss as u64 * 1024
+}
+
+#[test]
+fn inspect_verify_and_export_of_a_200_mb_recording_stay_under_half_its_size() {
+    let dir = std::env::temp_dir().join(format!("flapwing-memory-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("dir");
+    let file = dir.join("long.mcap");
+    let messages = write_recording(&file);
+    let size = std::fs::metadata(&file).expect("size").len();
+    let f = file.to_str().expect("path");
+    let csv = dir.join("csv");
+    let c = csv.to_str().expect("path");
+    for args in [
+        vec!["inspect", "--verify", f],
+        vec!["export", f, "--csv", c],
+    ] {
+        let t = std::time::Instant::now();
+        let peak = peak_rss(&args);
+        println!(
+            "{args:?}: {:.1} MB peak resident on a {:.1} MB file ({messages} messages), {:.1} s",
+            peak as f64 / MB as f64,
+            size as f64 / MB as f64,
+            t.elapsed().as_secs_f64()
+        );
+        assert!(
+            peak < size / 2,
+            "{args:?}: {peak} bytes resident at peak, for a {size}-byte file"
+        );
+    }
+    let rows = std::fs::read_to_string(csv.join("flapwing_state.csv"))
+        .expect("csv")
+        .lines()
+        .count() as u64
+        - 1;
+    assert_eq!(rows, messages / 4, "every state exported");
+    let _ = std::fs::remove_dir_all(&dir);
+}
