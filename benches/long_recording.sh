@@ -6,15 +6,22 @@
 # `replay` (in the private network namespace, --rate 1000) run under /usr/bin/time, whose
 # "maximum resident set size" is printed for each, with the wall time.
 #
-#   benches/long_recording.sh [SIZE_MB]
+#   benches/long_recording.sh [SIZE_MB [COMMAND...]]
+#
+# COMMANDs (default all): inspect verify repair export-state export replay.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 MB=${1:-2048}
+shift || true
+WANT=" ${*:-inspect verify repair export-state export replay} "
+want() { [[ $WANT == *" $1 "* ]]; }
 DIR=$(mktemp -d "${TMPDIR:-/tmp}/flapwing-long.XXXXXX")
 trap 'rm -rf "$DIR"' EXIT
 cargo build --release --quiet --bin flapwing --example long_recording
 target/release/examples/long_recording "$DIR/long.mcap" "$MB"
-F=target/release/flapwing
+# A copy, so that a rebuild while the benchmark runs does not swap the binary under it.
+cp target/release/flapwing "$DIR/flapwing"
+F="$DIR/flapwing"
 peak() {
   if /usr/bin/time -f "%M %e" -o "$DIR/time" "$@" >"$DIR/out" 2>&1; then
     read -r kb secs <"$DIR/time"
@@ -24,12 +31,19 @@ peak() {
     tail -5 "$DIR/out"
   fi
 }
-peak "$F" inspect "$DIR/long.mcap"
-peak "$F" inspect --verify "$DIR/long.mcap"
-peak "$F" repair "$DIR/long.mcap" "$DIR/repaired.mcap"
-rm -f "$DIR/repaired.mcap"
-peak "$F" export "$DIR/long.mcap" --csv "$DIR/csv" --topics /flapwing/state
-rm -rf "$DIR/csv"
-peak "$F" export "$DIR/long.mcap" --csv "$DIR/csv"
-rm -rf "$DIR/csv"
-peak scripts/netns-run.sh "$F" replay "$DIR/long.mcap" --rate 1000 --delay 0.2
+want inspect && peak "$F" inspect "$DIR/long.mcap"
+want verify && peak "$F" inspect --verify "$DIR/long.mcap"
+if want repair; then
+  peak "$F" repair "$DIR/long.mcap" "$DIR/repaired.mcap"
+  rm -f "$DIR/repaired.mcap"
+fi
+if want export-state; then
+  peak "$F" export "$DIR/long.mcap" --csv "$DIR/csv" --topics /flapwing/state
+  rm -rf "$DIR/csv"
+fi
+if want export; then
+  peak "$F" export "$DIR/long.mcap" --csv "$DIR/csv"
+  rm -rf "$DIR/csv"
+fi
+want replay && peak scripts/netns-run.sh "$F" replay "$DIR/long.mcap" --rate 1000 --delay 0.2
+true
