@@ -253,3 +253,56 @@ def test_bad_recording_and_replay_arguments_are_refused(tmp_path):
     p = flapwing("replay", tmp_path / "missing.mcap", check=False)
     assert p.returncode == 2 and "missing.mcap" in p.stderr, p.stderr
     print(f"[refused] {p.stderr.strip()}")
+
+
+def test_split_recording_opens_as_one_bag_in_rosbags_and_flapwing(client, tmp_path):
+    """`--record-split-duration`: a bag folder that rosbags (rosbag2's reader in Python; the
+    PyPI ROS wheels have no rosbag2_py) opens as one bag, whose messages are those of the listed
+    files read one by one with the `mcap` reader, and the counts of metadata.yaml; flapwing
+    reads the folder as the same bag (inspect, export) and reruns it bit for bit."""
+    import yaml
+    from mcap.reader import make_reader
+    from rosbags.highlevel import AnyReader
+
+    folder = tmp_path / "run"
+    c = client("--record", folder, "--record-split-duration", "1", "--publish-rate", "500")
+    st, _ = c.command(**B3)
+    assert st.accepted, st
+    (res,) = c.set_params(k_psi=12.0)
+    assert res.successful, res.reason
+    time.sleep(3.0)
+    rc = c.proc.stop()
+    log = c.proc.log_path.read_text()
+    assert rc == 0, log
+
+    info = yaml.safe_load((folder / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    files = info["relative_file_paths"]
+    assert len(files) >= 3, files
+    per_file = []
+    for name in files:
+        with open(folder / name, "rb") as f:
+            per_file.append([(ch.topic, m.log_time)
+                             for _, ch, m in make_reader(f, validate_crcs=True).iter_messages(log_time_order=True)])
+    assert [len(p) for p in per_file] == [f["message_count"] for f in info["files"]]
+    listed = [m for p in per_file for m in p]
+    assert len(listed) == info["message_count"]
+    with AnyReader([folder]) as reader:
+        seen = [(con.topic, t) for con, t, _ in reader.messages()]
+    assert sorted(seen) == sorted(listed)
+    counts = {t["topic_metadata"]["name"]: t["message_count"] for t in info["topics_with_message_count"]}
+    assert {t: n for t, n in counts.items() if n} == {t: sum(1 for x, _ in listed if x == t) for t, _ in listed}
+    print(f"[split] {len(files)} files, {len(listed)} messages; rosbags and the mcap reader agree")
+
+    doc = inspect_json(folder, "--verify")
+    assert doc["messages"] == info["message_count"] == doc["metadata_yaml_messages"]
+    assert [Path(f["file"]).name for f in doc["files"]] == files
+    assert all(f["verification"]["damaged_chunks"] == [] for f in doc["files"])
+    out = tmp_path / "csv"
+    flapwing("export", folder, "--csv", out)
+    rows = {p.name: len(p.read_text().splitlines()) - 1 for p in out.glob("*.csv")}
+    assert rows["flapwing_state.csv"] == counts["/flapwing/state"]
+    rerun = flapwing("replay", "--to-node", folder)
+    assert "DIFFERS" not in rerun.stdout, rerun.stdout
+    applied = int(rerun.stdout.split(" controls applied")[0].rsplit(" ", 1)[1])
+    assert applied >= 2, rerun.stdout  # the command and the parameter change, across parts
+    print(rerun.stdout.splitlines()[0])
