@@ -19,5 +19,5 @@ pub mod stepper;
 pub mod wingbeat;
 pub mod wingbeat_ring;
 
-pub use engine::{Engine, EngineConfig, Sample, StepEvent};
+pub use engine::{DriveConfig, Engine, EngineConfig, Sample, StepEvent};
 pub use wingbeat::{CompletedWingbeat, WingbeatSamples, WingbeatSummary, WingbeatTracker};

@@ -2,8 +2,9 @@
 //! was dropped), each sink that reports (the recorder), and the solver (divergences, the
 //! coefficients in force).
 
+use super::hil::HilDiagnostics;
 use super::publishing::send;
-use super::{PublishCounters, wall_ns};
+use super::{PublishCounters, Stamper};
 use crate::model::Coefficients;
 use crate::msgs as m;
 use crate::msgs::convert;
@@ -36,6 +37,11 @@ pub(super) struct Diagnostics {
     pub controller: Arc<Controller>,
     pub counts: Arc<PublishCounters>,
     pub sinks: Arc<Fanout>,
+    /// The board's link, with a board in the loop.
+    pub hil: Option<HilDiagnostics>,
+    /// Publishes at once when notified (the watchdog has tripped, the peer stalled or resumed).
+    pub wake: Arc<tokio::sync::Notify>,
+    pub stamper: Stamper,
     window: DiagWindow,
 }
 
@@ -55,6 +61,9 @@ impl Diagnostics {
             controller,
             counts,
             sinks,
+            hil: None,
+            wake: Arc::new(tokio::sync::Notify::new()),
+            stamper: Stamper::Wall,
             window: DiagWindow {
                 at: Instant::now(),
                 ticks: 0,
@@ -67,15 +76,32 @@ impl Diagnostics {
         }
     }
 
-    /// Publishes once a second until the task is aborted.
+    /// With a board in the loop (`hil`), what wakes the task at once, and the stamps' clock.
+    pub fn with_hil(
+        mut self,
+        hil: Option<HilDiagnostics>,
+        wake: Arc<tokio::sync::Notify>,
+        stamper: Stamper,
+    ) -> Self {
+        self.hil = hil;
+        self.wake = wake;
+        self.stamper = stamper;
+        self
+    }
+
+    /// Publishes once a second, and at once when woken, until the task is aborted.
     pub async fn run(mut self) {
         let mut tick = tokio::time::interval_at(
             tokio::time::Instant::now() + Duration::from_secs(1),
             Duration::from_secs(1),
         );
         tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+        let wake = self.wake.clone();
         loop {
-            tick.tick().await;
+            tokio::select! {
+                _ = tick.tick() => {}
+                _ = wake.notified() => {}
+            }
             self.publish();
         }
     }
@@ -198,8 +224,11 @@ impl Diagnostics {
         let mut status = vec![loop_line];
         status.extend(sink_lines);
         status.push(solver_line);
+        if let Some(h) = &mut self.hil {
+            status.push(h.status(&self.node_name));
+        }
         let msg = m::DiagnosticArray {
-            header: convert::header(wall_ns(), ""),
+            header: convert::header(self.stamper.now_ns(), ""),
             status,
         };
         send(
