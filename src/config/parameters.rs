@@ -204,6 +204,38 @@ pub fn actuator_values(a: &ActuatorParams) -> Vec<(&'static str, Value)> {
     out
 }
 
+/// The actuator's parameters as [`actuator_values`] gives them, each with its descriptor (the
+/// range and unit of [`ACTUATOR_PARAMETERS`]), for `ros2 param describe`.
+pub fn actuator_declarations(a: &ActuatorParams) -> Vec<(&'static str, Value, Descriptor)> {
+    actuator_values(a)
+        .into_iter()
+        .map(|(name, v)| {
+            let d = match ACTUATOR_PARAMETERS.iter().find(|p| p.name == name) {
+                Some(p) => Descriptor {
+                    name,
+                    description: format!("{}, {}", p.description, p.unit),
+                    constraints: format!(
+                        "valid [{}, {}] {}: checked on every set, as the params file's key",
+                        Readable(p.range[0]),
+                        Readable(p.range[1]),
+                        p.unit
+                    ),
+                    range: Some((p.range[0], p.range[1])),
+                },
+                None => Descriptor {
+                    name,
+                    description: "what drives the stroke: internal, torque, dc_motor or piezo"
+                        .to_owned(),
+                    constraints: "chosen at start (params file or --actuator); read only"
+                        .to_owned(),
+                    range: None,
+                },
+            };
+            (name, v, d)
+        })
+        .collect()
+}
+
 /// Every parameter name the node declares, in declaration order.
 pub fn names() -> Vec<&'static str> {
     DOUBLES
@@ -693,6 +725,25 @@ mod tests {
         assert!(e.reason.contains("1e308"), "{e}");
         assert!(e.reason.len() < 200, "{e}");
         assert!(e.refusal().starts_with("k_theta"), "{}", e.refusal());
+    }
+
+    #[test]
+    fn every_actuator_parameter_is_declared_with_its_range() {
+        let a = ActuatorParams::default();
+        let d = actuator_declarations(&a);
+        assert_eq!(d.len(), ACTUATOR_PARAMETERS.len() + 1);
+        assert_eq!(d[0].0, ACTUATOR_KIND_PARAMETER);
+        assert_eq!(d[0].2.range, None);
+        for ((name, v, desc), p) in d[1..].iter().zip(ACTUATOR_PARAMETERS) {
+            assert_eq!(*name, p.name);
+            assert_eq!(desc.range, Some((p.range[0], p.range[1])), "{name}");
+            assert!(
+                desc.description.contains(p.unit),
+                "{name}: {}",
+                desc.description
+            );
+            assert!(matches!(v, Value::Double(x) if *x == (p.get)(&a)), "{name}");
+        }
     }
 
     #[test]

@@ -383,8 +383,10 @@ pub fn run(
         options = options.declare_parameter_with_descriptor(n, v, d);
     }
     if let Some(h) = &config.hil {
-        for (n, v) in crate::config::parameters::actuator_values(&h.drive.actuator) {
-            options = options.declare_parameter(n, super::params::to_ros(&v));
+        for (n, v, d) in crate::config::parameters::actuator_declarations(&h.drive.actuator) {
+            let v = super::params::to_ros(&v);
+            let d = super::params::descriptor_to_ros(&d, &v);
+            options = options.declare_parameter_with_descriptor(n, v, d);
         }
     }
     // `ros2 param set /flapwing k_psi 9` sends an integer: taken as 9.0, the type stays double.
