@@ -104,10 +104,13 @@ def main():
     beat_min, beat_max, beat_start = math.inf, -math.inf, 0.0
     estimate = float("nan")
     next_report = 1.0
+    # Each line reports the second since the last: mean lift, rms current.
+    lift_sum, i2_sum, n_line = 0.0, 0.0, 0
     for tick in range(1, int(args.seconds * args.rate)):
         t = tick / args.rate
         volts = amplitude * math.sin(2 * math.pi * args.frequency * t)
         s = board.exchange(tick, volts)
+        lift_sum, i2_sum, n_line = lift_sum + s["lift"], i2_sum + s["current"] ** 2, n_line + 1
         phi = math.degrees(s["phi"])
         beat_min, beat_max = min(beat_min, phi), max(beat_max, phi)
         if t - beat_start >= 1.0 / args.frequency:
@@ -125,10 +128,11 @@ def main():
             next_report += 1.0
             print(
                 f"t {s['time']:6.2f} s  amplitude {estimate:6.2f} deg (target {args.target_deg:.1f})"
-                f"  drive {amplitude:6.3f} V  current {s['current']:+.3f} A"
-                f"  lift {s['lift'] * 1e3:+7.2f} mN  status {','.join(status_names(s['status']))}",
+                f"  drive {amplitude:6.3f} V  current rms {math.sqrt(i2_sum / n_line):.3f} A"
+                f"  mean lift {lift_sum / n_line * 1e3:+7.2f} mN  status {','.join(status_names(s['status']))}",
                 flush=True,
             )
+            lift_sum, i2_sum, n_line = 0.0, 0.0, 0
     return 0
 
 

@@ -164,6 +164,9 @@ fn run(args: &Args) -> Result<(), String> {
     let hold_ticks = (args.hold * args.rate) as u64;
     let total = hold_ticks + (args.sweep * args.rate) as u64;
     let mut next_line = 1.0;
+    // The line reports the second since the last one: mean lift, rms current (one sample at a
+    // whole second sits at the same phase of every wingbeat and says little).
+    let (mut lift_sum, mut i2_sum, mut n_line) = (0.0, 0.0, 0u32);
     println!(
         "drive_board: {} lockstep at {} Hz; hold {} deg at {F0} Hz for {} s, then sweep {}..{} Hz over {} s",
         args.wing, args.rate, args.target_deg, args.hold, args.from, args.to, args.sweep
@@ -180,6 +183,11 @@ fn run(args: &Args) -> Result<(), String> {
         // The phase accumulates, so that a changing frequency does not jump the waveform.
         phase += 2.0 * std::f64::consts::PI * f / args.rate;
         let s = board.exchange(tick, volts * phase.sin(), FLAG_ENABLE)?;
+        (lift_sum, i2_sum, n_line) = (
+            lift_sum + s.lift,
+            i2_sum + s.current * s.current,
+            n_line + 1,
+        );
         if let Some(a) = amp.push(t, s.phi.to_degrees(), f) {
             if sweeping {
                 // Rate amplitude per volt, deg/s/V.
@@ -202,14 +210,16 @@ fn run(args: &Args) -> Result<(), String> {
         if s.time >= next_line - 1e-9 {
             next_line += 1.0;
             let a = amp.last.unwrap_or(f64::NAN);
+            let n = f64::from(n_line.max(1));
             println!(
-                "t {:5.1} s  {}  f {f:5.2} Hz  drive {volts:6.3} V  amplitude {a:6.2} deg  current {:+.3} A  lift {:+6.2} mN  status {:#x}",
+                "t {:5.1} s  {}  f {f:5.2} Hz  drive {volts:6.3} V  amplitude {a:6.2} deg  current rms {:.3} A  mean lift {:+6.2} mN  status {:#x}",
                 s.time,
                 if sweeping { "sweep" } else { "hold " },
-                s.current,
-                s.lift * 1e3,
+                (i2_sum / n).sqrt(),
+                lift_sum / n * 1e3,
                 s.status
             );
+            (lift_sum, i2_sum, n_line) = (0.0, 0.0, 0);
         }
     }
     let secs = wall.elapsed().as_secs_f64();
