@@ -6,6 +6,7 @@
 //! - [`analysis`]: the protocol of §3.1 and the figures of a run (pure);
 //! - [`config`]: parameter files (ROS 2 layout) and their validation;
 //! - [`study`]: the parameter sweep and the optimisation (thesis §3.2, ch. 4);
+//! - [`scene`]: the wing as a 3D scene for Foxglove (pure);
 //! - `cli` (binary only): the command-line shell.
 
 pub mod analysis;
@@ -15,5 +16,6 @@ pub mod model;
 pub mod plot;
 pub mod realtime;
 pub mod ros;
+pub mod scene;
 pub mod solver;
 pub mod study;

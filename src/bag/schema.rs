@@ -1,6 +1,8 @@
 //! The `.msg` text of every type the project records: `flapwing_msgs` from `msg/msg/` (the
-//! source of truth) and the standard types as ROS 2 Kilted ships them (`data/ros2msg/`, copied
-//! from the Kilted packages, comments kept so schemas match what rosbag2 writes).
+//! source of truth), the standard types as ROS 2 Kilted ships them (`data/ros2msg/`, copied
+//! from the Kilted packages, comments kept so schemas match what rosbag2 writes), and the
+//! `foxglove_msgs` of the scene as Foxglove's generator writes them
+//! (tests/foxglove/gen_foxglove_msgs.mjs).
 
 use super::BagError;
 use super::msgdef;
@@ -58,6 +60,58 @@ pub const DEFINITIONS: &[(&str, &str)] = &[
     (
         "flapwing_msgs/WingbeatSummary",
         include_str!("../../msg/msg/WingbeatSummary.msg"),
+    ),
+    (
+        "foxglove_msgs/ArrowPrimitive",
+        include_str!("../../data/ros2msg/foxglove_msgs/ArrowPrimitive.msg"),
+    ),
+    (
+        "foxglove_msgs/Color",
+        include_str!("../../data/ros2msg/foxglove_msgs/Color.msg"),
+    ),
+    (
+        "foxglove_msgs/CubePrimitive",
+        include_str!("../../data/ros2msg/foxglove_msgs/CubePrimitive.msg"),
+    ),
+    (
+        "foxglove_msgs/CylinderPrimitive",
+        include_str!("../../data/ros2msg/foxglove_msgs/CylinderPrimitive.msg"),
+    ),
+    (
+        "foxglove_msgs/KeyValuePair",
+        include_str!("../../data/ros2msg/foxglove_msgs/KeyValuePair.msg"),
+    ),
+    (
+        "foxglove_msgs/LinePrimitive",
+        include_str!("../../data/ros2msg/foxglove_msgs/LinePrimitive.msg"),
+    ),
+    (
+        "foxglove_msgs/ModelPrimitive",
+        include_str!("../../data/ros2msg/foxglove_msgs/ModelPrimitive.msg"),
+    ),
+    (
+        "foxglove_msgs/SceneEntity",
+        include_str!("../../data/ros2msg/foxglove_msgs/SceneEntity.msg"),
+    ),
+    (
+        "foxglove_msgs/SceneEntityDeletion",
+        include_str!("../../data/ros2msg/foxglove_msgs/SceneEntityDeletion.msg"),
+    ),
+    (
+        "foxglove_msgs/SceneUpdate",
+        include_str!("../../data/ros2msg/foxglove_msgs/SceneUpdate.msg"),
+    ),
+    (
+        "foxglove_msgs/SpherePrimitive",
+        include_str!("../../data/ros2msg/foxglove_msgs/SpherePrimitive.msg"),
+    ),
+    (
+        "foxglove_msgs/TextPrimitive",
+        include_str!("../../data/ros2msg/foxglove_msgs/TextPrimitive.msg"),
+    ),
+    (
+        "foxglove_msgs/TriangleListPrimitive",
+        include_str!("../../data/ros2msg/foxglove_msgs/TriangleListPrimitive.msg"),
     ),
     (
         "geometry_msgs/Point",

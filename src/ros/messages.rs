@@ -28,6 +28,7 @@ macro_rules! ros_message {
         }
     };
 }
+pub(crate) use ros_message;
 
 // ---- builtin_interfaces, std_msgs, geometry_msgs ------------------------------------------
 

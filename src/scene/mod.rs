@@ -1,0 +1,15 @@
+//! The wing as a 3D scene (`foxglove_msgs/SceneUpdate`), pure: its planform as a triangle mesh
+//! in the wing frame, the aerodynamic force as an arrow at its centre of pressure, and the path
+//! of the wing tip over the last wingbeat in the body frame (the figure-of-eight). The node, the
+//! Foxglove server and `simulate --mcap` publish or record what [`WingScene`] builds.
+//!
+//! - [`messages`]: the `foxglove_msgs` types, field by field as Foxglove's generator writes them
+//!   (data/ros2msg/foxglove_msgs, made by tests/foxglove/gen_foxglove_msgs.mjs);
+//! - [`geometry`]: planform mesh, wing-tip position, centre of pressure (numbers in, numbers out);
+//! - [`wing`]: the scene of one sample.
+
+pub mod geometry;
+pub mod messages;
+pub mod wing;
+
+pub use wing::{SCENE_TOPIC, WingScene};
