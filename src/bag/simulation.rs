@@ -3,7 +3,9 @@
 //! `log_time` = `publish_time` = header stamp = t (ns from the start of the run, so the same case
 //! gives the same bytes). Per dense sample: `~/state`, `~/aero`, `~/power` and `/tf`; per
 //! completed wingbeat a `~/wingbeat` summary from the same tracker the node uses (fed with the
-//! dense samples); the planform marker once; the run's summary in the metadata.
+//! dense samples); the planform marker once; the wing's scene ([`crate::scene`]) every
+//! 1/[`SCENES_PER_BEAT`] wingbeat, its tip path the samples of the last completed wingbeat;
+//! the run's summary in the metadata.
 
 use super::BagError;
 use super::topics::Stream;
@@ -13,8 +15,12 @@ use crate::model::WingModel;
 use crate::realtime::engine::Sample;
 use crate::realtime::wingbeat::{Point, WingbeatTracker};
 use crate::ros::convert::{self, Frames};
+use crate::scene::WingScene;
 use std::collections::BTreeMap;
 use std::io::{Seek, Write};
+
+/// Scenes per wingbeat of simulated time.
+pub const SCENES_PER_BEAT: f64 = 32.0;
 
 /// Writes the dense samples of `traj` (t̂ = f t) and their wingbeat summaries.
 pub fn write<W: Write + Seek>(
@@ -47,6 +53,9 @@ pub fn write<W: Write + Seek>(
     let coefficients = model.coefficients();
     // (t̂, F_Z, P) of the previous sample: the dense samples' integrals are trapezoids.
     let mut prev: Option<(f64, f64, f64)> = None;
+    let mut scene = WingScene::new(p, frames.clone());
+    let mut beat_angles = Vec::new();
+    let mut next_scene = 0.0;
     for (k, (t_hat, y)) in traj.samples.iter().enumerate() {
         let t = ns(*t_hat);
         let (wingbeat, stroke_cycle) = cycle.at(*t_hat);
@@ -97,9 +106,18 @@ pub fn write<W: Write + Seek>(
             lift_integral,
             power_integral,
         };
+        beat_angles.push(sample.outputs.angles);
         if let Some(w) = tracker.push(point, coefficients) {
             let msg = convert::wingbeat(&w, t, &frames);
             bag.write(id(Stream::Wingbeat), tu, tu, &cdr_bytes(&msg)?)?;
+            let last = sample.outputs.angles;
+            scene.set_tip_path(beat_angles.drain(..));
+            beat_angles.push(last);
+        }
+        if *t_hat >= next_scene {
+            let update = scene.update(&sample, t);
+            bag.write(id(Stream::Scene), tu, tu, &cdr_bytes(&update)?)?;
+            next_scene = ((t_hat * SCENES_PER_BEAT).floor() + 1.0) / SCENES_PER_BEAT;
         }
     }
     let (counts, _) = bag.finish()?;

@@ -16,6 +16,8 @@ pub enum Stream {
     Tf,
     Marker,
     Diagnostics,
+    /// The wing as a `foxglove_msgs/SceneUpdate` ([`crate::scene`]).
+    Scene,
     /// Received: `~/command`.
     Command,
     /// Received: accepted parameter changes, as `rcl_interfaces/ParameterEvent`.
@@ -65,7 +67,7 @@ pub const PARAMETER_EVENTS: OfferedQos = OfferedQos {
 };
 
 impl Stream {
-    pub const ALL: [Stream; 10] = [
+    pub const ALL: [Stream; 11] = [
         Stream::State,
         Stream::Aero,
         Stream::Power,
@@ -74,6 +76,7 @@ impl Stream {
         Stream::Tf,
         Stream::Marker,
         Stream::Diagnostics,
+        Stream::Scene,
         Stream::Command,
         Stream::ParameterEvents,
     ];
@@ -94,6 +97,7 @@ impl Stream {
             Stream::Tf => "tf2_msgs/TFMessage",
             Stream::Marker => "visualization_msgs/Marker",
             Stream::Diagnostics => "diagnostic_msgs/DiagnosticArray",
+            Stream::Scene => "foxglove_msgs/SceneUpdate",
             Stream::Command => "flapwing_msgs/WingCommand",
             Stream::ParameterEvents => "rcl_interfaces/ParameterEvent",
         }
@@ -101,7 +105,7 @@ impl Stream {
 
     pub fn qos(self) -> OfferedQos {
         match self {
-            Stream::State | Stream::Aero | Stream::Power => SENSOR_DATA,
+            Stream::State | Stream::Aero | Stream::Power | Stream::Scene => SENSOR_DATA,
             Stream::Wingbeat | Stream::CommandStatus => LATCHED_EVENTS,
             Stream::Tf => TF,
             Stream::Marker => MARKER,
@@ -123,6 +127,7 @@ impl Stream {
             Stream::Wingbeat => "wingbeat",
             Stream::CommandStatus => "command_status",
             Stream::Marker => "marker",
+            Stream::Scene => crate::scene::SCENE_TOPIC,
             Stream::Command => "command",
         };
         format!("{private}/{base}")

@@ -10,7 +10,8 @@
 //! - [`node`]: the ROS side (publishers, subscription, services, parameters) and its threads;
 //! - [`replay`]: `flapwing replay`, a recording republished with its timing;
 //! - [`shutdown`]: SIGINT/SIGTERM to a flag;
-//! - [`tap`]: the node's recording tap and the metadata records of a recording.
+//! - [`tap`]: the node's recording tap and the metadata records of a recording;
+//! - [`scene_tap`]: the wing's scene in the node's recordings.
 
 pub mod convert;
 pub mod messages;
@@ -19,6 +20,7 @@ pub mod params;
 pub mod qos;
 pub mod replay;
 pub mod runtime;
+pub mod scene_tap;
 pub mod shutdown;
 pub mod tap;
 pub mod wingbeat_ring;

@@ -392,6 +392,8 @@ struct PublisherSide {
     record_error: Option<String>,
     /// Command statuses whose write failed, sent again in order before any newer one.
     pending_statuses: VecDeque<m::CommandStatus>,
+    /// The scene, when recording.
+    scene: Option<super::scene_tap::SceneTap>,
 }
 
 /// Wingbeats fitted and published per [`PublisherSide::drain`] (free-running, about a
@@ -459,6 +461,13 @@ impl PublisherSide {
                 tap,
                 p,
             );
+            if let (Some(sc), Some(tap)) = (self.scene.as_mut(), tap) {
+                if let Some(u) = sc.on_sample(v, ns) {
+                    p.attempted[Stream::Scene.index()] += 1;
+                    p.sent[Stream::Scene.index()] += 1;
+                    tap.record(Stream::Scene, &u, ns, wall_ns());
+                }
+            }
         }
         // At most WINGBEATS_PER_DRAIN, so that a status is never queued behind a long run of
         // them (the caller drains again at once while there is work).
@@ -467,6 +476,9 @@ impl PublisherSide {
                 break;
             };
             any = true;
+            if let Some(sc) = self.scene.as_mut() {
+                sc.on_wingbeat(self.outputs.wingbeats.last_angles());
+            }
             let msg = convert::wingbeat(&w.value, w.stamp_ns, &self.frames);
             send(&self.pubs.wingbeat, Stream::Wingbeat, msg, tap, p);
         }
@@ -482,6 +494,9 @@ impl PublisherSide {
     }
 
     fn publish_marker(&mut self, params: &WingParameters) {
+        if let Some(sc) = self.scene.as_mut() {
+            sc.on_parameters(params);
+        }
         let mk = convert::planform(params, wall_ns(), &self.frames);
         let p = &mut self.published;
         send(&self.pubs.marker, Stream::Marker, mk, self.tap.as_ref(), p);
@@ -997,6 +1012,13 @@ pub fn run(
         tap: tap.clone(),
         record_error: record_error.clone(),
         pending_statuses: VecDeque::new(),
+        scene: tap.as_ref().map(|_| {
+            super::scene_tap::SceneTap::new(
+                &config.params,
+                Frames::new(&config.name),
+                config.publish_rate,
+            )
+        }),
     };
     let (done2, initial) = (pub_done.clone(), config.params);
     let pub_thread = std::thread::Builder::new()

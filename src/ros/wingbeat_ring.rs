@@ -122,6 +122,12 @@ impl WingbeatReceiver {
             value: value.summarize(samples),
         })
     }
+
+    /// The angles (φ, θ, ψ) of the wingbeat [`Self::pop`] returned last.
+    pub fn last_angles(&self) -> [&[f64]; 3] {
+        let [_, phi, theta, psi] = &self.scratch;
+        [phi, theta, psi]
+    }
 }
 
 #[cfg(test)]
