@@ -1,0 +1,52 @@
+//! A Foxglove WebSocket server (the `foxglove` SDK's, on tokio): the app connects to
+//! `ws://127.0.0.1:8765` and sees the streams as the recordings hold them, with no ROS install.
+//!
+//! - [`channels`]: one channel per stream (topic, `ros2msg` schema text, `cdr` bytes); an
+//!   unsubscribed channel encodes nothing;
+//! - [`control`]: the listener traits a program implements to take parameters, published
+//!   commands and service calls, and the status levels;
+//! - [`server`]: start, stop, status messages, per-client statistics (a slow client's queue
+//!   drops for that client only, counted).
+//!
+//! Clients: the server speaks `foxglove.sdk.v1` and `foxglove.sdk.v1.1` (what the Foxglove app
+//! offers) and the protocol's former name `foxglove.websocket.v1` (what `@foxglove/ws-protocol`
+//! clients and older viewers offer; vendor/README.md).
+
+pub mod channels;
+mod clients;
+pub mod control;
+mod parameters;
+pub mod server;
+
+pub use channels::{Channel, ChannelSpec};
+pub use clients::{ClientStats, ServerStats, decode_command};
+pub use control::{
+    CommandListener, Control, ParamValue, ParameterListener, Refusal, ServiceCall, ServiceListener,
+    StatusLevel,
+};
+pub use server::{DEFAULT_ADDR, FoxgloveServer, ServerConfig, parse_addr};
+
+use thiserror::Error;
+
+#[derive(Debug, Error)]
+pub enum FoxgloveError {
+    #[error("--foxglove {addr}: {reason}")]
+    Address { addr: String, reason: String },
+    #[error("cannot serve Foxglove on {addr}: {reason}")]
+    Bind {
+        addr: std::net::SocketAddr,
+        reason: String,
+    },
+    #[error("Foxglove server runtime: {0}")]
+    Runtime(#[source] std::io::Error),
+    #[error("channel {topic}: {reason}")]
+    Channel { topic: String, reason: String },
+    #[error("channel {topic}: {source}")]
+    Schema {
+        topic: String,
+        #[source]
+        source: crate::bag::BagError,
+    },
+    #[error("recording: {0}")]
+    Recording(#[source] crate::bag::BagError),
+}
