@@ -395,3 +395,37 @@ fn a_busy_address_is_a_clear_error() {
         "{e}"
     );
 }
+
+mod common;
+
+#[test]
+fn replay_foxglove_refuses_bad_options_clearly() {
+    use common::{assert_rejected, flapwing};
+    let bag = "bags/hover-b3.mcap";
+    assert_rejected(
+        &flapwing(&["replay", bag, "--foxglove", "8765"]),
+        &["--foxglove 8765", "HOST:PORT"],
+    );
+    assert_rejected(
+        &flapwing(&["replay", bag, "--foxglove", "127.0.0.1:70000"]),
+        &["127.0.0.1:70000"],
+    );
+    assert_rejected(
+        &flapwing(&["replay", bag, "--foxglove", "--foxglove-queue", "0"]),
+        &["--foxglove-queue must be at least 1"],
+    );
+    assert_rejected(
+        &flapwing(&["replay", bag, "--foxglove", "--to-node"]),
+        &["exclude each other"],
+    );
+    assert_rejected(
+        &flapwing(&["replay", bag, "--foxglove", "--topics", "/nope"]),
+        &["not in the recording: /nope"],
+    );
+    let held = std::net::TcpListener::bind("127.0.0.1:0").expect("bind");
+    let busy = held.local_addr().expect("addr").to_string();
+    assert_rejected(
+        &flapwing(&["replay", bag, "--foxglove", &busy]),
+        &["cannot serve Foxglove on"],
+    );
+}

@@ -12,6 +12,7 @@
 //! - [`reader`]: opening any MCAP file, finished or crashed, and iterating its messages;
 //! - [`inspect`], [`export`], [`repair`]: what the commands of the same names compute;
 //! - [`schedule`]: when `replay` sends each message;
+//! - [`playback`]: what a replay plays (topics, window) and its clock;
 //! - [`simulation`]: an offline run written as a recording (`simulate --mcap`);
 //! - [`rerun`]: a node recording's controls fed into a fresh engine and compared (`replay --to-node`).
 
@@ -19,6 +20,7 @@ pub mod dynamic;
 pub mod export;
 pub mod inspect;
 pub mod msgdef;
+pub mod playback;
 pub mod qos;
 pub mod reader;
 pub mod recorder;

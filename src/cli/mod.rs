@@ -53,7 +53,8 @@ enum Command {
     Export(export::Args),
     /// Copy the readable part of a crashed MCAP recording into a finished file.
     Repair(repair::Args),
-    /// Republish an MCAP recording on ROS 2 with its timing, or rerun its commands (--to-node).
+    /// Republish an MCAP recording on ROS 2 (or serve it to Foxglove) with its timing, or rerun
+    /// its commands (--to-node).
     Replay(replay::Args),
 }
 

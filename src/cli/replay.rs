@@ -1,10 +1,13 @@
-//! `flapwing replay FILE.mcap`: republish a recording on ROS 2 with its timing, or (`--to-node`)
-//! feed its commands into a fresh simulation and compare the states message by message.
+//! `flapwing replay FILE.mcap`: republish a recording on ROS 2 with its timing, serve it to
+//! Foxglove (`--foxglove`, no DDS), or (`--to-node`) feed its commands into a fresh simulation
+//! and compare the states message by message.
 
 use anyhow::{Context, Result, bail};
 use clap::Args as ClapArgs;
 use flapwing::bag::reader::Bag;
 use flapwing::bag::rerun::{self, RecordedRun, RerunReport};
+use flapwing::foxglove::ServerConfig;
+use flapwing::foxglove::replay as fox_replay;
 use flapwing::ros::replay::{self, ReplayConfig, ReplaySummary};
 use flapwing::ros::shutdown;
 use std::path::PathBuf;
@@ -55,6 +58,22 @@ pub struct Args {
     /// With --to-node: print the report as JSON.
     #[arg(long)]
     json: bool,
+    /// Serve the recording to Foxglove over its WebSocket protocol instead of DDS (default
+    /// address 127.0.0.1:8765, the one Foxglove's "Open connection" proposes).
+    #[arg(
+        long,
+        value_name = "ADDR:PORT",
+        num_args = 0..=1,
+        default_missing_value = flapwing::foxglove::DEFAULT_ADDR
+    )]
+    foxglove: Option<String>,
+    /// With --foxglove: start playing --delay seconds after a client first subscribes.
+    #[arg(long, requires = "foxglove")]
+    wait_subscriber: bool,
+    /// With --foxglove: each client's queue, in messages; a client that falls further behind
+    /// loses its oldest ones.
+    #[arg(long, requires = "foxglove", value_name = "MESSAGES", default_value_t = flapwing::foxglove::server::DEFAULT_QUEUE)]
+    foxglove_queue: usize,
 }
 
 fn print_rerun(r: &RerunReport, tolerance: f64) {
@@ -128,8 +147,73 @@ fn print_replay(s: &ReplaySummary) {
     }
 }
 
+fn print_foxglove(s: &fox_replay::ReplaySummary) {
+    let pct = |cpu: Option<f64>| match cpu {
+        Some(c) if s.play_seconds > 0.0 => format!("{:.1} %", 100.0 * c / s.play_seconds),
+        _ => "n/a".into(),
+    };
+    println!(
+        "flapwing replay --foxglove: {} messages in {:.2} s ({} loop(s)); lateness p50 {:.0} us p99 {:.0} us max {:.0} us",
+        s.played, s.wall_seconds, s.loops, s.late_p50_us, s.late_p99_us, s.late_max_us
+    );
+    println!(
+        "  clients: {} connection(s), {} messages dropped for slow clients; CPU while playing: process {}, server thread {} of a core",
+        s.clients.connections,
+        s.clients.dropped,
+        pct(s.cpu_process_s),
+        pct(s.cpu_server_thread_s)
+    );
+    for c in &s.clients.clients {
+        println!(
+            "  client {}: {} subscriptions, {} dropped{}",
+            c.id,
+            c.subscriptions,
+            c.dropped,
+            if c.connected { "" } else { " (gone)" }
+        );
+    }
+    for (topic, schema, n, sent) in &s.topics {
+        println!("  {topic:32} {schema:40} {n:>8} played {sent:>8} sent");
+    }
+    if let Some(t) = &s.truncated {
+        println!("  the recording ends early: {t}");
+    }
+}
+
+fn foxglove(args: &Args, addr: &str) -> Result<()> {
+    if args.foxglove_queue == 0 {
+        bail!("--foxglove-queue must be at least 1");
+    }
+    let bag = Bag::open(&args.file)?;
+    let config = fox_replay::ReplayConfig {
+        rate: args.rate,
+        repeat: args.repeat,
+        topics: args.topics.clone(),
+        start: args.start,
+        duration: args.duration,
+        delay: args.delay,
+        wait_subscriber: args.wait_subscriber,
+        server: ServerConfig {
+            addr: flapwing::foxglove::parse_addr(addr)?,
+            queue: args.foxglove_queue,
+            ..ServerConfig::default()
+        },
+    };
+    let stop = shutdown::install();
+    let summary = fox_replay::run(&bag, &config, stop, |a| {
+        // One line a script can wait for, then the address to give Foxglove.
+        println!("flapwing replay: serving Foxglove on ws://{a}");
+    })
+    .context("replay --foxglove")?;
+    print_foxglove(&summary);
+    Ok(())
+}
+
 pub fn run(args: Args) -> Result<()> {
     if args.to_node {
+        if args.foxglove.is_some() {
+            bail!("--to-node and --foxglove exclude each other");
+        }
         return to_node(&args);
     }
     if !(args.rate.is_finite() && args.rate > 0.0) {
@@ -145,6 +229,9 @@ pub fn run(args: Args) -> Result<()> {
     }
     if !(args.delay.is_finite() && args.delay >= 0.0) {
         bail!("--delay {} must be a number of seconds >= 0", args.delay);
+    }
+    if let Some(addr) = &args.foxglove {
+        return foxglove(&args, addr);
     }
     let bag = Bag::open(&args.file)?;
     let config = ReplayConfig {

@@ -6,7 +6,8 @@
 //! - [`control`]: the listener traits a program implements to take parameters, published
 //!   commands and service calls, and the status levels;
 //! - [`server`]: start, stop, status messages, per-client statistics (a slow client's queue
-//!   drops for that client only, counted).
+//!   drops for that client only, counted);
+//! - [`replay`]: a recording served with its timing (`flapwing replay --foxglove`).
 //!
 //! Clients: the server speaks `foxglove.sdk.v1` and `foxglove.sdk.v1.1` (what the Foxglove app
 //! offers) and the protocol's former name `foxglove.websocket.v1` (what `@foxglove/ws-protocol`
@@ -16,6 +17,7 @@ pub mod channels;
 mod clients;
 pub mod control;
 mod parameters;
+pub mod replay;
 pub mod server;
 
 pub use channels::{Channel, ChannelSpec};

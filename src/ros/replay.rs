@@ -15,7 +15,7 @@ use ros2_client::{
     Context, ContextOptions, MessageTypeName, Name, NodeName, NodeOptions, Publisher,
 };
 use std::collections::BTreeMap;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
 #[derive(Debug, Clone)]
@@ -69,14 +69,6 @@ fn bag_error(e: BagError) -> RosError {
     RosError::Dds(format!("recording: {e}"))
 }
 
-/// Which recorded channels to replay.
-fn wanted(topic: &str, only: &Option<Vec<String>>) -> bool {
-    match only {
-        Some(list) => list.iter().any(|t| t == topic),
-        None => topic != "/parameter_events" && !topic.ends_with("/command"),
-    }
-}
-
 /// Republishes the messages of `bag` until done or `stop`.
 pub fn run(bag: &Bag, config: &ReplayConfig, stop: &AtomicBool) -> Result<ReplaySummary, RosError> {
     if !(config.rate.is_finite() && config.rate > 0.0) {
@@ -85,49 +77,12 @@ pub fn run(bag: &Bag, config: &ReplayConfig, stop: &AtomicBool) -> Result<Replay
             reason: format!("{} must be a number > 0", config.rate),
         });
     }
-    if let Some(list) = &config.topics {
-        let missing: Vec<&String> = list
-            .iter()
-            .filter(|t| bag.channels_on(t).next().is_none())
-            .collect();
-        if !missing.is_empty() {
-            let have: Vec<&str> = bag.channels().map(|c| c.topic.as_str()).collect();
-            return Err(RosError::Parameter {
-                name: "topics".into(),
-                reason: format!(
-                    "not in the recording: {}; it has {}",
-                    missing
-                        .iter()
-                        .map(|s| s.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", "),
-                    have.join(", ")
-                ),
-            });
-        }
-    }
-    // Messages of the wanted channels, in log-time order; the window is measured from the
-    // recording's first message, whatever topics are replayed.
-    let mut messages = Vec::new();
-    let mut truncated = bag.damage().map(|d| d.reason.clone());
-    for m in bag.messages() {
-        match m {
-            Ok(m) => {
-                if wanted(m.topic(), &config.topics) {
-                    messages.push(m);
-                }
-            }
-            Err(e) => {
-                truncated = Some(e.to_string());
-                break;
-            }
-        }
-    }
-    messages.sort_by_key(|m| m.log_time);
-    let origin = bag.time_span().map(|(a, _)| a).unwrap_or(0);
-    let log_times: Vec<u64> = messages.iter().map(|m| m.log_time).collect();
-    let range = schedule::window(&log_times, origin, config.start, config.duration);
-    let messages = &messages[range];
+    let playback = crate::bag::playback::select(bag, &config.topics, config.start, config.duration)
+        .map_err(|e| RosError::Parameter {
+            name: "topics".into(),
+            reason: e.to_string(),
+        })?;
+    let (messages, truncated) = (&playback.messages[..], playback.truncated.clone());
 
     let recorded_node = bag
         .metadata_record(crate::bag::RUN_METADATA)
@@ -200,23 +155,8 @@ pub fn run(bag: &Bag, config: &ReplayConfig, stop: &AtomicBool) -> Result<Replay
         .map_err(|e| RosError::Thread(format!("replay spinner: {e}")))?;
 
     let started = Instant::now();
-    // Sleep to just before the deadline, then yield: sleeps overshoot by ~0.1 ms here.
-    let wait_until = |t: Instant| {
-        const SPIN: Duration = Duration::from_micros(300);
-        while !stop.load(Ordering::Relaxed) {
-            let now = Instant::now();
-            if now >= t {
-                return true;
-            }
-            let left = t - now;
-            if left > SPIN {
-                std::thread::sleep((left - SPIN).min(Duration::from_millis(50)));
-            } else {
-                std::thread::yield_now();
-            }
-        }
-        false
-    };
+    let pacer = crate::bag::playback::Pacer::new(stop);
+    let wait_until = |t: Instant| pacer.wait_until(t);
     let mut summary = ReplaySummary {
         node: full_name,
         truncated,

@@ -1,0 +1,209 @@
+//! `flapwing replay FILE --foxglove [ADDR]`: a recording served to Foxglove with its timing.
+//! Each recorded channel becomes a server channel with the recording's own schema (name,
+//! encoding, text) and message encoding; each message goes out as the recorded bytes, logged at
+//! its recorded log time, so the app shows the recording's timeline and decodes exactly what
+//! the file holds. No DDS. Waiting is coarse (sleep to the due time, then send everything due):
+//! the client renders at screen rate, and no CPU is spent spinning.
+
+use super::server::{FoxgloveServer, SERVER_THREAD, ServerConfig};
+use super::{ChannelSpec, Control, FoxgloveError, ServerStats};
+use crate::bag::RUN_METADATA;
+use crate::bag::playback::{self, Playback};
+use crate::bag::reader::Bag;
+use crate::bag::schedule::{self, Lateness};
+use std::collections::BTreeMap;
+use std::net::SocketAddr;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+#[derive(Debug, Clone)]
+pub struct ReplayConfig {
+    pub rate: f64,
+    pub repeat: bool,
+    pub topics: Option<Vec<String>>,
+    /// Seconds from the first message.
+    pub start: f64,
+    pub duration: Option<f64>,
+    /// Wall seconds between serving and the first message.
+    pub delay: f64,
+    /// Hold the first message until a client subscribes to a channel (then wait `delay`).
+    pub wait_subscriber: bool,
+    pub server: ServerConfig,
+}
+
+/// What the replay did.
+#[derive(Debug, Clone, Default)]
+pub struct ReplaySummary {
+    pub addr: Option<SocketAddr>,
+    /// (topic, schema name, messages played, of which sent to a subscriber).
+    pub topics: Vec<(String, String, u64, u64)>,
+    pub played: u64,
+    pub loops: u64,
+    pub wall_seconds: f64,
+    /// From the first message due to the end (the CPU figures cover this time).
+    pub play_seconds: f64,
+    pub late_p50_us: f64,
+    pub late_p99_us: f64,
+    pub late_max_us: f64,
+    pub truncated: Option<String>,
+    pub clients: ServerStats,
+    /// CPU seconds of the whole process and of the server's runtime thread while playing (Linux).
+    pub cpu_process_s: Option<f64>,
+    pub cpu_server_thread_s: Option<f64>,
+}
+
+/// The channels of the played messages, as recorded.
+fn channel_specs(p: &Playback) -> Vec<ChannelSpec> {
+    let mut specs: BTreeMap<u16, ChannelSpec> = BTreeMap::new();
+    for m in &p.messages {
+        let ch = m.channel;
+        specs.entry(ch.id).or_insert_with(|| {
+            let (name, encoding, data) = match &ch.schema {
+                Some(s) => (s.name.clone(), s.encoding.clone(), s.data.clone()),
+                None => (String::new(), String::new(), Vec::new()),
+            };
+            ChannelSpec {
+                topic: ch.topic.clone(),
+                schema_name: name,
+                schema_text: data,
+                schema_encoding: encoding,
+                message_encoding: ch.message_encoding.clone(),
+            }
+        });
+    }
+    specs.into_values().collect()
+}
+
+/// CPU seconds used so far by this process, and by its threads named `thread` (Linux /proc).
+pub fn cpu_seconds(thread: &str) -> (Option<f64>, Option<f64>) {
+    let tick = 100.0; // USER_HZ on Linux
+    let fields = |stat: &str| -> Option<f64> {
+        // After the ")" closing the name: state is field 3; utime, stime are fields 14, 15.
+        let rest = &stat[stat.rfind(')')? + 2..];
+        let f: Vec<&str> = rest.split_whitespace().collect();
+        Some((f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?) / tick)
+    };
+    let process = std::fs::read_to_string("/proc/self/stat")
+        .ok()
+        .and_then(|s| fields(&s));
+    let mut server: Option<f64> = None;
+    if let Ok(dir) = std::fs::read_dir("/proc/self/task") {
+        for t in dir.flatten() {
+            let comm = std::fs::read_to_string(t.path().join("comm")).unwrap_or_default();
+            if comm.trim() == thread {
+                if let Some(s) = std::fs::read_to_string(t.path().join("stat"))
+                    .ok()
+                    .and_then(|s| fields(&s))
+                {
+                    *server.get_or_insert(0.0) += s;
+                }
+            }
+        }
+    }
+    (process, server)
+}
+
+/// Serves `bag` until it has played (every loop, with `repeat`) or `stop`; `on_ready` gets the
+/// address once the server listens.
+pub fn run(
+    bag: &Bag,
+    config: &ReplayConfig,
+    stop: &AtomicBool,
+    on_ready: impl FnOnce(SocketAddr),
+) -> Result<ReplaySummary, FoxgloveError> {
+    let playback = playback::select(bag, &config.topics, config.start, config.duration)
+        .map_err(FoxgloveError::Recording)?;
+    let specs = channel_specs(&playback);
+    let mut server_config = config.server.clone();
+    if let Some(node) = bag
+        .metadata_record(RUN_METADATA)
+        .and_then(|m| m.get("node").cloned())
+    {
+        server_config.name = format!("flapwing replay of {node}");
+    }
+    let server = FoxgloveServer::start(&server_config, &specs, Control::default(), None)?;
+    on_ready(server.addr());
+    let channels: BTreeMap<u16, _> = playback
+        .messages
+        .iter()
+        .filter_map(|m| {
+            server
+                .channel(&m.channel.topic)
+                .map(|c| (m.channel.id, c.clone()))
+        })
+        .collect();
+
+    let started = Instant::now();
+    let sleep_until = |t: Instant| {
+        while !stop.load(Ordering::Relaxed) {
+            let now = Instant::now();
+            if now >= t {
+                return true;
+            }
+            std::thread::sleep((t - now).min(Duration::from_millis(50)));
+        }
+        false
+    };
+    let mut summary = ReplaySummary {
+        addr: Some(server.addr()),
+        truncated: playback.truncated.clone(),
+        ..ReplaySummary::default()
+    };
+    let mut played: BTreeMap<u16, u64> = BTreeMap::new();
+    let mut lateness = Lateness::default();
+    let mut go = true;
+    while go && config.wait_subscriber && !server.channels().any(|c| c.subscribed()) {
+        go = sleep_until(Instant::now() + Duration::from_millis(10));
+    }
+    go = go && sleep_until(Instant::now() + Duration::from_secs_f64(config.delay.max(0.0)));
+    let (play_started, cpu0) = (Instant::now(), cpu_seconds(SERVER_THREAD));
+    if go {
+        'outer: loop {
+            let t0 = Instant::now();
+            let first = playback.messages.first().map(|m| m.log_time).unwrap_or(0);
+            for m in &playback.messages {
+                let due = t0 + schedule::due(m.log_time, first, config.rate);
+                if !sleep_until(due) {
+                    break 'outer;
+                }
+                let Some(ch) = channels.get(&m.channel.id) else {
+                    continue;
+                };
+                lateness.record(Instant::now().saturating_duration_since(due));
+                ch.publish_cdr(&m.data, m.log_time);
+                *played.entry(m.channel.id).or_default() += 1;
+                summary.played += 1;
+            }
+            summary.loops += 1;
+            if !config.repeat || playback.messages.is_empty() {
+                break;
+            }
+        }
+    }
+    // Let the clients take the last messages before the connections close.
+    server.flush(Duration::from_secs(2));
+    summary.wall_seconds = started.elapsed().as_secs_f64();
+    summary.play_seconds = play_started.elapsed().as_secs_f64();
+    let cpu1 = cpu_seconds(SERVER_THREAD);
+    summary.cpu_process_s = cpu0.0.zip(cpu1.0).map(|(a, b)| b - a);
+    summary.cpu_server_thread_s = cpu0.1.zip(cpu1.1).map(|(a, b)| b - a);
+    summary.late_p50_us = lateness.quantile_us(0.5);
+    summary.late_p99_us = lateness.quantile_us(0.99);
+    summary.late_max_us = lateness.quantile_us(1.0);
+    summary.topics = specs
+        .iter()
+        .map(|s| {
+            let id = playback
+                .messages
+                .iter()
+                .find(|m| m.channel.topic == s.topic)
+                .map(|m| m.channel.id);
+            let n = id.and_then(|i| played.get(&i)).copied().unwrap_or(0);
+            let sent = server.channel(&s.topic).map(|c| c.counts().0).unwrap_or(0);
+            (s.topic.clone(), s.schema_name.clone(), n, sent)
+        })
+        .collect();
+    summary.clients = server.stats();
+    server.stop();
+    Ok(summary)
+}
