@@ -9,7 +9,7 @@ use flapwing::foxglove::{
     ChannelSpec, CommandListener, Control, FoxgloveServer, ParamValue, ParameterListener, Refusal,
     ServerConfig, ServiceCall, ServiceListener, StatusLevel,
 };
-use flapwing::ros::messages::WingCommand;
+use flapwing::msgs::WingCommand;
 use futures::{SinkExt, StreamExt};
 use serde_json::{Value, json};
 use std::collections::BTreeMap;
@@ -324,7 +324,7 @@ fn listeners_take_parameters_commands_and_services() {
             .expect("send");
         let (cid, enc, body) = reply(next(&mut ws).await);
         assert_eq!((cid, enc.as_str()), (8, "cdr"));
-        let r: flapwing::ros::messages::TriggerResponse =
+        let r: flapwing::msgs::TriggerResponse =
             flapwing::bag::writer::from_cdr(&body).expect("cdr Trigger response");
         assert!(r.success && r.message == "pause done", "{r:?}");
         ws.send(call(service_id("/flapwing/reset"), 9, "json", b"{}"))

@@ -8,8 +8,8 @@ use common::{flapwing, tmp};
 use flapwing::bag::reader::Bag;
 use flapwing::bag::writer::from_cdr;
 use flapwing::bag::{msgdef, schema};
-use flapwing::ros::messages::RosMessage;
-use flapwing::scene::messages as fm;
+use flapwing::msgs::RosMessage;
+use flapwing::msgs::scene as fm;
 
 #[test]
 fn scene_types_match_their_embedded_definitions() {

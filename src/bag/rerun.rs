@@ -19,9 +19,9 @@ use super::reader::Bag;
 use super::writer::{cdr_bytes, from_cdr};
 use super::{BagError, RUN_METADATA};
 use crate::model::{WingModel, WingParameters};
+use crate::msgs as m;
+use crate::msgs::convert::{self, Frames};
 use crate::realtime::{Engine, EngineConfig, StepEvent};
-use crate::ros::convert::{self, Frames};
-use crate::ros::messages as m;
 use std::collections::{BTreeMap, HashMap};
 
 /// The parts of a node recording that a rerun needs, decoded.
@@ -44,7 +44,11 @@ fn decode<M: serde::de::DeserializeOwned>(
     seq: u32,
     data: &[u8],
 ) -> Result<M, BagError> {
-    from_cdr(data).map_err(|e| BagError::Format(format!("{topic} message {seq}: {e}")))
+    from_cdr(data).map_err(|e| BagError::Message {
+        topic: topic.to_owned(),
+        sequence: seq,
+        source: Box::new(e),
+    })
 }
 
 impl RecordedRun {
@@ -67,10 +71,17 @@ impl RecordedRun {
                 field("source")?
             )));
         }
-        run.params = serde_json::from_str(field("wing_parameters")?)
-            .map_err(|e| BagError::Format(format!("metadata wing_parameters: {e}")))?;
-        run.engine = serde_json::from_str(field("engine")?)
-            .map_err(|e| BagError::Format(format!("metadata engine: {e}")))?;
+        run.params = serde_json::from_str(field("wing_parameters")?).map_err(|source| {
+            BagError::Metadata {
+                key: "wing_parameters",
+                source,
+            }
+        })?;
+        run.engine =
+            serde_json::from_str(field("engine")?).map_err(|source| BagError::Metadata {
+                key: "engine",
+                source,
+            })?;
         run.truncated = bag.damage().map(|d| d.reason.clone());
 
         for msg in bag.messages() {
@@ -211,7 +222,7 @@ fn actions(run: &RecordedRun, problems: &mut Vec<String>) -> Vec<(u64, Action)> 
                     ));
                     continue;
                 };
-                match crate::ros::params::with_value(&params, &p.name, &value) {
+                match crate::config::parameters::with_value(&params, &p.name, &value) {
                     Ok(mut next) => {
                         // The loop reports the coefficients in force after the swap.
                         next.coefficients = coefficients;
@@ -296,8 +307,7 @@ fn compare<M: serde::Serialize + std::fmt::Debug>(
 /// Feeds the recorded controls into a fresh engine and compares its messages with the recording.
 pub fn rerun(run: &RecordedRun) -> Result<RerunReport, BagError> {
     let mut problems = Vec::new();
-    let model = WingModel::new(run.params)
-        .map_err(|e| BagError::Format(format!("recorded parameters: {e}")))?;
+    let model = WingModel::new(run.params).map_err(BagError::RecordedModel)?;
     let mut engine = Engine::new(model, run.engine);
     let actions = actions(run, &mut problems);
     let controls_applied = actions.len();
@@ -336,25 +346,25 @@ pub fn rerun(run: &RecordedRun) -> Result<RerunReport, BagError> {
     loop {
         let idx = engine.step_index();
         // Samples are taken after a step, before the next tick's controls.
-        if let Some((step, _)) = samples.peek() {
-            if *step == idx {
-                let (_, list) = samples.next().unwrap_or_default();
-                let sample = engine.sample();
-                for i in list {
-                    let rec = &run.states[i];
-                    let mut new = convert::wing_state(&sample, 0, &frames);
+        if let Some((step, _)) = samples.peek()
+            && *step == idx
+        {
+            let (_, list) = samples.next().unwrap_or_default();
+            let sample = engine.sample();
+            for i in list {
+                let rec = &run.states[i];
+                let mut new = convert::wing_state(&sample, 0, &frames);
+                new.header = rec.header.clone();
+                compare(&mut states, &format!("state at step {idx}"), rec, &new);
+                if let Some(rec) = run.aero.get(i) {
+                    let mut new = convert::wing_aero(&sample, 0, &frames);
                     new.header = rec.header.clone();
-                    compare(&mut states, &format!("state at step {idx}"), rec, &new);
-                    if let Some(rec) = run.aero.get(i) {
-                        let mut new = convert::wing_aero(&sample, 0, &frames);
-                        new.header = rec.header.clone();
-                        compare(&mut aero, &format!("aero at step {idx}"), rec, &new);
-                    }
-                    if let Some(rec) = run.power.get(i) {
-                        let mut new = convert::wing_power(&sample, 0, &frames);
-                        new.header = rec.header.clone();
-                        compare(&mut power, &format!("power at step {idx}"), rec, &new);
-                    }
+                    compare(&mut aero, &format!("aero at step {idx}"), rec, &new);
+                }
+                if let Some(rec) = run.power.get(i) {
+                    let mut new = convert::wing_power(&sample, 0, &frames);
+                    new.header = rec.header.clone();
+                    compare(&mut power, &format!("power at step {idx}"), rec, &new);
                 }
             }
         }
@@ -378,12 +388,12 @@ pub fn rerun(run: &RecordedRun) -> Result<RerunReport, BagError> {
                 }
             }
         }
-        if let Some((s, _)) = actions.peek() {
-            if *s < idx {
-                problems.push(format!("a control at step {s} comes after step {idx}"));
-                actions.next();
-                continue;
-            }
+        if let Some((s, _)) = actions.peek()
+            && *s < idx
+        {
+            problems.push(format!("a control at step {s} comes after step {idx}"));
+            actions.next();
+            continue;
         }
         if idx >= last_step {
             // The last wingbeats may complete after the last sample: go on (bounded) until the

@@ -4,7 +4,7 @@
 
 use super::control::{CommandListener, Refusal};
 use crate::bag::writer::from_cdr;
-use crate::ros::messages::{Header, WingCommand};
+use crate::msgs::{Header, WingCommand};
 use foxglove::websocket::{ChannelView, Client, ClientChannel, ClientId, ServerListener};
 use std::collections::{HashMap, HashSet};
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
@@ -122,7 +122,7 @@ pub fn decode_command(encoding: &str, payload: &[u8]) -> Result<WingCommand, Ref
             let h = c.header.unwrap_or_default();
             Ok(WingCommand {
                 header: Header {
-                    stamp: crate::ros::messages::Time {
+                    stamp: crate::msgs::Time {
                         sec: h.stamp.sec,
                         nanosec: h.stamp.nanosec,
                     },

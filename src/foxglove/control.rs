@@ -4,7 +4,7 @@
 //! services, answering on `~/command_status` too) and says yes, or no with a reason that the
 //! server passes back to the client that asked.
 
-use crate::ros::messages::WingCommand;
+use crate::msgs::WingCommand;
 use std::sync::Arc;
 
 /// A change refused, and why (shown to the Foxglove user as is).

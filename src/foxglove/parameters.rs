@@ -101,12 +101,11 @@ impl ParameterHandler for Parameters {
             }
         }
         responder.respond(answer);
-        if !changed.is_empty() {
-            if let Ok(guard) = self.server.lock() {
-                if let Some(h) = guard.as_ref() {
-                    h.publish_parameter_values(changed);
-                }
-            }
+        if !changed.is_empty()
+            && let Ok(guard) = self.server.lock()
+            && let Some(h) = guard.as_ref()
+        {
+            h.publish_parameter_values(changed);
         }
     }
 }

@@ -90,13 +90,12 @@ pub fn cpu_seconds(thread: &str) -> (Option<f64>, Option<f64>) {
     if let Ok(dir) = std::fs::read_dir("/proc/self/task") {
         for t in dir.flatten() {
             let comm = std::fs::read_to_string(t.path().join("comm")).unwrap_or_default();
-            if comm.trim() == thread {
-                if let Some(s) = std::fs::read_to_string(t.path().join("stat"))
+            if comm.trim() == thread
+                && let Some(s) = std::fs::read_to_string(t.path().join("stat"))
                     .ok()
                     .and_then(|s| fields(&s))
-                {
-                    *server.get_or_insert(0.0) += s;
-                }
+            {
+                *server.get_or_insert(0.0) += s;
             }
         }
     }

@@ -8,7 +8,7 @@ use super::clients::{Listener, ServerStats};
 use super::control::{Control, ParamValue, ServiceCall, ServiceListener, StatusLevel};
 use super::parameters::{Parameters, to_parameter};
 use crate::bag::writer::cdr_bytes;
-use crate::ros::messages::TriggerResponse;
+use crate::msgs::TriggerResponse;
 use foxglove::websocket::service::{Request, Service, ServiceSchema};
 use foxglove::websocket::{Capability, Status};
 use foxglove::{Context, WebSocketServer, WebSocketServerHandle};
@@ -212,10 +212,10 @@ impl FoxgloveServer {
     }
 
     fn with_handle(&self, f: impl FnOnce(&WebSocketServerHandle)) {
-        if let Ok(guard) = self.handle.lock() {
-            if let Some(h) = guard.as_ref() {
-                f(h);
-            }
+        if let Ok(guard) = self.handle.lock()
+            && let Some(h) = guard.as_ref()
+        {
+            f(h);
         }
     }
 

@@ -4,10 +4,10 @@
 //! every step (the samples its Fourier fit used), built on the publisher thread.
 
 use crate::model::WingParameters;
+use crate::msgs::convert::Frames;
+use crate::msgs::scene::SceneUpdate;
 use crate::realtime::Sample;
-use crate::ros::convert::Frames;
 use crate::scene::WingScene;
-use crate::scene::messages::SceneUpdate;
 
 /// Scenes per second of samples: what a viewer draws; the planform and path are ~7 kB a scene.
 pub const SCENES_PER_SECOND: f64 = 30.0;
@@ -44,7 +44,7 @@ impl SceneTap {
 
     /// The scene at this published sample, when one is due.
     pub fn on_sample(&mut self, s: &Sample, stamp_ns: i64) -> Option<SceneUpdate> {
-        let due = self.count % self.every == 0;
+        let due = self.count.is_multiple_of(self.every);
         self.count += 1;
         due.then(|| self.scene.update(s, stamp_ns))
     }

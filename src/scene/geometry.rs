@@ -12,7 +12,7 @@ pub const PLANFORM_STRIPS: usize = 24;
 
 /// The planform c(r) = c̄ ĉ(r/R) (eq. 2.20) as a triangle list in the wing plane x = 0: strip i
 /// spans r̂ ∈ [i/n, (i+1)/n], leading edge at z = ẑ₀ c, trailing edge at (ẑ₀ − 1) c (as the
-/// marker's outline, [`crate::ros::convert::planform`]). 6 n points, counter-clockwise seen
+/// marker's outline, [`crate::msgs::convert::planform`]). 6 n points, counter-clockwise seen
 /// from +x.
 pub fn planform_mesh(p: &WingParameters, strips: usize) -> Vec<Vector3<f64>> {
     let n = strips.max(1);

@@ -3,13 +3,12 @@
 //! of the wing tip over the last wingbeat in the body frame (the figure-of-eight). The node, the
 //! Foxglove server and `simulate --mcap` publish or record what [`WingScene`] builds.
 //!
-//! - [`messages`]: the `foxglove_msgs` types, field by field as Foxglove's generator writes them
-//!   (data/ros2msg/foxglove_msgs, made by tests/foxglove/gen_foxglove_msgs.mjs);
+//! The `foxglove_msgs` types it fills are [`crate::msgs::scene`].
+//!
 //! - [`geometry`]: planform mesh, wing-tip position, centre of pressure (numbers in, numbers out);
 //! - [`wing`]: the scene of one sample.
 
 pub mod geometry;
-pub mod messages;
 pub mod wing;
 
-pub use wing::{SCENE_TOPIC, WingScene};
+pub use wing::WingScene;

@@ -9,16 +9,13 @@
 //!   through the tip at every sample the caller gives ([`WingScene::set_tip_path`]).
 
 use super::geometry::{self, PLANFORM_STRIPS};
-use super::messages as fm;
 use crate::model::WingParameters;
 use crate::model::kinematics::EulerAngles;
+use crate::msgs::convert::Frames;
+use crate::msgs::scene as fm;
+use crate::msgs::{Point, Pose, Quaternion, Time};
 use crate::realtime::Sample;
-use crate::ros::convert::Frames;
-use crate::ros::messages::{Point, Pose, Quaternion, Time};
 use nalgebra::{UnitQuaternion, Vector3};
-
-/// The scene's topic under the node's private namespace (`/flapwing/scene`).
-pub const SCENE_TOPIC: &str = "scene";
 
 const PLANFORM_COLOR: fm::Color = fm::Color {
     r: 0.2,
