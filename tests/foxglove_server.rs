@@ -2,7 +2,8 @@
 //! (a tokio-tungstenite client speaking the protocol's JSON and binary ops): parameters listed,
 //! set, refused with the reason and left unchanged; commands published as JSON and CDR reach the
 //! command listener, bad ones are refused back to the client; the three services answer; status
-//! messages reach the client; a channel nobody subscribes to encodes nothing.
+//! messages reach the client; a channel nobody subscribes to encodes nothing; a latched one gives
+//! its last message to each new subscriber.
 
 use flapwing::bag::writer::cdr_bytes;
 use flapwing::foxglove::{
@@ -10,6 +11,7 @@ use flapwing::foxglove::{
     ServerConfig, ServiceCall, ServiceListener, StatusLevel,
 };
 use flapwing::msgs::WingCommand;
+use futures::future::BoxFuture;
 use futures::{SinkExt, StreamExt};
 use serde_json::{Value, json};
 use std::collections::BTreeMap;
@@ -29,7 +31,19 @@ impl ParameterListener for FakeParams {
             .map(|(k, v)| (k.clone(), ParamValue::Float(*v)))
             .collect()
     }
-    fn set_parameter(&self, name: &str, value: &ParamValue) -> Result<ParamValue, Refusal> {
+    fn set_parameter(
+        &self,
+        name: &str,
+        value: &ParamValue,
+    ) -> BoxFuture<'static, Result<ParamValue, Refusal>> {
+        // Decided at once; a real program's answer comes later (the future waits for it).
+        let answer = self.set_now(name, value);
+        Box::pin(async move { answer })
+    }
+}
+
+impl FakeParams {
+    fn set_now(&self, name: &str, value: &ParamValue) -> Result<ParamValue, Refusal> {
         let mut p = self.0.lock().expect("lock");
         if !p.contains_key(name) {
             return Err(Refusal::new(name, "no such parameter"));
@@ -67,13 +81,19 @@ struct FakeServices {
 }
 
 impl ServiceListener for FakeServices {
-    fn call(&self, s: ServiceCall) -> Result<String, Refusal> {
+    fn call(&self, s: ServiceCall) -> BoxFuture<'static, Result<String, Refusal>> {
         let mut calls = self.calls.lock().expect("lock");
         calls.push(s);
-        if s == ServiceCall::Resume && !calls.contains(&ServiceCall::Pause) {
-            return Err(Refusal::new("", "not paused"));
-        }
-        Ok(format!("{} done", s.name()))
+        let answer = if s == ServiceCall::Resume && !calls.contains(&ServiceCall::Pause) {
+            Err(Refusal::new("", "not paused"))
+        } else {
+            Ok(format!("{} done", s.name()))
+        };
+        Box::pin(async move {
+            // Answered from the server's runtime after a wait, as the node's loop answers.
+            tokio::time::sleep(Duration::from_millis(5)).await;
+            answer
+        })
     }
 }
 
@@ -378,6 +398,77 @@ fn listeners_take_parameters_commands_and_services() {
         std::thread::sleep(Duration::from_millis(10));
     }
     assert!(server.stats().clients.is_empty());
+    server.stop();
+}
+
+/// The data message of a subscription (op 0x01): (subscription id, log time, payload).
+fn data(m: &[u8]) -> (u32, u64, Vec<u8>) {
+    assert_eq!(m[0], 0x01, "message data");
+    (
+        u32::from_le_bytes(m[1..5].try_into().expect("4")),
+        u64::from_le_bytes(m[5..13].try_into().expect("8")),
+        m[13..].to_vec(),
+    )
+}
+
+#[test]
+fn a_latched_channel_gives_its_last_message_to_each_new_subscriber() {
+    let config = ServerConfig {
+        addr: "127.0.0.1:0".parse().expect("addr"),
+        ..ServerConfig::default()
+    };
+    let specs = [
+        ChannelSpec::of_type("/flapwing/marker", "visualization_msgs/Marker")
+            .expect("spec")
+            .latched(true),
+        ChannelSpec::of_type("/flapwing/state", "flapwing_msgs/WingState").expect("spec"),
+    ];
+    let server = FoxgloveServer::start(&config, &specs, Control::default(), None).expect("starts");
+    let marker = server.channel("/flapwing/marker").expect("marker").clone();
+    let state = server.channel("/flapwing/state").expect("state").clone();
+    // Before anyone connects: the latched channel keeps its message, the other drops it.
+    assert!(marker.wanted() && !state.wanted());
+    marker.publish_cdr(&[0, 1, 0, 0, 1], 10);
+    marker.publish_cdr(&[0, 1, 0, 0, 2], 20);
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .expect("runtime");
+    rt.block_on(async {
+        for sub_id in [1u32, 2] {
+            let mut ws = connect(server.addr(), "foxglove.websocket.v1").await;
+            let adv = next_op(&mut ws, "advertise").await;
+            let id = adv["channels"]
+                .as_array()
+                .expect("channels")
+                .iter()
+                .find(|c| c["topic"] == "/flapwing/marker")
+                .expect("marker advertised")["id"]
+                .clone();
+            let sub =
+                json!({"op": "subscribe", "subscriptions": [{"id": sub_id, "channelId": id}]});
+            ws.send(Message::Text(sub.to_string().into()))
+                .await
+                .expect("send");
+            // The last one only, with its own log time.
+            let m = loop {
+                if let Message::Binary(b) = next(&mut ws).await {
+                    break b;
+                }
+            };
+            assert_eq!(data(&m), (sub_id, 20, vec![0, 1, 0, 0, 2]));
+            // Then what comes next, once.
+            marker.publish_cdr(&[0, 1, 0, 0, 3], 30);
+            let m = loop {
+                if let Message::Binary(b) = next(&mut ws).await {
+                    break b;
+                }
+            };
+            assert_eq!(data(&m), (sub_id, 30, vec![0, 1, 0, 0, 3]));
+            marker.publish_cdr(&[0, 1, 0, 0, 2], 20);
+            ws.close(None).await.expect("close");
+        }
+    });
     server.stop();
 }
 

@@ -7,8 +7,8 @@ use super::FoxgloveError;
 use crate::bag::msgdef;
 use crate::bag::writer::cdr_bytes;
 use foxglove::{ChannelBuilder, Context, PartialMetadata, RawChannel, Schema};
-use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
 
 /// What a channel carries.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -23,6 +23,9 @@ pub struct ChannelSpec {
     pub schema_encoding: String,
     /// `cdr` for every project type.
     pub message_encoding: String,
+    /// Keep the last message and send it to each new subscriber (what a transient-local ROS
+    /// topic gives a late subscriber: the planform marker, the last command status).
+    pub latched: bool,
 }
 
 impl ChannelSpec {
@@ -40,9 +43,19 @@ impl ChannelSpec {
             schema_text: text.into_bytes(),
             schema_encoding: "ros2msg".into(),
             message_encoding: "cdr".into(),
+            latched: false,
         })
     }
+
+    /// The same, latched.
+    pub fn latched(mut self, latched: bool) -> Self {
+        self.latched = latched;
+        self
+    }
 }
+
+/// A latched channel's last message and its log time.
+type Kept = (Vec<u8>, u64);
 
 /// A live channel: publish CDR on it; see whether anyone listens.
 #[derive(Debug)]
@@ -52,6 +65,9 @@ pub struct Channel {
     sent: AtomicU64,
     /// Messages not encoded because nobody subscribed.
     skipped: AtomicU64,
+    /// For a latched channel: the last message and its log time. Held while it is sent, so a
+    /// new subscriber never gets an older message after a newer one.
+    last: Option<Mutex<Option<Kept>>>,
 }
 
 impl Channel {
@@ -73,7 +89,36 @@ impl Channel {
             raw,
             sent: AtomicU64::new(0),
             skipped: AtomicU64::new(0),
+            last: spec.latched.then(|| Mutex::new(None)),
         })
+    }
+
+    pub fn id(&self) -> u64 {
+        u64::from(self.raw.id())
+    }
+
+    pub fn latched(&self) -> bool {
+        self.last.is_some()
+    }
+
+    /// True if a message given now would be used: someone subscribes, or it is latched.
+    pub fn wanted(&self) -> bool {
+        self.latched() || self.subscribed()
+    }
+
+    /// Sends the last message of a latched channel to one new subscriber.
+    pub(super) fn send_last(&self, sink: Option<foxglove::SinkId>) {
+        let Some(last) = &self.last else { return };
+        let guard = last.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some((data, log_time)) = guard.as_ref() {
+            self.raw.log_with_meta_to_sink(
+                data,
+                PartialMetadata {
+                    log_time: Some(*log_time),
+                },
+                sink,
+            );
+        }
     }
 
     pub fn topic(&self) -> &str {
@@ -85,8 +130,14 @@ impl Channel {
         self.raw.has_sinks()
     }
 
-    /// Sends CDR bytes (with their encapsulation header) logged at `log_time_ns`.
+    /// Sends CDR bytes (with their encapsulation header) logged at `log_time_ns` (and keeps
+    /// them, if latched).
     pub fn publish_cdr(&self, data: &[u8], log_time_ns: u64) {
+        let _held = self.last.as_ref().map(|last| {
+            let mut g = last.lock().unwrap_or_else(|p| p.into_inner());
+            *g = Some((data.to_vec(), log_time_ns));
+            g
+        });
         if self.subscribed() {
             self.raw.log_with_meta(
                 data,
@@ -105,10 +156,10 @@ impl Channel {
         self.publish_with(log_time_ns, || cdr_bytes(msg).ok())
     }
 
-    /// Calls `encode` and sends its bytes only if someone subscribes (nothing is built
-    /// otherwise); true if it was sent.
+    /// Calls `encode` and sends its bytes only if someone subscribes or the channel is latched
+    /// (nothing is built otherwise); true if it was used.
     pub fn publish_with(&self, log_time_ns: u64, encode: impl FnOnce() -> Option<Vec<u8>>) -> bool {
-        if !self.subscribed() {
+        if !self.wanted() {
             self.skipped.fetch_add(1, Ordering::Relaxed);
             return false;
         }

@@ -2,6 +2,7 @@
 //! queue dropped) and what clients send it: published commands, decoded and handed to the
 //! [`CommandListener`]. Called from the SDK's per-client tasks; nothing here blocks.
 
+use super::channels::Channel;
 use super::control::{CommandListener, Refusal};
 use crate::bag::writer::from_cdr;
 use crate::msgs::{Header, WingCommand};
@@ -145,6 +146,8 @@ pub fn decode_command(encoding: &str, payload: &[u8]) -> Result<WingCommand, Ref
 /// The SDK's listener: client book-keeping and client publish.
 pub(super) struct Listener {
     book: Mutex<Book>,
+    /// Latched channels by id: their last message goes to each new subscriber.
+    latched: HashMap<u64, Arc<Channel>>,
     connected: AtomicUsize,
     connections: AtomicU64,
     commands: Option<Arc<dyn CommandListener>>,
@@ -154,9 +157,14 @@ pub(super) struct Listener {
 }
 
 impl Listener {
-    pub(super) fn new(commands: Option<Arc<dyn CommandListener>>, command_topic: String) -> Self {
+    pub(super) fn new(
+        commands: Option<Arc<dyn CommandListener>>,
+        command_topic: String,
+        latched: HashMap<u64, Arc<Channel>>,
+    ) -> Self {
         Self {
             book: Mutex::new(Book::default()),
+            latched,
             connected: AtomicUsize::new(0),
             connections: AtomicU64::new(0),
             commands,
@@ -234,9 +242,13 @@ impl Listener {
 
 impl ServerListener for Listener {
     fn on_subscribe(&self, client: Client, channel: ChannelView) {
+        let id = u64::from(channel.id());
         self.with_book(|b| {
-            b.record(&client).channels.insert(u64::from(channel.id()));
+            b.record(&client).channels.insert(id);
         });
+        if let Some(ch) = self.latched.get(&id) {
+            ch.send_last(client.sink_id());
+        }
     }
 
     fn on_unsubscribe(&self, client: Client, channel: ChannelView) {

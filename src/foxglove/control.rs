@@ -5,6 +5,7 @@
 //! server passes back to the client that asked.
 
 use crate::msgs::WingCommand;
+use futures::future::BoxFuture;
 use std::sync::Arc;
 
 /// A change refused, and why (shown to the Foxglove user as is).
@@ -60,9 +61,14 @@ impl ParamValue {
 pub trait ParameterListener: Send + Sync {
     /// Every parameter with the value in force.
     fn parameters(&self) -> Vec<(String, ParamValue)>;
-    /// Validates `value` for `name` and applies it; the value in force afterwards, or why not
-    /// (the value in force is then unchanged).
-    fn set_parameter(&self, name: &str, value: &ParamValue) -> Result<ParamValue, Refusal>;
+    /// Validates `value` for `name` and applies it; resolves to the value in force afterwards,
+    /// or why not (the value in force is then unchanged). Awaited on the server's runtime, so
+    /// that waiting for the program's answer holds up no other request.
+    fn set_parameter(
+        &self,
+        name: &str,
+        value: &ParamValue,
+    ) -> BoxFuture<'static, Result<ParamValue, Refusal>>;
 }
 
 /// Commands a client publishes on the command topic, decoded from their JSON or CDR form.
@@ -93,8 +99,9 @@ impl ServiceCall {
 }
 
 /// Service calls: Ok(message) is Trigger's success with its message, Err its failure.
+/// Awaited on the server's runtime, each call in a task of its own.
 pub trait ServiceListener: Send + Sync {
-    fn call(&self, service: ServiceCall) -> Result<String, Refusal>;
+    fn call(&self, service: ServiceCall) -> BoxFuture<'static, Result<String, Refusal>>;
 }
 
 /// The listeners a server is started with; each part is offered to clients only when present.

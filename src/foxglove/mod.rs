@@ -7,7 +7,10 @@
 //!   commands and service calls, and the status levels;
 //! - [`server`]: start, stop, status messages, per-client statistics (a slow client's queue
 //!   drops for that client only, counted);
-//! - [`replay`]: a recording served with its timing (`flapwing replay --foxglove`).
+//! - [`replay`]: a recording served with its timing (`flapwing replay --foxglove`);
+//! - [`cpu`]: what the server costs (CPU of the process and of the server's thread).
+//!
+//! The live node's use of it (`flapwing node --foxglove`) is `src/ros/node/live.rs`.
 //!
 //! Clients: the server speaks `foxglove.sdk.v1` and `foxglove.sdk.v1.1` (what the Foxglove app
 //! offers) and the protocol's former name `foxglove.websocket.v1` (what `@foxglove/ws-protocol`
@@ -16,6 +19,7 @@
 pub mod channels;
 mod clients;
 pub mod control;
+pub mod cpu;
 mod parameters;
 pub mod replay;
 pub mod server;
@@ -26,7 +30,7 @@ pub use control::{
     CommandListener, Control, ParamValue, ParameterListener, Refusal, ServiceCall, ServiceListener,
     StatusLevel,
 };
-pub use server::{DEFAULT_ADDR, FoxgloveServer, ServerConfig, parse_addr};
+pub use server::{DEFAULT_ADDR, FoxgloveServer, SERVER_THREAD, ServerConfig, parse_addr};
 
 use thiserror::Error;
 

@@ -1,5 +1,6 @@
 //! The Parameters panel: the SDK's parameter requests answered from the [`ParameterListener`].
-//! A set goes through the listener's validation one parameter at a time; the answer lists the
+//! A set goes through the listener's validation one parameter at a time, in a task that awaits
+//! each answer (the program's loop applies it at its next step); the answer lists the
 //! value in force for every parameter asked about (the new one, or the old one if refused, so
 //! the panel shows what the program holds), a refusal goes back to that client as an error
 //! status with its reason, and accepted changes are broadcast to every subscribed client.
@@ -51,6 +52,8 @@ pub(super) struct Parameters {
     pub(super) listener: Arc<dyn ParameterListener>,
     /// For broadcasting accepted changes (set once the server runs).
     pub(super) server: Arc<Mutex<Option<WebSocketServerHandle>>>,
+    /// The server's runtime, where each set request awaits its answers.
+    pub(super) runtime: tokio::runtime::Handle,
 }
 
 impl ParameterHandler for Parameters {
@@ -77,36 +80,45 @@ impl ParameterHandler for Parameters {
         _request_id: Option<String>,
         responder: SetParametersResponder,
     ) {
-        let mut answer = Vec::with_capacity(parameters.len());
-        let mut changed = Vec::new();
-        for p in &parameters {
-            let value = from_parameter(p);
-            match self.listener.set_parameter(&p.name, &value) {
-                Ok(now) => {
-                    let q = to_parameter(&p.name, &now);
-                    changed.push(q.clone());
-                    answer.push(q);
-                }
-                Err(refusal) => {
-                    client.send_error(format!("parameter {}: {}", p.name, refusal.reason));
-                    if let Some((_, v)) = self
-                        .listener
-                        .parameters()
-                        .into_iter()
-                        .find(|(n, _)| *n == p.name)
-                    {
-                        answer.push(to_parameter(&p.name, &v));
+        let (listener, server) = (self.listener.clone(), self.server.clone());
+        // One at a time, in the order given, each awaiting the program's answer.
+        let asks: Vec<_> = parameters
+            .iter()
+            .map(|p| {
+                (
+                    p.name.clone(),
+                    listener.set_parameter(&p.name, &from_parameter(p)),
+                )
+            })
+            .collect();
+        self.runtime.spawn(async move {
+            let mut answer = Vec::with_capacity(asks.len());
+            let mut changed = Vec::new();
+            for (name, ask) in asks {
+                match ask.await {
+                    Ok(now) => {
+                        let q = to_parameter(&name, &now);
+                        changed.push(q.clone());
+                        answer.push(q);
+                    }
+                    Err(refusal) => {
+                        client.send_error(format!("parameter {name}: {}", refusal.reason));
+                        if let Some((_, v)) =
+                            listener.parameters().into_iter().find(|(n, _)| *n == name)
+                        {
+                            answer.push(to_parameter(&name, &v));
+                        }
                     }
                 }
             }
-        }
-        responder.respond(answer);
-        if !changed.is_empty()
-            && let Ok(guard) = self.server.lock()
-            && let Some(h) = guard.as_ref()
-        {
-            h.publish_parameter_values(changed);
-        }
+            responder.respond(answer);
+            if !changed.is_empty()
+                && let Ok(guard) = server.lock()
+                && let Some(h) = guard.as_ref()
+            {
+                h.publish_parameter_values(changed);
+            }
+        });
     }
 }
 

@@ -5,6 +5,7 @@
 //! the file holds. No DDS. Waiting is coarse (sleep to the due time, then send everything due):
 //! the client renders at screen rate, and no CPU is spent spinning.
 
+use super::cpu::cpu_seconds;
 use super::server::{FoxgloveServer, SERVER_THREAD, ServerConfig};
 use super::{ChannelSpec, Control, FoxgloveError, ServerStats};
 use crate::bag::RUN_METADATA;
@@ -68,38 +69,12 @@ fn channel_specs(p: &Playback) -> Vec<ChannelSpec> {
                 schema_text: data,
                 schema_encoding: encoding,
                 message_encoding: ch.message_encoding.clone(),
+                // Every message is played as recorded, once (a loop plays them again).
+                latched: false,
             }
         });
     }
     specs.into_values().collect()
-}
-
-/// CPU seconds used so far by this process, and by its threads named `thread` (Linux /proc).
-pub fn cpu_seconds(thread: &str) -> (Option<f64>, Option<f64>) {
-    let tick = 100.0; // USER_HZ on Linux
-    let fields = |stat: &str| -> Option<f64> {
-        // After the ")" closing the name: state is field 3; utime, stime are fields 14, 15.
-        let rest = &stat[stat.rfind(')')? + 2..];
-        let f: Vec<&str> = rest.split_whitespace().collect();
-        Some((f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?) / tick)
-    };
-    let process = std::fs::read_to_string("/proc/self/stat")
-        .ok()
-        .and_then(|s| fields(&s));
-    let mut server: Option<f64> = None;
-    if let Ok(dir) = std::fs::read_dir("/proc/self/task") {
-        for t in dir.flatten() {
-            let comm = std::fs::read_to_string(t.path().join("comm")).unwrap_or_default();
-            if comm.trim() == thread
-                && let Some(s) = std::fs::read_to_string(t.path().join("stat"))
-                    .ok()
-                    .and_then(|s| fields(&s))
-            {
-                *server.get_or_insert(0.0) += s;
-            }
-        }
-    }
-    (process, server)
 }
 
 /// Serves `bag` until it has played (every loop, with `repeat`) or `stop`; `on_ready` gets the

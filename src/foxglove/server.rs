@@ -104,9 +104,14 @@ fn services(listener: &Arc<dyn ServiceListener>, prefix: &str) -> Vec<Service> {
                 format!("{prefix}/{}", call.name()),
                 ServiceSchema::new("std_srvs/srv/Trigger"),
             )
-            .handler_fn(move |req: Request| match l.call(call) {
-                Ok(message) => trigger_reply(req.encoding(), true, message),
-                Err(refusal) => trigger_reply(req.encoding(), false, refusal.to_string()),
+            .async_handler_fn(move |req: Request| {
+                let (answer, encoding) = (l.call(call), req.encoding().to_owned());
+                async move {
+                    match answer.await {
+                        Ok(message) => trigger_reply(&encoding, true, message),
+                        Err(refusal) => trigger_reply(&encoding, false, refusal.to_string()),
+                    }
+                }
             })
         })
         .collect()
@@ -145,9 +150,15 @@ impl FoxgloveServer {
             }
             open.insert(spec.topic.clone(), Arc::new(Channel::open(&context, spec)?));
         }
+        let latched = open
+            .values()
+            .filter(|c| c.latched())
+            .map(|c| (c.id(), c.clone()))
+            .collect();
         let listener = Arc::new(Listener::new(
             control.commands.clone(),
             control.command_topic.clone(),
+            latched,
         ));
         let handle_slot = Arc::new(Mutex::new(None));
         let mut capabilities = Vec::new();
@@ -166,6 +177,7 @@ impl FoxgloveServer {
             ws = ws.parameter_handler(Arc::new(Parameters {
                 listener: p.clone(),
                 server: handle_slot.clone(),
+                runtime: rt.clone(),
             }));
         }
         if let Some(s) = &control.services {
