@@ -6,11 +6,12 @@ use flapwing::analysis::RunOptions;
 use flapwing::bag::recorder::RecorderConfig;
 use flapwing::bag::writer::{BagOptions, Compression};
 use flapwing::config::ParamsFile;
+use flapwing::foxglove::ServerConfig;
 use flapwing::model::WingParameters;
 use flapwing::msgs::streams::Stream;
 use flapwing::realtime::EngineConfig;
 use flapwing::realtime::pacing::Rate;
-use flapwing::ros::node::{self, Endpoints, NodeConfig, Recording, Summary};
+use flapwing::ros::node::{self, Endpoints, LiveReport, NodeConfig, Recording, Summary};
 use flapwing::ros::shutdown;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -47,6 +48,20 @@ pub struct Args {
     duration: Option<f64>,
     #[command(flatten)]
     record: RecordArgs,
+    /// Serve Foxglove's WebSocket protocol too: every topic, the 3D scene, the Parameters panel,
+    /// client publish of WingCommand and the services (default address 127.0.0.1:8765, the one
+    /// Foxglove's "Open connection" proposes; another only when given).
+    #[arg(
+        long,
+        value_name = "ADDR:PORT",
+        num_args = 0..=1,
+        default_missing_value = flapwing::foxglove::DEFAULT_ADDR
+    )]
+    foxglove: Option<String>,
+    /// With --foxglove: each client's queue, in messages; a client that falls further behind
+    /// loses its oldest ones (its own, nobody else's).
+    #[arg(long, requires = "foxglove", value_name = "MESSAGES", default_value_t = flapwing::foxglove::server::DEFAULT_QUEUE)]
+    foxglove_queue: usize,
 }
 
 /// Recording flags (shared with `simulate --mcap`).
@@ -127,12 +142,45 @@ fn print_start(e: &Endpoints, domain: u16, rate: Rate) {
         Rate::Factor(f) => format!("{f}"),
     };
     println!(
-        "flapwing node: domain {domain}, node {}, rate {rate}, decimation {}, topics {}, services {}",
+        "flapwing node: domain {domain}, node {}, rate {rate}, decimation {}, topics {}, services {}{}",
         e.node,
         e.decimation,
         e.topics.join(" "),
-        e.services.join(" ")
+        e.services.join(" "),
+        e.foxglove
+            .map(|a| format!(", serving Foxglove on ws://{a}"))
+            .unwrap_or_default()
     );
+}
+
+fn print_foxglove(r: &LiveReport) {
+    let pct = |cpu: Option<f64>| match cpu {
+        Some(c) if r.seconds > 0.0 => format!("{:.1} %", 100.0 * c / r.seconds),
+        _ => "n/a".into(),
+    };
+    let s = &r.stats;
+    println!(
+        "flapwing node: Foxglove on ws://{}: {} connection(s), {} messages sent, {} dropped for slow clients; \
+         {} commands taken, {} refused; CPU over {:.1} s: process {}, server thread {} of a core",
+        r.addr,
+        s.connections,
+        r.sent,
+        s.dropped,
+        s.commands_taken,
+        s.commands_refused,
+        r.seconds,
+        pct(r.cpu_process_s),
+        pct(r.cpu_server_thread_s)
+    );
+    for c in &s.clients {
+        println!(
+            "  client {}: {} subscriptions, {} dropped{}",
+            c.id,
+            c.subscriptions,
+            c.dropped,
+            if c.connected { "" } else { " (gone)" }
+        );
+    }
 }
 
 fn print_summary(s: &Summary) {
@@ -172,6 +220,9 @@ fn print_summary(s: &Summary) {
     );
     if let Some(r) = &s.recording {
         print_recording(r);
+    }
+    if let Some(f) = &s.foxglove {
+        print_foxglove(f);
     }
 }
 
@@ -238,6 +289,19 @@ pub fn run(args: Args) -> Result<()> {
         Some(d) if d.is_finite() && d >= 0.0 => Some(Duration::from_secs_f64(d)),
         Some(d) => bail!("--duration {d} must be a number of seconds >= 0"),
     };
+    let foxglove = match &args.foxglove {
+        None => None,
+        Some(addr) => {
+            if args.foxglove_queue == 0 {
+                bail!("--foxglove-queue must be at least 1");
+            }
+            Some(ServerConfig {
+                addr: flapwing::foxglove::parse_addr(addr)?,
+                queue: args.foxglove_queue,
+                ..ServerConfig::default()
+            })
+        }
+    };
     let domain = domain_id()?;
     let config = NodeConfig {
         name: args.name,
@@ -253,6 +317,7 @@ pub fn run(args: Args) -> Result<()> {
             "command_line",
             std::env::args().collect::<Vec<_>>().join(" "),
         )],
+        foxglove,
     };
     let stop = shutdown::install();
     let rate = config.rate;

@@ -42,6 +42,8 @@ pub enum RosError {
     },
     #[error("recording")]
     Recording(#[from] crate::bag::BagError),
+    #[error(transparent)]
+    Foxglove(#[from] crate::foxglove::FoxgloveError),
     #[error("cannot start thread {0}")]
     Thread(String),
 }

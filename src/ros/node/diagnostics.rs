@@ -1,7 +1,8 @@
 //! `/diagnostics` at 1 Hz, as a task: the real-time loop (rates, RTF, jitter, overruns, what
-//! was dropped), the recorder, and the solver (divergences, the coefficients in force).
+//! was dropped), the recorder, and the solver (divergences, the coefficients in force). Lines at
+//! WARN or ERROR also go to Foxglove's clients as server status messages.
 
-use super::publishing::send;
+use super::publishing::{Sinks, send};
 use super::{PublishCounters, wall_ns};
 use crate::model::Coefficients;
 use crate::msgs as m;
@@ -33,7 +34,7 @@ pub(super) struct Diagnostics {
     pub telemetry: Arc<Telemetry>,
     pub controller: Arc<Controller>,
     pub counts: Arc<PublishCounters>,
-    pub tap: Option<Tap>,
+    pub sinks: Sinks,
     /// Why the recorder did not start, if it was asked to and failed.
     pub record_error: Option<String>,
     window: DiagWindow,
@@ -47,7 +48,7 @@ impl Diagnostics {
         telemetry: Arc<Telemetry>,
         controller: Arc<Controller>,
         counts: Arc<PublishCounters>,
-        tap: Option<Tap>,
+        sinks: Sinks,
         record_error: Option<String>,
     ) -> Self {
         Self {
@@ -56,7 +57,7 @@ impl Diagnostics {
             telemetry,
             controller,
             counts,
-            tap,
+            sinks,
             record_error,
             window: DiagWindow {
                 at: Instant::now(),
@@ -173,7 +174,7 @@ impl Diagnostics {
                 },
                 recorder_status(
                     &self.node_name,
-                    self.tap.as_ref(),
+                    self.sinks.tap.as_ref(),
                     self.record_error.as_deref(),
                 ),
                 m::DiagnosticStatus {
@@ -191,11 +192,14 @@ impl Diagnostics {
                 },
             ],
         };
+        if let Some(live) = &self.sinks.live {
+            live.diagnostics(&msg.status);
+        }
         send(
             &self.publisher,
             Stream::Diagnostics,
             msg,
-            self.tap.as_ref(),
+            &self.sinks,
             &self.counts,
         );
         self.window = DiagWindow {

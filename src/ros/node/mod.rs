@@ -6,18 +6,25 @@
 //! - tokio tasks: ros2-client's spinner (discovery, the parameter services, whose callbacks are
 //!   `parameters.rs`), the `~/command` subscription and each of `~/reset|pause|resume`
 //!   (`services.rs`), and /diagnostics at 1 Hz (`diagnostics.rs`);
+//! - with `--foxglove`, the Foxglove WebSocket server on a runtime of its own (`live.rs`): the
+//!   publisher thread and /diagnostics feed it, its Parameters panel, client publish and
+//!   services take the paths of the ROS parameters, `~/command` and the services;
 //! - the calling thread waits for the duration or a stop request, keeps the parameter store
-//!   equal to what is in force, then shuts the others down.
+//!   (and Foxglove's clients) equal to what is in force, then shuts the others down.
 
 mod diagnostics;
+mod live;
 mod parameters;
 mod publishing;
 mod services;
+
+pub use live::LiveReport;
 
 use super::scene_tap::SceneTap;
 use super::tap::{self, RunInfo, Tap};
 use super::{RosError, dds, types};
 use crate::bag::recorder::{RecorderConfig, RecorderReport};
+use crate::foxglove::ServerConfig;
 use crate::model::{WingModel, WingParameters};
 use crate::msgs::convert::Frames;
 use crate::msgs::streams::Stream;
@@ -27,8 +34,9 @@ use crate::realtime::pacing::{LoopStats, Rate};
 use crate::realtime::runtime::{Loop, LoopConfig, Telemetry};
 use crate::realtime::{Engine, EngineConfig};
 use diagnostics::Diagnostics;
+use live::Live;
 use parameters::ParamCallbacks;
-use publishing::{PublisherSide, Publishers};
+use publishing::{PublisherSide, Publishers, Sinks};
 use ros2_client::{Context, ContextOptions, Name, NodeName, NodeOptions, ServiceMapping};
 use services::{Services, Trigger};
 use std::collections::VecDeque;
@@ -54,6 +62,8 @@ pub struct NodeConfig {
     pub record: Option<RecorderConfig>,
     /// Extra entries for the recording's metadata record (e.g. the command line).
     pub record_extra: Vec<(&'static str, String)>,
+    /// Serve Foxglove's WebSocket protocol too (`--foxglove`).
+    pub foxglove: Option<ServerConfig>,
 }
 
 /// Messages published per stream, indexed by [`Stream::index`] (the received streams stay 0):
@@ -103,6 +113,8 @@ pub struct Summary {
     pub jitter_p99_us: f64,
     pub jitter_max_us: f64,
     pub recording: Option<Recording>,
+    /// The Foxglove server's clients and what it sent.
+    pub foxglove: Option<LiveReport>,
 }
 
 /// What a recording holds against what the node published and received.
@@ -132,6 +144,8 @@ pub struct Endpoints {
     pub topics: Vec<String>,
     pub services: Vec<String>,
     pub decimation: u64,
+    /// Where the Foxglove server listens (`--foxglove`).
+    pub foxglove: Option<std::net::SocketAddr>,
 }
 
 /// Messages published per stream, counted as they go (shared by the publisher thread and the
@@ -325,7 +339,7 @@ pub fn run(
     let spinner = node.spinner().map_err(dds("create spinner"))?;
     let rosout = super::rosout::attach(node.logging_handle());
 
-    let endpoints = Endpoints {
+    let mut endpoints = Endpoints {
         node: node.fully_qualified_name(),
         topics: Stream::ALL
             .iter()
@@ -337,6 +351,34 @@ pub fn run(
             .map(|k| format!("{private}/{}", k.name()))
             .collect(),
         decimation,
+        foxglove: None,
+    };
+
+    // ---- Foxglove, before anything runs (a busy address stops the start) ------------------
+    let commands_dropped = Arc::new(AtomicU64::new(0));
+    let services = Arc::new(Services {
+        controller: controller.clone(),
+        telemetry: telemetry.clone(),
+        participant: context.domain_participant(),
+        served: AtomicU64::new(0),
+    });
+    let live = match &config.foxglove {
+        None => None,
+        Some(fc) => {
+            let front = live::Front {
+                callbacks: callbacks.clone(),
+                controller: controller.clone(),
+                services: services.clone(),
+                tap: tap.clone(),
+                commands_dropped: commands_dropped.clone(),
+            };
+            Some(Arc::new(Live::start(fc, &private, front, &config.params)?))
+        }
+    };
+    endpoints.foxglove = live.as_ref().map(|l| l.addr());
+    let sinks = Sinks {
+        tap: tap.clone(),
+        live: live.clone(),
     };
 
     // ---- threads and tasks ----------------------------------------------------------------
@@ -348,6 +390,8 @@ pub fn run(
     let counts = Arc::new(PublishCounters::default());
     let (in_force_tx, mut in_force_rx) = tokio::sync::watch::channel(config.params);
     let pub_done = Arc::new(AtomicBool::new(false));
+    let scene = (tap.is_some() || live.is_some())
+        .then(|| SceneTap::new(&config.params, Frames::new(&node_name), config.publish_rate));
     let side = PublisherSide {
         pubs,
         outputs,
@@ -356,11 +400,9 @@ pub fn run(
         in_force: in_force_tx,
         frames,
         counts: counts.clone(),
-        tap: tap.clone(),
+        sinks: sinks.clone(),
         pending_statuses: VecDeque::new(),
-        scene: tap
-            .as_ref()
-            .map(|_| SceneTap::new(&config.params, Frames::new(&node_name), config.publish_rate)),
+        scene,
     };
     let (done2, initial) = (pub_done.clone(), config.params);
     let pub_thread = std::thread::Builder::new()
@@ -374,13 +416,6 @@ pub fn run(
         .enable_time()
         .build()
         .map_err(|e| RosError::Thread(format!("flapwing-ros: {e}")))?;
-    let commands_dropped = Arc::new(AtomicU64::new(0));
-    let services = Arc::new(Services {
-        controller: controller.clone(),
-        telemetry: telemetry.clone(),
-        participant: context.domain_participant(),
-        served: AtomicU64::new(0),
-    });
     let mut tasks = vec![
         runtime.spawn(async move {
             if let Err(e) = spinner.spin().await {
@@ -390,7 +425,7 @@ pub fn run(
         runtime.spawn(services::commands(
             cmd_sub,
             controller.clone(),
-            tap.clone(),
+            sinks.clone(),
             commands_dropped.clone(),
         )),
         runtime.spawn(
@@ -400,7 +435,7 @@ pub fn run(
                 telemetry.clone(),
                 controller.clone(),
                 counts.clone(),
-                tap.clone(),
+                sinks.clone(),
                 record_error.clone(),
             )
             .run(),
@@ -431,6 +466,9 @@ pub fn run(
         {
             in_force_rx.mark_unchanged();
             parameters::sync_store(&node, &controller);
+            if let Some(live) = &live {
+                live.parameters_in_force(&controller.in_force());
+            }
             last_sync = Instant::now();
         }
         std::thread::sleep(Duration::from_millis(5));
@@ -454,6 +492,12 @@ pub fn run(
     drop(rosout);
     drop(node);
     drop(context);
+    drop(sinks);
+    let foxglove = live.map(|l| {
+        let report = l.report();
+        drop(l); // the last holder: closes every connection
+        report
+    });
     let published = counts.snapshot();
     let recording = config
         .record
@@ -481,6 +525,7 @@ pub fn run(
         jitter_p99_us: stats.percentile(0.99),
         jitter_max_us: stats.max_jitter_us,
         recording,
+        foxglove,
     })
 }
 

@@ -1,13 +1,14 @@
 //! The node's ROS parameters: ros2-client's validator and set action, which hand each change to
-//! the [`Controller`] as a delta, and the parameter store kept equal to what the loop has in
-//! force (a `WingCommand` changes the four coefficients; a change the loop refused, after it
-//! raced another, is put back).
+//! the [`Controller`] as a delta (Foxglove's Parameters panel takes the same path:
+//! [`ParamCallbacks::set`]), and the parameter store kept equal to what the loop has in force
+//! (a `WingCommand` changes the four coefficients; a change the loop refused, after it raced
+//! another, is put back).
 
 use super::wall_ns;
-use crate::config::parameters;
+use crate::config::parameters::{self, ParameterError};
 use crate::msgs::convert;
 use crate::msgs::streams::Stream;
-use crate::realtime::control::{Change, Controller, Rejection, Source};
+use crate::realtime::control::{Change, Controller, Rejection, Source, Submitted};
 use crate::ros::params::{from_ros, to_ros};
 use crate::ros::tap::Tap;
 use ros2_client::{Node, ParameterValue};
@@ -42,15 +43,8 @@ impl ParamCallbacks {
         if self.idle() {
             return Ok(());
         }
-        match self.controller.check_parameter(name, &from_ros(value)) {
-            Ok(_) => Ok(()),
-            Err(e) => {
-                let reason = format!("{}: {}", e.name, e.reason);
-                self.controller
-                    .reject(0, Source::Parameter("parameter"), Rejection::Parameter(e));
-                Err(reason)
-            }
-        }
+        self.check(name, &from_ros(value))
+            .map_err(|e| format!("{}: {}", e.name, e.reason))
     }
 
     /// The set action: the change to the loop (applied there to what is in force at its
@@ -59,20 +53,46 @@ impl ParamCallbacks {
         if self.idle() {
             return Ok(());
         }
-        let v = from_ros(value);
+        self.submit(name, &from_ros(value)).map(|_| ())
+    }
+
+    /// A change from another front end (Foxglove's Parameters panel): checked and refused as
+    /// the validator does, then sent and recorded as the set action does. The answer resolves
+    /// with the loop's status for it; Err is why not (the parameter's name left out).
+    pub fn set(&self, name: &str, value: &parameters::Value) -> Result<Submitted, String> {
+        self.check(name, value).map_err(|e| e.reason)?;
+        self.submit(name, value)
+    }
+
+    /// The change checked against what is in force; a refusal is published as a CommandStatus.
+    fn check(&self, name: &str, value: &parameters::Value) -> Result<(), ParameterError> {
+        self.controller
+            .check_parameter(name, value)
+            .map(|_| ())
+            .inspect_err(|e| {
+                self.controller.reject(
+                    0,
+                    Source::Parameter("parameter"),
+                    Rejection::Parameter(e.clone()),
+                );
+            })
+    }
+
+    fn submit(&self, name: &str, v: &parameters::Value) -> Result<Submitted, String> {
         let setting = self
             .controller
-            .check_parameter(name, &v)
+            .check_parameter(name, v)
             .map_err(|e| e.to_string())?;
-        if !self.controller.submit(Change::Parameter(setting)).queued {
+        let submitted = self.controller.submit(Change::Parameter(setting));
+        if !submitted.queued {
             return Err("control queue full: change not applied".into());
         }
         if let Some(tap) = &self.tap {
             let now = wall_ns();
-            let ev = convert::parameter_event(now, &self.node_fqn, name, &v);
+            let ev = convert::parameter_event(now, &self.node_fqn, name, v);
             tap.record(Stream::ParameterEvents, &ev, now, now);
         }
-        Ok(())
+        Ok(submitted)
     }
 }
 

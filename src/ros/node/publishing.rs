@@ -2,9 +2,14 @@
 //! wingbeats, each fitted here), settles every status with the [`Controller`], and publishes:
 //! state, aero, power and /tf per sample, the wingbeat summaries, the command statuses (a failed
 //! status write is kept and sent again, in order), and the planform marker when it changes;
-//! when recording, the wing's scene too (recorded only).
+//! the wing's scene when recording or serving Foxglove (not over DDS). Each message goes, encoded
+//! once, to the recording and to the Foxglove server where they take it ([`Sinks`]).
 
+use super::live::Live;
 use super::{PublishCounters, wall_ns};
+use crate::bag::BagError;
+use crate::bag::writer::cdr_bytes;
+use crate::foxglove::Channel;
 use crate::model::WingParameters;
 use crate::msgs::convert::{self, Frames};
 use crate::msgs::streams::Stream;
@@ -41,22 +46,68 @@ pub(super) fn publisher<M: RosMessage + ros2_client::Message>(
         .map_err(dds("create publisher"))
 }
 
-/// Publishes `msg` on `stream` and, when recording, hands it to the recorder with the times it
-/// was sent and came back from DDS; true if the write succeeded.
+/// Where the node's messages go besides DDS: the recording, and the Foxglove server.
+#[derive(Clone, Default)]
+pub(super) struct Sinks {
+    pub tap: Option<Tap>,
+    pub live: Option<Arc<Live>>,
+}
+
+impl Sinks {
+    /// The Foxglove channel of `stream`, if a message on it would be used now.
+    fn live(&self, stream: Stream) -> Option<&Channel> {
+        self.live.as_ref()?.wanted(stream)
+    }
+
+    /// True if a message on `stream` goes anywhere besides DDS.
+    pub fn wants(&self, stream: Stream) -> bool {
+        self.tap.is_some() || self.live(stream).is_some()
+    }
+
+    /// A message the node received (a WingCommand over DDS): recorded and served.
+    pub fn received<M: serde::Serialize>(&self, stream: Stream, msg: &M, sent: i64, now: i64) {
+        if self.wants(stream) {
+            let live = self.live(stream);
+            deliver(stream, cdr_bytes(msg), sent, now, self.tap.as_ref(), live);
+        }
+    }
+}
+
+/// Hands one encoded message to the Foxglove channel (logged at `publish_ns`) and the recorder.
+pub(super) fn deliver(
+    stream: Stream,
+    data: Result<Vec<u8>, BagError>,
+    publish_ns: i64,
+    log_ns: i64,
+    tap: Option<&Tap>,
+    live: Option<&Channel>,
+) {
+    if let (Some(ch), Ok(bytes)) = (live, &data) {
+        ch.publish_cdr(bytes, publish_ns.max(0) as u64);
+    }
+    if let Some(tap) = tap {
+        tap.record_encoded(stream, data, publish_ns, log_ns);
+    }
+}
+
+/// Publishes `msg` on `stream` and hands it, encoded once, to the recorder (with the times it
+/// was sent and came back from DDS) and to Foxglove, where they take it; true if the write
+/// succeeded. Nothing is encoded when neither does.
 pub(super) fn send<M: serde::Serialize>(
     p: &Publisher<M>,
     stream: Stream,
     msg: M,
-    tap: Option<&Tap>,
+    sinks: &Sinks,
     counts: &PublishCounters,
 ) -> bool {
     counts.attempt(stream);
     let t_pub = wall_ns();
-    let encoded = tap.map(|_| crate::bag::writer::cdr_bytes(&msg));
+    let encoded = sinks.wants(stream).then(|| cdr_bytes(&msg));
     let ok = p.publish(msg).is_ok();
     counts.result(stream, ok);
-    if let (Some(tap), Some(data)) = (tap, encoded) {
-        tap.record_encoded(stream, data, t_pub, wall_ns());
+    if let Some(data) = encoded {
+        let live = sinks.live(stream);
+        deliver(stream, data, t_pub, wall_ns(), sinks.tap.as_ref(), live);
     }
     ok
 }
@@ -103,10 +154,10 @@ pub(super) struct PublisherSide {
     pub in_force: watch::Sender<WingParameters>,
     pub frames: Frames,
     pub counts: Arc<PublishCounters>,
-    pub tap: Option<Tap>,
+    pub sinks: Sinks,
     /// Command statuses whose write failed, sent again in order before any newer one.
     pub pending_statuses: VecDeque<m::CommandStatus>,
-    /// The wing's scene, when recording.
+    /// The wing's scene, when recording or serving Foxglove.
     pub scene: Option<SceneTap>,
 }
 
@@ -124,20 +175,24 @@ impl PublisherSide {
     /// Recorded once, at the first attempt.
     fn send_status(&mut self, msg: m::CommandStatus) {
         let stream = Stream::CommandStatus;
-        let tap = self.tap.as_ref();
         if self.pending_statuses.is_empty() {
-            if !send(&self.pubs.status, stream, msg.clone(), tap, &self.counts) {
+            if !send(
+                &self.pubs.status,
+                stream,
+                msg.clone(),
+                &self.sinks,
+                &self.counts,
+            ) {
                 self.counts.status_retry();
                 self.pending_statuses.push_back(msg);
             }
             return;
         }
-        // Behind older waiting statuses: queued, not written (recorded now, when it was made).
+        // Behind older waiting statuses: queued, not written (recorded and served now, when
+        // it was made).
         self.counts.attempt(stream);
-        if let Some(tap) = tap {
-            let now = wall_ns();
-            tap.record(stream, &msg, now, now);
-        }
+        let now = wall_ns();
+        self.sinks.received(stream, &msg, now, now);
         if self.pending_statuses.len() < MAX_PENDING_STATUSES {
             self.pending_statuses.push_back(msg);
         } else {
@@ -168,7 +223,7 @@ impl PublisherSide {
             &self.pubs.marker,
             Stream::Marker,
             mk,
-            self.tap.as_ref(),
+            &self.sinks,
             &self.counts,
         );
     }
@@ -203,7 +258,8 @@ impl PublisherSide {
             self.controller.settle_rejection(&st);
             self.send_status(convert::command_status(&st));
         }
-        let (tap, c) = (self.tap.as_ref(), &*self.counts);
+        let (sinks, c) = (&self.sinks, &*self.counts);
+        let scene_wanted = sinks.wants(Stream::Scene);
         while let Ok(s) = self.outputs.samples.pop() {
             any = true;
             let f = &self.frames;
@@ -213,24 +269,32 @@ impl PublisherSide {
                 &p.state,
                 Stream::State,
                 convert::wing_state(v, ns, f),
-                tap,
+                sinks,
                 c,
             );
-            send(&p.aero, Stream::Aero, convert::wing_aero(v, ns, f), tap, c);
+            send(
+                &p.aero,
+                Stream::Aero,
+                convert::wing_aero(v, ns, f),
+                sinks,
+                c,
+            );
             send(
                 &p.power,
                 Stream::Power,
                 convert::wing_power(v, ns, f),
-                tap,
+                sinks,
                 c,
             );
-            send(&p.tf, Stream::Tf, convert::transform(v, ns, f), tap, c);
-            if let (Some(sc), Some(tap)) = (self.scene.as_mut(), tap)
+            send(&p.tf, Stream::Tf, convert::transform(v, ns, f), sinks, c);
+            if let Some(sc) = self.scene.as_mut().filter(|_| scene_wanted)
                 && let Some(u) = sc.on_sample(v, ns)
             {
                 c.attempt(Stream::Scene);
                 c.result(Stream::Scene, true);
-                tap.record(Stream::Scene, &u, ns, wall_ns());
+                let live = sinks.live(Stream::Scene);
+                let data = cdr_bytes(&u);
+                deliver(Stream::Scene, data, ns, wall_ns(), sinks.tap.as_ref(), live);
             }
         }
         // At most WINGBEATS_PER_DRAIN, so that a status is never queued behind a long run of
@@ -240,11 +304,11 @@ impl PublisherSide {
                 break;
             };
             any = true;
-            if let Some(sc) = self.scene.as_mut() {
+            if let Some(sc) = self.scene.as_mut().filter(|_| scene_wanted) {
                 sc.on_wingbeat(self.outputs.wingbeats.last_angles());
             }
             let msg = convert::wingbeat(&w.value, w.stamp_ns, &self.frames);
-            send(&self.pubs.wingbeat, Stream::Wingbeat, msg, tap, c);
+            send(&self.pubs.wingbeat, Stream::Wingbeat, msg, sinks, c);
         }
         any
     }

@@ -2,12 +2,12 @@
 //! each a task that hands its change to the [`Controller`] and awaits the loop's answer, so
 //! that no request waits inside another's.
 
+use super::publishing::Sinks;
 use super::wall_ns;
 use crate::msgs::streams::Stream;
 use crate::msgs::{self as m};
 use crate::realtime::control::{Change, Controller, Submitted};
 use crate::realtime::runtime::Telemetry;
-use crate::ros::tap::Tap;
 use ros2_client::dds::rustdds::{DomainParticipant, GUID};
 use ros2_client::{Server, Subscription};
 use std::sync::Arc;
@@ -15,7 +15,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
 
 /// The loop answers a change within a tick; this long is a loop that is not running.
-const ANSWER_TIMEOUT: Duration = Duration::from_millis(500);
+pub(super) const ANSWER_TIMEOUT: Duration = Duration::from_millis(500);
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(super) enum Trigger {
@@ -61,7 +61,7 @@ fn fail(message: &str) -> m::TriggerResponse {
 }
 
 impl Services {
-    async fn handle(&self, kind: Trigger) -> m::TriggerResponse {
+    pub async fn handle(&self, kind: Trigger) -> m::TriggerResponse {
         let paused = self.telemetry.paused.load(Ordering::Relaxed);
         match kind {
             Trigger::Pause if paused => return fail("already paused"),
@@ -148,20 +148,21 @@ pub(super) async fn serve(
     }
 }
 
-/// `~/command`: every WingCommand to the controller (recorded first, when recording).
+/// `~/command`: every WingCommand to the controller (recorded and served to Foxglove first,
+/// where they take it).
 pub(super) async fn commands(
     sub: Subscription<m::WingCommand>,
     controller: Arc<Controller>,
-    tap: Option<Tap>,
+    sinks: Sinks,
     dropped: Arc<AtomicU64>,
 ) {
     loop {
         match sub.async_take().await {
             Ok((cmd, info)) => {
-                if let Some(tap) = &tap {
+                if sinks.wants(Stream::Command) {
                     let now = wall_ns();
                     let sent = info.source_timestamp().map(|t| t.to_nanos()).unwrap_or(now);
-                    tap.record(Stream::Command, &cmd, sent, now);
+                    sinks.received(Stream::Command, &cmd, sent, now);
                 }
                 if !controller
                     .submit(Change::Command(cmd.coefficients()))
