@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Checks that the layers point down (the project's guide): the physics, the loop, the messages
-# and the configuration know neither files nor DDS; `bag` knows files and never names `ros`,
-# ros2-client or RustDDS. Comments are not code: `//` lines are left out.
+# and the configuration (and the wing's 3D scene) know neither files nor DDS; `bag` knows files
+# and never names `ros`, ros2-client or RustDDS; `foxglove` (the WebSocket server) knows no DDS
+# either: the node uses it, not the other way. Comments are not code: `//` lines are left out.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
@@ -17,9 +18,10 @@ check() {
   fi
 }
 DDS='crate::ros\b|ros2_client|rustdds'
-for pure in model solver analysis realtime msgs config study plot; do
+for pure in model solver analysis realtime msgs config study plot scene; do
   check "$pure" "$DDS|crate::bag\b|crate::cli\b" "must not reach files, DDS or the CLI"
 done
-check bag "$DDS|crate::cli\b" "must not reach DDS (no ROS here)"
-[ "$status" -eq 0 ] && echo "check-layers: model, solver, analysis, realtime, msgs, config, study, plot below bag and ros; bag below ros"
+check bag "$DDS|crate::cli\b|crate::foxglove\b" "must not reach DDS or the Foxglove server (files only)"
+check foxglove "$DDS|crate::cli\b" "must not reach DDS (the node uses the server, not the other way)"
+[ "$status" -eq 0 ] && echo "check-layers: model, solver, analysis, realtime, msgs, config, study, plot, scene below bag, foxglove and ros; bag and foxglove below ros"
 exit "$status"
