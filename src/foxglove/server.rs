@@ -22,6 +22,9 @@ pub const DEFAULT_ADDR: &str = "127.0.0.1:8765";
 /// Name of the server runtime's threads (what `top -H` and /proc show; 15 characters at most).
 pub const SERVER_THREAD: &str = "fw-foxglove";
 
+/// How long a stopping server waits for its clients to close.
+const STOP_WAIT: std::time::Duration = std::time::Duration::from_secs(1);
+
 /// Per-client queue of data messages: beyond it the oldest are dropped, for that client only.
 pub const DEFAULT_QUEUE: usize = 1024;
 
@@ -69,6 +72,8 @@ impl Default for ServerConfig {
 pub struct FoxgloveServer {
     /// Ours, unless the caller gave one.
     runtime: Option<tokio::runtime::Runtime>,
+    /// Where the server's tasks run (ours or the caller's).
+    rt: tokio::runtime::Handle,
     handle: Arc<Mutex<Option<WebSocketServerHandle>>>,
     channels: BTreeMap<String, Arc<Channel>>,
     listener: Arc<Listener>,
@@ -197,6 +202,7 @@ impl FoxgloveServer {
         }
         Ok(Self {
             runtime: own,
+            rt,
             handle: handle_slot,
             channels: open,
             listener,
@@ -282,8 +288,16 @@ impl Drop for FoxgloveServer {
         let handle = self.handle.lock().ok().and_then(|mut h| h.take());
         if let Some(h) = handle {
             let shutdown = h.stop();
+            // Each client gets its close frame, but one that stopped reading never takes it:
+            // past STOP_WAIT the handle is dropped, which aborts the clients' tasks.
             if tokio::runtime::Handle::try_current().is_err() {
-                shutdown.wait_blocking();
+                let bounded = async { tokio::time::timeout(STOP_WAIT, shutdown.wait()).await };
+                if self.rt.block_on(bounded).is_err() {
+                    log::warn!(
+                        "Foxglove server: a client did not close within {} s (aborted)",
+                        STOP_WAIT.as_secs_f64()
+                    );
+                }
             }
         }
         if let Some(r) = self.runtime.take() {
