@@ -7,7 +7,7 @@
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
-echo "== gates: cargo fmt, clippy, rust-version, vendored rustdds, layers"
+echo "== gates: cargo fmt, clippy, rust-version, vendored crates, layers"
 cargo fmt --check
 cargo clippy --release --all-targets -- -D warnings
 scripts/check-msrv.sh

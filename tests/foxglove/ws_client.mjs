@@ -20,61 +20,14 @@
 //
 // Any failed check: a message on stderr and exit status 1.
 
-import { readFile } from "node:fs/promises";
 import { isDeepStrictEqual } from "node:util";
 
-import { McapIndexedReader } from "@mcap/core";
-import { loadDecompressHandlers } from "@mcap/support";
-import { parse } from "@foxglove/rosmsg";
-import { MessageReader } from "@foxglove/rosmsg2-serialization";
-import wsProtocol from "@foxglove/ws-protocol";
-import WebSocket from "ws";
+import { FoxgloveClient, connect, die, readerFor as reader, recording, subscribeAll } from "./ws_common.mjs";
 
-const { FoxgloveClient } = wsProtocol;
 const utf8 = new TextDecoder("utf-8", { fatal: true });
 
-function die(what) {
-  console.error(`ws_client: ${what}`);
-  process.exit(1);
-}
-
-/** A FoxgloveClient on a `ws` socket offering `subprotocol`, with its advertised channels. */
-function connect(url, subprotocol) {
-  const ws = new WebSocket(url, [subprotocol]);
-  const client = new FoxgloveClient({ ws });
-  const channels = new Map();
-  const advertised = new Promise((resolve, reject) => {
-    client.on("advertise", (list) => {
-      for (const c of list) channels.set(c.id, c);
-      resolve();
-    });
-    client.on("error", (e) => reject(e instanceof Error ? e : new Error(String(e))));
-    ws.on("unexpected-response", (_req, res) => reject(new Error(`handshake refused: HTTP ${res.statusCode}`)));
-  });
-  const closed = new Promise((resolve) => client.on("close", resolve));
-  return { ws, client, channels, advertised, closed };
-}
-
-/** Subscribes to every channel in ONE request (so that none misses the first messages). */
-function subscribeAll(c) {
-  const subs = [...c.channels.values()].map((ch, i) => ({ id: i + 1, channelId: ch.id }));
-  c.bySub = new Map(subs.map((s) => [s.id, c.channels.get(s.channelId)]));
-  c.ws.send(JSON.stringify({ op: "subscribe", subscriptions: subs }));
-}
-
-async function recording(file) {
-  const data = await readFile(file);
-  const reader = await McapIndexedReader.Initialize({
-    readable: { size: async () => BigInt(data.byteLength), read: async (o, n) => data.subarray(Number(o), Number(o + n)) },
-    decompressHandlers: await loadDecompressHandlers(),
-  });
-  const messages = [];
-  for await (const m of reader.readMessages()) messages.push(m);
-  return { reader, messages };
-}
-
-function readerFor(schemaName, text) {
-  return new MessageReader(parse(text, { ros2: true }));
+function readerFor(_schemaName, text) {
+  return reader(text);
 }
 
 async function check(url, file, subprotocol) {
