@@ -4,7 +4,7 @@
 # - vendor/rustdds = rustdds 0.15.1 + 3 patches: src/ after the patches, LICENSE.md and
 #   README.md byte for byte, Cargo.toml less its [[example]]/[[test]] entries (the examples and
 #   tests are not vendored);
-# - vendor/foxglove = foxglove 0.30.3 + 2 patches: src/, build.rs, Cargo.toml and README.md byte
+# - vendor/foxglove = foxglove 0.30.3 + 3 patches: src/, build.rs, Cargo.toml and README.md byte
 #   for byte, less the files only its own tests or features flapwing does not enable compile
 #   (FOXGLOVE_TRIMMED below; the build proves they are not needed).
 # The pristine crates come from the registry through cargo (a throw-away crate's `cargo fetch`,
@@ -21,7 +21,7 @@ RUSTDDS_SHA256=42683a88b9dc025d7d45771b88d20846443b4901ec4b045ca78b8dd316ab616f
 RUSTDDS_PATCHES=(keep-last-replace gap-for-lost-fragments modification-notices)
 FOXGLOVE_VERSION=0.30.3
 FOXGLOVE_SHA256=f8de8979ff86a88b1a6bf783b931c42b8a52a7d1ca5f9121b9412dd7ac40cfdb
-FOXGLOVE_PATCHES=(client-drops-and-websocket-v1 tcp-nodelay)
+FOXGLOVE_PATCHES=(client-drops-and-websocket-v1 tcp-nodelay batched-writes)
 # Under src/: the crate's tests and their snapshots, and the modules of features flapwing leaves
 # off (remote access over WebRTC and its helpers, image conversion, protobuf derive, data
 # loader, stream, system info, TLS). Each is declared behind #[cfg(test)] or #[cfg(feature)].
