@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Checks that the layers point down (the project's guide): the physics, the loop, the messages
 # and the configuration (and the wing's 3D scene) know neither files nor DDS; `bag` knows files
-# and never names `ros`, ros2-client or RustDDS; `foxglove` (the WebSocket server) knows no DDS
-# either: the node uses it, not the other way. Comments are not code: `//` lines are left out.
+# and never names `ros`, ros2-client or RustDDS; `ros` knows DDS and never names `bag`;
+# `foxglove` (the WebSocket server) knows no DDS, and neither `bag` nor `ros` names it; only
+# `app` (and the CLI) join them. Comments are not code: `//` lines are left out.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
@@ -17,11 +18,18 @@ check() {
     status=1
   fi
 }
-DDS='crate::ros\b|ros2_client|rustdds'
+# names MOD: a path to the crate's module MOD, alone (`crate::bag`) or in a group (`crate::{bag, x}`).
+names() { echo "crate::$1\b|crate::\{[^}]*\b$1\b"; }
+DDS="$(names ros)|ros2_client|rustdds"
+BAG=$(names bag)
+ABOVE="$(names app)|$(names cli)"
+FOX=$(names foxglove)
 for pure in model solver analysis realtime msgs config study plot scene; do
-  check "$pure" "$DDS|crate::bag\b|crate::cli\b" "must not reach files, DDS or the CLI"
+  check "$pure" "$DDS|$BAG|$FOX|$ABOVE" "must not reach files, DDS, the assembly or the CLI"
 done
-check bag "$DDS|crate::cli\b|crate::foxglove\b" "must not reach DDS or the Foxglove server (files only)"
-check foxglove "$DDS|crate::cli\b" "must not reach DDS (the node uses the server, not the other way)"
-[ "$status" -eq 0 ] && echo "check-layers: model, solver, analysis, realtime, msgs, config, study, plot, scene below bag, foxglove and ros; bag and foxglove below ros"
+check bag "$DDS|$FOX|$ABOVE" "must not reach DDS (no ROS here), the Foxglove server or the assembly"
+check ros "$BAG|$FOX|$ABOVE" "must not reach files (no bag here), the Foxglove server or the assembly"
+check foxglove "$DDS|$ABOVE" "must not reach DDS (no ROS here) or the assembly"
+check app "$(names cli)" "must not reach the CLI"
+[ "$status" -eq 0 ] && echo "check-layers: model, solver, analysis, realtime, msgs, config, study, plot, scene below bag, foxglove and ros; bag and ros independent, neither names foxglove; app above all three"
 exit "$status"

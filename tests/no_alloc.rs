@@ -3,12 +3,14 @@
 //! - while the engine steps through wingbeats, accepted and rejected commands, a model swap, a
 //!   reset and a divergence;
 //! - while the node's loop (`realtime::runtime::Loop`, the real-time thread without DDS) runs, at
-//!   real time and free-running, with controls arriving and its rings drained.
+//!   real time and free-running, with controls arriving (some refused by the real-time
+//!   budget) and its rings drained.
 //!
 //! Everything is built before counting starts, as the node builds it before the loop starts.
 
 use flapwing::config::parameters::{self, Value};
 use flapwing::model::{CoefficientBounds, Coefficients, WingModel, WingParameters};
+use flapwing::realtime::budget::StepCost;
 use flapwing::realtime::control::{Change, Control};
 use flapwing::realtime::pacing::Rate;
 use flapwing::realtime::runtime::{Loop, LoopConfig, Telemetry};
@@ -146,6 +148,12 @@ fn the_engine_never_allocates_after_construction() {
 fn run_loop(rate: Rate, wall: Duration) -> (u64, u64) {
     let engine = Engine::new(model(b3()), EngineConfig::default());
     let telemetry = Arc::new(Telemetry::default());
+    // A slow machine's step cost (until the loop measures its own): at real time the 1 kHz
+    // change and the stiff springs below are over the budget, refused without allocating.
+    telemetry.set_step_cost(StepCost {
+        ns_per_step: 10_000.0,
+        substeps: 1,
+    });
     let stop = Arc::new(AtomicBool::new(false));
     let config = LoopConfig::new(rate, 1000.0);
     let (l, mut ctl, mut out) = Loop::new(engine, config, telemetry, stop.clone());
@@ -154,10 +162,17 @@ fn run_loop(rate: Rate, wall: Duration) -> (u64, u64) {
         k_theta: -1.0,
         ..b3()
     };
+    let stiff = Coefficients {
+        k_theta: 50_000.0,
+        ..b3()
+    };
     let setting = |name, v| parameters::setting(name, &Value::Double(v)).expect("setting");
     let controls = [
         Change::Command(Coefficients::default()),
         Change::Command(bad),
+        Change::Command(stiff),
+        Change::Parameter(setting("flap_frequency", 1000.0)),
+        Change::Command(Coefficients::default()),
         Change::Parameter(setting("k_psi", 11.31)),
         Change::Parameter(setting("air_density", 1.2)),
         Change::Pause,
@@ -189,7 +204,7 @@ fn run_loop(rate: Rate, wall: Duration) -> (u64, u64) {
         samples > 0 && wingbeats > 0,
         "{samples} samples, {wingbeats} wingbeats"
     );
-    assert!(statuses >= 6, "{statuses} statuses for 7 controls");
+    assert!(statuses >= 9, "{statuses} statuses for 10 controls");
     (n, engine.step_index())
 }
 

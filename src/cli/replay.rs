@@ -4,11 +4,13 @@
 
 use anyhow::{Context, Result, bail};
 use clap::Args as ClapArgs;
+use flapwing::app::replay::{self, ReplayConfig, ReplaySummary};
+use flapwing::bag::messages::ReadOptions;
 use flapwing::bag::reader::Bag;
 use flapwing::bag::rerun::{self, RecordedRun, RerunReport};
 use flapwing::foxglove::ServerConfig;
 use flapwing::foxglove::replay as fox_replay;
-use flapwing::ros::replay::{self, ReplayConfig, ReplaySummary};
+use flapwing::readable::Readable;
 use flapwing::ros::shutdown;
 use std::path::PathBuf;
 
@@ -58,6 +60,8 @@ pub struct Args {
     /// With --to-node: print the report as JSON.
     #[arg(long)]
     json: bool,
+    #[arg(long, help = super::damage::SKIP_HELP)]
+    skip_damaged: bool,
     /// Serve the recording to Foxglove over its WebSocket protocol instead of DDS (default
     /// address 127.0.0.1:8765, the one Foxglove's "Open connection" proposes).
     #[arg(
@@ -106,10 +110,22 @@ fn print_rerun(r: &RerunReport, tolerance: f64) {
 
 fn to_node(args: &Args) -> Result<()> {
     if !(args.tolerance.is_finite() && args.tolerance >= 0.0) {
-        bail!("--tolerance {} must be a number >= 0", args.tolerance);
+        bail!(
+            "--tolerance {} must be a number >= 0",
+            Readable(args.tolerance)
+        );
     }
     let bag = Bag::open(&args.file)?;
-    let run = RecordedRun::from_bag(&bag).with_context(|| format!("{}", args.file.display()))?;
+    super::damage::warn_summary(&bag);
+    let run =
+        RecordedRun::from_bag(&bag, ReadOptions::skipping(args.skip_damaged)).map_err(|e| {
+            // Damage errors name the file already.
+            if e.is_damage() {
+                anyhow::Error::new(e)
+            } else {
+                anyhow::Error::new(e).context(args.file.display().to_string())
+            }
+        })?;
     if let Some(t) = &run.truncated {
         eprintln!(
             "flapwing replay: warning: the recording ends early ({t}); comparing what is readable"
@@ -117,10 +133,21 @@ fn to_node(args: &Args) -> Result<()> {
     }
     let report = rerun::rerun(&run)?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        let skipped = serde_json::json!({
+            "skipped_chunks": run.skipped,
+            "lost": run.lost,
+            "data_section": run.data_section,
+            "truncated": run.truncated,
+        });
+        let mut doc = serde_json::to_value(&report)?;
+        if let (Some(o), Some(d)) = (doc.as_object_mut(), skipped.as_object()) {
+            o.extend(d.clone());
+        }
+        println!("{}", serde_json::to_string_pretty(&doc)?);
     } else {
         print_rerun(&report, args.tolerance);
     }
+    super::damage::report_skipped(&bag, &run.skipped, run.lost.as_ref(), run.data_section);
     if !report.reproduced(args.tolerance) {
         std::process::exit(1);
     }
@@ -217,18 +244,27 @@ pub fn run(args: Args) -> Result<()> {
         return to_node(&args);
     }
     if !(args.rate.is_finite() && args.rate > 0.0) {
-        bail!("--rate {} must be a number > 0", args.rate);
+        bail!("--rate {} must be a number > 0", Readable(args.rate));
     }
     if !(args.start.is_finite() && args.start >= 0.0) {
-        bail!("--start {} must be a number of seconds >= 0", args.start);
+        bail!(
+            "--start {} must be a number of seconds >= 0",
+            Readable(args.start)
+        );
     }
     if let Some(d) = args.duration
         && !(d.is_finite() && d >= 0.0)
     {
-        bail!("--duration {d} must be a number of seconds >= 0");
+        bail!(
+            "--duration {} must be a number of seconds >= 0",
+            Readable(d)
+        );
     }
     if !(args.delay.is_finite() && args.delay >= 0.0) {
-        bail!("--delay {} must be a number of seconds >= 0", args.delay);
+        bail!(
+            "--delay {} must be a number of seconds >= 0",
+            Readable(args.delay)
+        );
     }
     if let Some(addr) = &args.foxglove {
         return foxglove(&args, addr);
@@ -243,9 +279,12 @@ pub fn run(args: Args) -> Result<()> {
         node: args.name.clone(),
         domain_id: super::node::domain_id()?,
         delay: args.delay,
+        read: ReadOptions::skipping(args.skip_damaged),
     };
     let stop = shutdown::install();
+    super::damage::warn_summary(&bag);
     let summary = replay::run(&bag, &config, stop).context("replay")?;
     print_replay(&summary);
+    super::damage::report_skipped(&bag, &summary.skipped, None, summary.data_section);
     Ok(())
 }

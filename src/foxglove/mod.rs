@@ -7,10 +7,13 @@
 //!   commands and service calls, and the status levels;
 //! - [`server`]: start, stop, status messages, per-client statistics (a slow client's queue
 //!   drops for that client only, counted);
+//! - [`node_sink`]: the live node's streams served, as a sink of its fan-out
+//!   ([`crate::msgs::sink`]);
 //! - [`replay`]: a recording served with its timing (`flapwing replay --foxglove`);
 //! - [`cpu`]: what the server costs (CPU of the process and of the server's thread).
 //!
-//! The live node's use of it (`flapwing node --foxglove`) is `src/ros/node/live.rs`.
+//! The live node's listeners (`flapwing node --foxglove`: its Parameters panel, client publish
+//! and services through the node's one control path) are `src/app/foxglove.rs`.
 //!
 //! Clients: the server speaks `foxglove.sdk.v1` and `foxglove.sdk.v1.1` (what the Foxglove app
 //! offers) and the protocol's former name `foxglove.websocket.v1` (what `@foxglove/ws-protocol`
@@ -20,6 +23,7 @@ pub mod channels;
 mod clients;
 pub mod control;
 pub mod cpu;
+pub mod node_sink;
 mod parameters;
 pub mod replay;
 pub mod server;
@@ -30,6 +34,7 @@ pub use control::{
     CommandListener, Control, ParamValue, ParameterListener, Refusal, ServiceCall, ServiceListener,
     StatusLevel,
 };
+pub use node_sink::{LiveReport, NodeSink};
 pub use server::{DEFAULT_ADDR, FoxgloveServer, SERVER_THREAD, ServerConfig, parse_addr};
 
 use thiserror::Error;

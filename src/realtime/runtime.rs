@@ -3,11 +3,15 @@
 //! in its ring at the tick boundary, each as a delta to what is in force then
 //! ([`control`](super::control)), runs the steps due ([`pacing::steps_due`], batch capped), and
 //! pushes decimated samples, completed wingbeats (figures and samples: the publisher side fits
-//! them, [`wingbeat_ring`](super::wingbeat_ring)) and statuses into preallocated rings. It never
-//! blocks, does no I/O, takes no lock and allocates nothing, except the message of a parameter
-//! change the model itself rejects (the controller checks each change before it is sent, so
-//! only one that raced another change gets that far): what does not fit in a ring is counted.
+//! them, [`wingbeat_ring`](super::wingbeat_ring), at most
+//! [`WINGBEATS_PER_SECOND`](super::ceiling::WINGBEATS_PER_SECOND) a second) and statuses into
+//! preallocated rings, and times its own stepping ([`Telemetry::step_cost`]). It never blocks,
+//! does no I/O, takes no lock and allocates nothing, except the message of a parameter change
+//! the model itself rejects (the controller checks each change before it is sent, so only one
+//! that raced another change gets that far): what does not fit in a ring is counted.
 
+use super::budget::{self, StepCost, StepTimer};
+use super::ceiling::EventCeiling;
 use super::control::{Change, Control, Rejection, Source, StatusEvent};
 use super::wingbeat_ring::{WingbeatReceiver, WingbeatSender, wingbeat_ring};
 use crate::config::parameters::{self, Setting};
@@ -44,6 +48,8 @@ pub struct Telemetry {
     pub divergences: AtomicU64,
     pub samples_dropped: AtomicU64,
     pub wingbeats_dropped: AtomicU64,
+    /// Wingbeats not handed out: over the ceiling on summaries per second.
+    pub wingbeats_thinned: AtomicU64,
     pub statuses_dropped: AtomicU64,
     /// Times the loop fell so far behind that it gave up the backlog.
     pub rebases: AtomicU64,
@@ -54,6 +60,9 @@ pub struct Telemetry {
     pub jitter_max_us: AtomicU64,
     /// Simulated seconds integrated so far.
     pub sim_seconds: AtomicU64,
+    /// Wall ns per step the loop measured (f64 bits; 0: not yet), at `step_substeps` substeps.
+    pub step_ns: AtomicU64,
+    pub step_substeps: AtomicU64,
     pub paused: AtomicBool,
     pub running: AtomicBool,
 }
@@ -71,6 +80,19 @@ impl Telemetry {
     }
     pub fn get(a: &AtomicU64) -> u64 {
         a.load(Ordering::Relaxed)
+    }
+    /// What a step costs the loop, as last measured (None: not yet).
+    pub fn step_cost(&self) -> Option<StepCost> {
+        let ns = f64_load(&self.step_ns);
+        (ns > 0.0).then(|| StepCost {
+            ns_per_step: ns,
+            substeps: self.step_substeps.load(Ordering::Relaxed) as u32,
+        })
+    }
+    pub fn set_step_cost(&self, c: StepCost) {
+        self.step_substeps
+            .store(u64::from(c.substeps), Ordering::Relaxed);
+        f64_store(&self.step_ns, c.ns_per_step);
     }
 }
 
@@ -149,6 +171,11 @@ pub struct Loop {
     batch: usize,
     last_publish: Instant,
     sim_seconds: f64,
+    /// The stepping time measured for [`Telemetry::step_cost`].
+    timer: StepTimer,
+    /// At most [`WINGBEATS_PER_SECOND`](crate::realtime::ceiling::WINGBEATS_PER_SECOND)
+    /// wingbeats handed out per second.
+    ceiling: EventCeiling,
 }
 
 /// Steps per wall second of `engine` at `rate` (None: unpaced).
@@ -212,6 +239,8 @@ impl Loop {
             batch: free_running_batch(engine_steps_per_beat),
             last_publish: now,
             sim_seconds: 0.0,
+            timer: StepTimer::default(),
+            ceiling: EventCeiling::wingbeats(),
         };
         let outputs = LoopOutputs {
             samples: s_rx,
@@ -246,12 +275,37 @@ impl Loop {
         }
     }
 
+    /// Whether the loop can integrate `model` in real time at its last measured step cost
+    /// (the controller checked the change already; this catches one that raced another).
+    fn fits(&self, model: &crate::model::WingModel) -> Result<(), Rejection> {
+        let steps_per_beat = self.engine.config().steps_per_beat;
+        budget::check(
+            model,
+            self.config.rate,
+            steps_per_beat,
+            self.telemetry.step_cost(),
+        )
+        .map_err(Rejection::Budget)
+    }
+
     /// A parameter set in the parameters in force, their model rebuilt and swapped in.
     fn set_parameter(&mut self, setting: Setting) -> Result<u64, Rejection> {
         let mut next = *self.engine.model().params();
         setting.apply(&mut next);
         let model = parameters::build_model(&next, &self.engine.config().bounds, setting.name())?;
+        self.fits(&model)?;
         Ok(self.engine.replace_model(model)?)
+    }
+
+    /// The four coefficients put in force, if the loop can integrate them in real time (stiffer
+    /// springs take more substeps).
+    fn set_coefficients(&mut self, c: crate::model::Coefficients) -> Result<u64, Rejection> {
+        c.validate_within(&self.engine.config().bounds)?;
+        let mut model = *self.engine.model();
+        if model.set_coefficients(c).is_ok() {
+            self.fits(&model)?;
+        }
+        Ok(self.engine.apply(c)?)
     }
 
     /// Applies one control; true if the pacing clock must be rebased.
@@ -259,11 +313,11 @@ impl Loop {
         let ticket = c.ticket;
         match c.change {
             Change::Command(c) => {
-                match self.engine.apply(c) {
+                match self.set_coefficients(c) {
                     Ok(step) => self.status(ticket, Source::Command, None, step),
                     Err(e) => {
                         let step = self.engine.step_index();
-                        self.status(ticket, Source::Command, Some(e.into()), step)
+                        self.status(ticket, Source::Command, Some(e), step)
                     }
                 }
                 false
@@ -330,8 +384,15 @@ impl Loop {
                     .wingbeats_total
                     .fetch_add(1, Ordering::Relaxed);
                 let stamp = self.wall_ns();
-                let samples = self.engine.completed_samples();
-                if self.wingbeats.push(stamp, w, samples).is_err() {
+                if !self.ceiling.admit(stamp) {
+                    self.telemetry
+                        .wingbeats_thinned
+                        .fetch_add(1, Ordering::Relaxed);
+                } else if self
+                    .wingbeats
+                    .push(stamp, w, self.engine.completed_samples())
+                    .is_err()
+                {
                     self.telemetry
                         .wingbeats_dropped
                         .fetch_add(1, Ordering::Relaxed);
@@ -381,6 +442,7 @@ impl Loop {
                 base_steps = self.engine.step_index();
             }
 
+            let (stepping, steps_before) = (Instant::now(), self.engine.step_index());
             if !self.paused {
                 match self.config.rate {
                     Rate::Factor(_) => {
@@ -439,6 +501,11 @@ impl Loop {
                 }
             }
 
+            let stepped = self.engine.step_index() - steps_before;
+            if stepped > 0 {
+                self.timer
+                    .record(stepping.elapsed().as_nanos() as u64, stepped);
+            }
             let t = &self.telemetry;
             t.steps.store(self.engine.step_index(), Ordering::Relaxed);
             t.overruns.store(self.stats.overruns, Ordering::Relaxed);
@@ -448,6 +515,12 @@ impl Loop {
                 last_percentiles = start;
                 f64_store(&t.jitter_p50_us, self.stats.percentile(0.5));
                 f64_store(&t.jitter_p99_us, self.stats.percentile(0.99));
+                if let Some(ns_per_step) = self.timer.take() {
+                    t.set_step_cost(StepCost {
+                        ns_per_step,
+                        substeps: self.engine.substeps(),
+                    });
+                }
             }
 
             let now = Instant::now();
@@ -557,28 +630,29 @@ mod tests {
     fn free_running_waits_for_the_publisher_instead_of_dropping() {
         let (l, _ctl, mut out, telemetry, stop) = default_loop(Rate::Max);
         let h = std::thread::spawn(move || l.run());
-        // Free-running, WINGBEAT_RING wingbeats take well under a second; wait until the loop
-        // has stopped on the full ring (bounded: 60 s).
+        // Free-running, WINGBEAT_RING wingbeats under the ceiling on summaries per second take
+        // about half a second; wait until the loop has stopped on the full ring (bounded: 60 s).
         let t0 = Instant::now();
         while Telemetry::get(&telemetry.backpressure) == 0 && t0.elapsed() < Duration::from_secs(60)
         {
             std::thread::sleep(Duration::from_millis(10));
         }
-        let held = Telemetry::get(&telemetry.wingbeats_total);
+        // Handed out: the wingbeats under the ceiling on summaries per second.
+        let handed = || {
+            Telemetry::get(&telemetry.wingbeats_total)
+                - Telemetry::get(&telemetry.wingbeats_thinned)
+        };
+        let held = handed();
         assert!(
             Telemetry::get(&telemetry.backpressure) > 0,
             "no backpressure after {held} wingbeats"
         );
         std::thread::sleep(Duration::from_millis(100));
-        assert_eq!(
-            Telemetry::get(&telemetry.wingbeats_total),
-            held,
-            "stepped on with a full ring"
-        );
+        assert_eq!(handed(), held, "stepped on with a full ring");
         assert_eq!(
             out.wingbeats.len() as u64,
             held,
-            "every wingbeat is in the ring"
+            "every wingbeat handed out is in the ring"
         );
         // Draining fits each wingbeat, so the loop may go on meanwhile: at least `held` come out.
         let mut drained = 0;
@@ -588,21 +662,109 @@ mod tests {
         assert!(drained >= held, "{drained} of {held}");
         // Drained: it goes on.
         let t1 = Instant::now();
-        while Telemetry::get(&telemetry.wingbeats_total) == held
-            && t1.elapsed() < Duration::from_secs(60)
-        {
+        while handed() == held && t1.elapsed() < Duration::from_secs(60) {
             std::thread::sleep(Duration::from_millis(10));
         }
         stop.store(true, Ordering::Relaxed);
         h.join().expect("join");
-        assert!(
-            Telemetry::get(&telemetry.wingbeats_total) > held,
-            "did not resume"
-        );
+        assert!(handed() > held, "did not resume");
         assert_eq!(Telemetry::get(&telemetry.wingbeats_dropped), 0);
         assert!(
             held as usize >= WINGBEAT_RING - MAX_BATCH,
             "stopped early: {held}"
         );
+    }
+
+    /// Free-running, drained: the wingbeats handed out keep under the ceiling in every second
+    /// (their stamps are the times the ceiling admitted), and the loop measures its step cost.
+    #[test]
+    fn free_running_hands_out_at_most_the_ceiling_per_second() {
+        let (l, _ctl, mut out, telemetry, stop) = default_loop(Rate::Max);
+        let h = std::thread::spawn(move || l.run());
+        let mut stamps = Vec::new();
+        let t0 = Instant::now();
+        // At least 1.5 s (the ceiling binds over more than one window), and until the loop has
+        // measured its step cost (bounded: 60 s, a machine too loaded to run the loop at all).
+        while t0.elapsed() < Duration::from_millis(1500)
+            || (telemetry.step_cost().is_none() && t0.elapsed() < Duration::from_secs(60))
+        {
+            while let Some(w) = out.wingbeats.pop() {
+                stamps.push(w.stamp_ns);
+            }
+            while out.samples.pop().is_ok() {}
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        stop.store(true, Ordering::Relaxed);
+        h.join().expect("join");
+        let ceiling = crate::realtime::ceiling::WINGBEATS_PER_SECOND;
+        for (i, &t) in stamps.iter().enumerate() {
+            let n = stamps[i..]
+                .iter()
+                .take_while(|&&u| u < t + 1_000_000_000)
+                .count();
+            assert!(n <= ceiling, "{n} wingbeats in the second from {t}");
+        }
+        let total = Telemetry::get(&telemetry.wingbeats_total);
+        let thinned = Telemetry::get(&telemetry.wingbeats_thinned);
+        assert!(stamps.len() as u64 <= total - thinned);
+        let cost = telemetry.step_cost().expect("measured");
+        assert!(cost.ns_per_step > 0.0 && cost.substeps >= 1, "{cost:?}");
+    }
+
+    /// A change the loop could not integrate in real time is refused by the loop itself (here
+    /// it reached the loop without the controller's check, as one that raced another would):
+    /// a frequency, and stiffer springs that take more substeps; a change that fits is taken.
+    #[test]
+    fn the_loop_refuses_what_it_cannot_integrate_in_real_time() {
+        let (l, mut ctl, mut out, telemetry, stop) = default_loop(Rate::Factor(1.0));
+        // A slow machine: 10 µs a step, 100 000 steps/s, half of it usable. R3 at real time
+        // needs 28 800.
+        telemetry.set_step_cost(StepCost {
+            ns_per_step: 10_000.0,
+            substeps: 1,
+        });
+        let setting = |name, v| parameters::setting(name, &parameters::Value::Double(v));
+        let stiff = Coefficients {
+            k_theta: 50_000.0,
+            ..Coefficients::default()
+        };
+        for (ticket, change) in [
+            (
+                1,
+                Change::Parameter(setting("flap_frequency", 1000.0).expect("1 kHz")),
+            ),
+            (2, Change::Command(stiff)),
+            (
+                3,
+                Change::Parameter(setting("flap_frequency", 200.0).expect("200 Hz")),
+            ),
+        ] {
+            ctl.push(Control { ticket, change }).expect("push");
+        }
+        let h = std::thread::spawn(move || l.run());
+        let mut statuses = Vec::new();
+        let t0 = Instant::now();
+        while statuses.len() < 3 && t0.elapsed() < Duration::from_secs(60) {
+            while let Ok(st) = out.statuses.pop() {
+                statuses.push(st);
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        stop.store(true, Ordering::Relaxed);
+        let (engine, _) = h.join().expect("join");
+        assert_eq!(statuses.len(), 3, "{statuses:?}");
+        let Some(Rejection::Budget(e)) = &statuses[0].error else {
+            panic!("{:?}", statuses[0]);
+        };
+        assert_eq!((e.needed, e.frequency), (120_000.0, 1000.0));
+        assert!(e.to_string().starts_with("needs 120000 steps/s"), "{e}");
+        let Some(Rejection::Budget(e)) = &statuses[1].error else {
+            panic!("{:?}", statuses[1]);
+        };
+        assert!(e.substeps > 1, "{e:?}");
+        assert_eq!(statuses[1].coefficients(), Coefficients::default());
+        assert!(statuses[2].accepted(), "{:?}", statuses[2]);
+        assert_eq!(engine.model().frequency(), 200.0);
+        assert_eq!(engine.coefficients(), Coefficients::default());
     }
 }

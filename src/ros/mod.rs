@@ -1,24 +1,22 @@
 //! The ROS 2 node (`flapwing node`): the real-time loop ([`crate::realtime::runtime`]) on its own
-//! thread, published over DDS with ros2-client, and `flapwing replay`.
+//! thread, published over DDS with ros2-client. DDS only: no files (`scripts/check-layers.sh`
+//! checks that nothing here names [`crate::bag`]); what the node publishes and receives also
+//! goes to the sinks of [`crate::msgs::sink`], and [`crate::app`] joins the two.
 //!
 //! - [`types`]: the project's messages ([`crate::msgs`]) as ros2-client messages, their type names;
 //! - [`qos`]: the QoS of every endpoint (from [`crate::msgs::streams`]);
-//! - [`params`]: ros2-client's parameter values to the project's own and back;
+//! - [`params`]: ros2-client's parameter values and descriptors from the project's own and back;
 //! - [`node`]: the node itself (its tasks, publisher thread, parameters and services);
-//! - [`replay`]: `flapwing replay`, a recording republished with its timing;
+//! - [`raw`]: a node publishing raw CDR on any topic (what `replay` sends through);
 //! - [`rosout`]: what the library logs, also on `/rosout` while a node runs;
-//! - [`shutdown`]: SIGINT/SIGTERM to a flag;
-//! - [`tap`]: the node's recording tap and the metadata records of a recording;
-//! - [`scene_tap`]: the wing's scene in the node's recordings.
+//! - [`shutdown`]: SIGINT/SIGTERM to a flag.
 
 pub mod node;
 pub mod params;
 pub mod qos;
-pub mod replay;
+pub mod raw;
 pub mod rosout;
-pub mod scene_tap;
 pub mod shutdown;
-pub mod tap;
 pub mod types;
 
 use thiserror::Error;
@@ -30,6 +28,9 @@ pub enum RosError {
     Model(#[from] crate::model::ModelError),
     #[error("invalid coefficients: {0}")]
     Coefficient(#[from] crate::model::CoefficientError),
+    /// The case is more than the real-time loop can integrate (the reason is the source).
+    #[error("the real-time loop cannot keep up")]
+    Budget(#[from] crate::realtime::budget::OverBudget),
     #[error(transparent)]
     Parameter(#[from] crate::config::parameters::ParameterError),
     #[error("invalid ROS name `{name}`: {reason}")]
@@ -40,12 +41,13 @@ pub enum RosError {
         #[source]
         source: DdsError,
     },
-    #[error("recording")]
-    Recording(#[from] crate::bag::BagError),
     #[error(transparent)]
-    Foxglove(#[from] crate::foxglove::FoxgloveError),
+    Cdr(#[from] crate::msgs::cdr::CdrError),
     #[error("cannot start thread {0}")]
     Thread(String),
+    /// What the caller's `before_publishing` could not set up (a sink); nothing had started.
+    #[error("before publishing")]
+    Setup(#[source] DdsError),
 }
 
 /// An error of ros2-client or RustDDS, kept whole (their types differ per call).

@@ -6,9 +6,11 @@
 //! The `foxglove_msgs` types it fills are [`crate::msgs::scene`].
 //!
 //! - [`geometry`]: planform mesh, wing-tip position, centre of pressure (numbers in, numbers out);
-//! - [`wing`]: the scene of one sample.
+//! - [`wing`]: the scene of one sample;
+//! - [`tap`]: the node's scenes, a few a second, from its published samples and wingbeats.
 
 pub mod geometry;
+pub mod tap;
 pub mod wing;
 
 pub use wing::WingScene;

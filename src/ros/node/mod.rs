@@ -6,37 +6,34 @@
 //! - tokio tasks: ros2-client's spinner (discovery, the parameter services, whose callbacks are
 //!   `parameters.rs`), the `~/command` subscription and each of `~/reset|pause|resume`
 //!   (`services.rs`), and /diagnostics at 1 Hz (`diagnostics.rs`);
-//! - with `--foxglove`, the Foxglove WebSocket server on a runtime of its own (`live.rs`): the
-//!   publisher thread and /diagnostics feed it, its Parameters panel, client publish and
-//!   services take the paths of the ROS parameters, `~/command` and the services;
 //! - the calling thread waits for the duration or a stop request, keeps the parameter store
-//!   (and Foxglove's clients) equal to what is in force, then shuts the others down.
+//!   equal to what is in force, then shuts the others down.
+//!
+//! Every message published, and every command and parameter change received, also goes to the
+//! sinks of [`NodeConfig::sinks`] (the recorder and the Foxglove server, when [`crate::app`]
+//! subscribes them); the wing's scene goes to them only, while one wants it.
 
 mod diagnostics;
-mod live;
 mod parameters;
 mod publishing;
 mod services;
 
-pub use live::LiveReport;
-
-use super::scene_tap::SceneTap;
-use super::tap::{self, RunInfo, Tap};
-use super::{RosError, dds, types};
-use crate::bag::recorder::{RecorderConfig, RecorderReport};
-use crate::foxglove::ServerConfig;
+use super::{DdsError, RosError, dds, types};
 use crate::model::{WingModel, WingParameters};
 use crate::msgs::convert::Frames;
+use crate::msgs::sink::Fanout;
 use crate::msgs::streams::Stream;
 use crate::msgs::{self as m};
+use crate::realtime::budget::Pace;
+use crate::realtime::calibration;
 use crate::realtime::control::Controller;
 use crate::realtime::pacing::{LoopStats, Rate};
 use crate::realtime::runtime::{Loop, LoopConfig, Telemetry};
 use crate::realtime::{Engine, EngineConfig};
+use crate::scene::tap::SceneTap;
 use diagnostics::Diagnostics;
-use live::Live;
 use parameters::ParamCallbacks;
-use publishing::{PublisherSide, Publishers, Sinks};
+use publishing::{PublisherSide, Publishers};
 use ros2_client::{Context, ContextOptions, Name, NodeName, NodeOptions, ServiceMapping};
 use services::{Services, Trigger};
 use std::collections::VecDeque;
@@ -58,12 +55,8 @@ pub struct NodeConfig {
     pub publish_rate: f64,
     /// Stop after this wall time (None: until `stop`).
     pub duration: Option<Duration>,
-    /// Record everything to this MCAP file.
-    pub record: Option<RecorderConfig>,
-    /// Extra entries for the recording's metadata record (e.g. the command line).
-    pub record_extra: Vec<(&'static str, String)>,
-    /// Serve Foxglove's WebSocket protocol too (`--foxglove`).
-    pub foxglove: Option<ServerConfig>,
+    /// Where the node's streams go besides DDS.
+    pub sinks: Arc<Fanout>,
 }
 
 /// Messages published per stream, indexed by [`Stream::index`] (the received streams stay 0):
@@ -100,6 +93,8 @@ pub struct Summary {
     pub published: Published,
     pub samples_dropped: u64,
     pub wingbeats_dropped: u64,
+    /// Wingbeats not published: over the ceiling on summaries per second.
+    pub wingbeats_thinned: u64,
     pub statuses_dropped: u64,
     pub commands_dropped: u64,
     /// Requests to ~/reset, ~/pause, ~/resume answered.
@@ -112,40 +107,24 @@ pub struct Summary {
     pub jitter_p50_us: f64,
     pub jitter_p99_us: f64,
     pub jitter_max_us: f64,
-    pub recording: Option<Recording>,
-    /// The Foxglove server's clients and what it sent.
-    pub foxglove: Option<LiveReport>,
-}
-
-/// What a recording holds against what the node published and received.
-#[derive(Debug, Clone)]
-pub struct Recording {
-    /// None if the recorder could not start (the reason is in `start_error`).
-    pub report: Option<RecorderReport>,
-    pub start_error: Option<String>,
-    /// (topic, in the file, published or received): equal unless something was lost.
-    pub per_topic: Vec<(String, u64, u64)>,
-}
-
-impl Recording {
-    /// True if every message published or received is in the file.
-    pub fn complete(&self) -> bool {
-        self.report
-            .as_ref()
-            .is_some_and(|r| r.error.is_none() && r.lost == 0)
-            && self.per_topic.iter().all(|(_, file, sent)| file == sent)
-    }
 }
 
 /// The fully qualified names of the node's endpoints.
 #[derive(Debug, Clone)]
 pub struct Endpoints {
+    /// The node's fully qualified name: its private namespace `~`.
     pub node: String,
     pub topics: Vec<String>,
     pub services: Vec<String>,
     pub decimation: u64,
-    /// Where the Foxglove server listens (`--foxglove`).
-    pub foxglove: Option<std::net::SocketAddr>,
+}
+
+/// What other front ends (the Foxglove server) share with the node's own: the one control
+/// path into the loop, and the loop's telemetry.
+#[derive(Clone)]
+pub struct Handles {
+    pub controller: Arc<Controller>,
+    pub telemetry: Arc<Telemetry>,
 }
 
 /// Messages published per stream, counted as they go (shared by the publisher thread and the
@@ -230,60 +209,61 @@ fn topic_name(full: &str) -> Result<Name, RosError> {
 }
 
 /// Builds the node, runs it until `duration` or `stop`, and shuts it down cleanly.
-/// `on_start` is called once everything is up.
+/// `before_publishing` is called once the loop is built and before anything is published (a
+/// sink subscribed then sees every message; an error there stops the start, before DDS),
+/// `on_start` once everything is up.
 pub fn run(
     config: NodeConfig,
     stop: &AtomicBool,
+    before_publishing: impl FnOnce(&Endpoints, &Handles) -> Result<(), DdsError>,
     on_start: impl FnOnce(&Endpoints),
 ) -> Result<Summary, RosError> {
     let bounds = config.engine.bounds;
     config.params.coefficients.validate_within(&bounds)?;
+    config.engine.validate()?;
     let model = WingModel::new(config.params)?;
     let engine = Engine::new(model, config.engine);
+    // Refused before anything starts if the loop cannot integrate the case at this rate.
+    let pace = Pace {
+        rate: config.rate,
+        steps_per_beat: config.engine.steps_per_beat,
+    };
+    let cost = calibration::calibrate(&engine);
+    pace.check(engine.model(), Some(cost))?;
     let ns = normalise_namespace(&config.namespace);
     let node_name = config.name.clone();
     let frames = Frames::new(&node_name);
     let private = private_ns(&ns, &node_name);
 
     let telemetry = Arc::new(Telemetry::default());
+    telemetry.set_step_cost(cost);
     let loop_stop = Arc::new(AtomicBool::new(false));
     let loop_config = LoopConfig::new(config.rate, config.publish_rate);
     let (rt_loop, ring, outputs) =
         Loop::new(engine, loop_config, telemetry.clone(), loop_stop.clone());
     let decimation = rt_loop.decimation();
-    let (controller, rejections) = Controller::new(ring, config.params, bounds);
+    let (controller, rejections) =
+        Controller::new(ring, config.params, bounds, pace, telemetry.clone());
     let controller = Arc::new(controller);
-    // ---- the recorder, before anything is published -----------------------------------------
-    let (recorder, tap, record_error) = match &config.record {
-        None => (None, None, None),
-        Some(rc) => {
-            let mut extra: Vec<(&'static str, String)> = vec![
-                ("rate", format!("{:?}", config.rate)),
-                ("publish_rate_hz", config.publish_rate.to_string()),
-                ("decimation", decimation.to_string()),
-                ("started_at_ns", wall_ns().to_string()),
-                (
-                    "flush_interval_ms",
-                    rc.flush_interval.as_millis().to_string(),
-                ),
-            ];
-            extra.extend(config.record_extra.iter().cloned());
-            let info = RunInfo {
-                source: "node",
-                node: &private,
-                params: &config.params,
-                engine: Some(&config.engine),
-                extra,
-            };
-            match tap::start(rc.clone(), &private, tap::run_metadata(&info)) {
-                Ok((r, t)) => (Some(r), Some(t), None),
-                Err(e) => {
-                    log::error!("cannot record: {e}; the node runs without recording");
-                    (None, None, Some(e.to_string()))
-                }
-            }
-        }
+    let sinks = config.sinks.clone();
+    let endpoints = Endpoints {
+        node: private.clone(),
+        topics: Stream::ALL
+            .iter()
+            .filter(|s| s.over_dds() && **s != Stream::ParameterEvents)
+            .map(|s| s.topic(&private))
+            .collect(),
+        services: Trigger::ALL
+            .iter()
+            .map(|k| format!("{private}/{}", k.name()))
+            .collect(),
+        decimation,
     };
+    let handles = Handles {
+        controller: controller.clone(),
+        telemetry: telemetry.clone(),
+    };
+    before_publishing(&endpoints, &handles).map_err(RosError::Setup)?;
 
     // ---- the ROS node -----------------------------------------------------------------
     let context = Context::with_options(ContextOptions::new().domain_id(config.domain_id))
@@ -295,13 +275,17 @@ pub fn run(
     let callbacks = Arc::new(ParamCallbacks {
         controller: controller.clone(),
         ready: AtomicBool::new(false),
-        tap: tap.clone(),
+        sinks: sinks.clone(),
         node_fqn: private.clone(),
     });
     let mut options = NodeOptions::new().enable_rosout(true);
-    for (n, v) in crate::config::parameters::values(&config.params) {
-        options = options.declare_parameter(n, super::params::to_ros(&v));
+    for (n, v, d) in crate::config::parameters::declarations(&config.params, &bounds) {
+        let v = super::params::to_ros(&v);
+        let d = super::params::descriptor_to_ros(&d, &v);
+        options = options.declare_parameter_with_descriptor(n, v, d);
     }
+    // `ros2 param set /flapwing k_psi 9` sends an integer: taken as 9.0, the type stays double.
+    options = options.integers_for_doubles(true);
     let (pv, pa) = (callbacks.clone(), callbacks.clone());
     options = options
         .parameter_validator(Box::new(move |n, v| pv.validate(n, v)))
@@ -338,48 +322,7 @@ pub fn run(
     }
     let spinner = node.spinner().map_err(dds("create spinner"))?;
     let rosout = super::rosout::attach(node.logging_handle());
-
-    let mut endpoints = Endpoints {
-        node: node.fully_qualified_name(),
-        topics: Stream::ALL
-            .iter()
-            .filter(|s| s.over_dds() && **s != Stream::ParameterEvents)
-            .map(|s| s.topic(&private))
-            .collect(),
-        services: Trigger::ALL
-            .iter()
-            .map(|k| format!("{private}/{}", k.name()))
-            .collect(),
-        decimation,
-        foxglove: None,
-    };
-
-    // ---- Foxglove, before anything runs (a busy address stops the start) ------------------
-    let commands_dropped = Arc::new(AtomicU64::new(0));
-    let services = Arc::new(Services {
-        controller: controller.clone(),
-        telemetry: telemetry.clone(),
-        participant: context.domain_participant(),
-        served: AtomicU64::new(0),
-    });
-    let live = match &config.foxglove {
-        None => None,
-        Some(fc) => {
-            let front = live::Front {
-                callbacks: callbacks.clone(),
-                controller: controller.clone(),
-                services: services.clone(),
-                tap: tap.clone(),
-                commands_dropped: commands_dropped.clone(),
-            };
-            Some(Arc::new(Live::start(fc, &private, front, &config.params)?))
-        }
-    };
-    endpoints.foxglove = live.as_ref().map(|l| l.addr());
-    let sinks = Sinks {
-        tap: tap.clone(),
-        live: live.clone(),
-    };
+    debug_assert_eq!(node.fully_qualified_name(), endpoints.node);
 
     // ---- threads and tasks ----------------------------------------------------------------
     let loop_thread = std::thread::Builder::new()
@@ -390,19 +333,17 @@ pub fn run(
     let counts = Arc::new(PublishCounters::default());
     let (in_force_tx, mut in_force_rx) = tokio::sync::watch::channel(config.params);
     let pub_done = Arc::new(AtomicBool::new(false));
-    let scene = (tap.is_some() || live.is_some())
-        .then(|| SceneTap::new(&config.params, Frames::new(&node_name), config.publish_rate));
     let side = PublisherSide {
         pubs,
         outputs,
         rejections,
         controller: controller.clone(),
         in_force: in_force_tx,
+        scene: SceneTap::new(&config.params, frames.clone(), config.publish_rate),
         frames,
         counts: counts.clone(),
         sinks: sinks.clone(),
         pending_statuses: VecDeque::new(),
-        scene,
     };
     let (done2, initial) = (pub_done.clone(), config.params);
     let pub_thread = std::thread::Builder::new()
@@ -416,6 +357,13 @@ pub fn run(
         .enable_time()
         .build()
         .map_err(|e| RosError::Thread(format!("flapwing-ros: {e}")))?;
+    let commands_dropped = Arc::new(AtomicU64::new(0));
+    let services = Arc::new(Services {
+        controller: controller.clone(),
+        telemetry: telemetry.clone(),
+        participant: context.domain_participant(),
+        served: AtomicU64::new(0),
+    });
     let mut tasks = vec![
         runtime.spawn(async move {
             if let Err(e) = spinner.spin().await {
@@ -436,7 +384,6 @@ pub fn run(
                 controller.clone(),
                 counts.clone(),
                 sinks.clone(),
-                record_error.clone(),
             )
             .run(),
         ),
@@ -466,9 +413,6 @@ pub fn run(
         {
             in_force_rx.mark_unchanged();
             parameters::sync_store(&node, &controller);
-            if let Some(live) = &live {
-                live.parameters_in_force(&controller.in_force());
-            }
             last_sync = Instant::now();
         }
         std::thread::sleep(Duration::from_millis(5));
@@ -492,17 +436,7 @@ pub fn run(
     drop(rosout);
     drop(node);
     drop(context);
-    drop(sinks);
-    let foxglove = live.map(|l| {
-        let report = l.report();
-        drop(l); // the last holder: closes every connection
-        report
-    });
     let published = counts.snapshot();
-    let recording = config
-        .record
-        .as_ref()
-        .map(|_| finish_recording(recorder, tap, &published, record_error));
 
     let t = &telemetry;
     Ok(Summary {
@@ -514,6 +448,7 @@ pub fn run(
         published,
         samples_dropped: Telemetry::get(&t.samples_dropped),
         wingbeats_dropped: Telemetry::get(&t.wingbeats_dropped),
+        wingbeats_thinned: Telemetry::get(&t.wingbeats_thinned),
         statuses_dropped: Telemetry::get(&t.statuses_dropped),
         commands_dropped: commands_dropped.load(Ordering::Relaxed),
         service_calls: services.served.load(Ordering::Relaxed),
@@ -524,47 +459,5 @@ pub fn run(
         jitter_p50_us: stats.percentile(0.5),
         jitter_p99_us: stats.percentile(0.99),
         jitter_max_us: stats.max_jitter_us,
-        recording,
-        foxglove,
     })
-}
-
-/// Writes the end-of-run metadata record (messages per topic as the node counted them), finishes
-/// the file and compares the file's counts with the node's.
-fn finish_recording(
-    recorder: Option<crate::bag::recorder::Recorder>,
-    tap: Option<Tap>,
-    published: &Published,
-    start_error: Option<String>,
-) -> Recording {
-    let (Some(recorder), Some(tap)) = (recorder, tap) else {
-        return Recording {
-            report: None,
-            start_error,
-            per_topic: Vec::new(),
-        };
-    };
-    let sent = |s: Stream| {
-        if s.received() {
-            tap.count(s)
-        } else {
-            published.attempted[s.index()]
-        }
-    };
-    let end: std::collections::BTreeMap<String, String> = tap::topics_of(&tap)
-        .iter()
-        .map(|(topic, s)| (topic.clone(), sent(*s).to_string()))
-        .collect();
-    tap.handle().metadata(tap::END_METADATA, end);
-    let report = recorder.finish();
-    let per_topic = tap::topics_of(&tap)
-        .into_iter()
-        .zip(&report.counts)
-        .map(|((topic, s), c)| (topic, c.messages, sent(s)))
-        .collect();
-    Recording {
-        report: Some(report),
-        start_error,
-        per_topic,
-    }
 }

@@ -2,23 +2,19 @@
 //! wingbeats, each fitted here), settles every status with the [`Controller`], and publishes:
 //! state, aero, power and /tf per sample, the wingbeat summaries, the command statuses (a failed
 //! status write is kept and sent again, in order), and the planform marker when it changes;
-//! the wing's scene when recording or serving Foxglove (not over DDS). Each message goes, encoded
-//! once, to the recording and to the Foxglove server where they take it ([`Sinks`]).
+//! the wing's scene ([`SceneTap`]) to the sinks only (a Foxglove type, not over DDS), and only
+//! while one wants it.
 
-use super::live::Live;
 use super::{PublishCounters, wall_ns};
-use crate::bag::BagError;
-use crate::bag::writer::cdr_bytes;
-use crate::foxglove::Channel;
 use crate::model::WingParameters;
 use crate::msgs::convert::{self, Frames};
+use crate::msgs::sink::Fanout;
 use crate::msgs::streams::Stream;
 use crate::msgs::{self as m, RosMessage};
 use crate::realtime::control::{Controller, Source, StatusEvent};
 use crate::realtime::runtime::LoopOutputs;
-use crate::ros::scene_tap::SceneTap;
-use crate::ros::tap::Tap;
 use crate::ros::{RosError, dds, types};
+use crate::scene::tap::SceneTap;
 use ros2_client::{Node, Publisher};
 use std::collections::VecDeque;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -46,69 +42,21 @@ pub(super) fn publisher<M: RosMessage + ros2_client::Message>(
         .map_err(dds("create publisher"))
 }
 
-/// Where the node's messages go besides DDS: the recording, and the Foxglove server.
-#[derive(Clone, Default)]
-pub(super) struct Sinks {
-    pub tap: Option<Tap>,
-    pub live: Option<Arc<Live>>,
-}
-
-impl Sinks {
-    /// The Foxglove channel of `stream`, if a message on it would be used now.
-    fn live(&self, stream: Stream) -> Option<&Channel> {
-        self.live.as_ref()?.wanted(stream)
-    }
-
-    /// True if a message on `stream` goes anywhere besides DDS.
-    pub fn wants(&self, stream: Stream) -> bool {
-        self.tap.is_some() || self.live(stream).is_some()
-    }
-
-    /// A message the node received (a WingCommand over DDS): recorded and served.
-    pub fn received<M: serde::Serialize>(&self, stream: Stream, msg: &M, sent: i64, now: i64) {
-        if self.wants(stream) {
-            let live = self.live(stream);
-            deliver(stream, cdr_bytes(msg), sent, now, self.tap.as_ref(), live);
-        }
-    }
-}
-
-/// Hands one encoded message to the Foxglove channel (logged at `publish_ns`) and the recorder.
-pub(super) fn deliver(
-    stream: Stream,
-    data: Result<Vec<u8>, BagError>,
-    publish_ns: i64,
-    log_ns: i64,
-    tap: Option<&Tap>,
-    live: Option<&Channel>,
-) {
-    if let (Some(ch), Ok(bytes)) = (live, &data) {
-        ch.publish_cdr(bytes, publish_ns.max(0) as u64);
-    }
-    if let Some(tap) = tap {
-        tap.record_encoded(stream, data, publish_ns, log_ns);
-    }
-}
-
-/// Publishes `msg` on `stream` and hands it, encoded once, to the recorder (with the times it
-/// was sent and came back from DDS) and to Foxglove, where they take it; true if the write
-/// succeeded. Nothing is encoded when neither does.
+/// Publishes `msg` on `stream` and hands it to the sinks that want it, with the times it was
+/// sent and came back from DDS; true if the write succeeded.
 pub(super) fn send<M: serde::Serialize>(
     p: &Publisher<M>,
     stream: Stream,
     msg: M,
-    sinks: &Sinks,
+    sinks: &Fanout,
     counts: &PublishCounters,
 ) -> bool {
     counts.attempt(stream);
     let t_pub = wall_ns();
-    let encoded = sinks.wants(stream).then(|| cdr_bytes(&msg));
+    let encoded = sinks.encode(stream, &msg);
     let ok = p.publish(msg).is_ok();
     counts.result(stream, ok);
-    if let Some(data) = encoded {
-        let live = sinks.live(stream);
-        deliver(stream, data, t_pub, wall_ns(), sinks.tap.as_ref(), live);
-    }
+    sinks.deliver(encoded, t_pub, wall_ns());
     ok
 }
 
@@ -154,11 +102,11 @@ pub(super) struct PublisherSide {
     pub in_force: watch::Sender<WingParameters>,
     pub frames: Frames,
     pub counts: Arc<PublishCounters>,
-    pub sinks: Sinks,
+    pub sinks: Arc<Fanout>,
     /// Command statuses whose write failed, sent again in order before any newer one.
     pub pending_statuses: VecDeque<m::CommandStatus>,
-    /// The wing's scene, when recording or serving Foxglove.
-    pub scene: Option<SceneTap>,
+    /// The wing's scene, built while a sink wants it.
+    pub scene: SceneTap,
 }
 
 /// True if the planform marker of `b` differs from `a`'s.
@@ -172,27 +120,22 @@ fn planform_changed(a: &WingParameters, b: &WingParameters) -> bool {
 impl PublisherSide {
     /// A command status: like [`send`], but a failed write is kept and sent again later, in
     /// order (a lagging or vanished reliable reader must not leave a command unanswered).
-    /// Recorded once, at the first attempt.
+    /// Handed to the sinks once, at the first attempt.
     fn send_status(&mut self, msg: m::CommandStatus) {
         let stream = Stream::CommandStatus;
+        let sinks = &*self.sinks;
         if self.pending_statuses.is_empty() {
-            if !send(
-                &self.pubs.status,
-                stream,
-                msg.clone(),
-                &self.sinks,
-                &self.counts,
-            ) {
+            if !send(&self.pubs.status, stream, msg.clone(), sinks, &self.counts) {
                 self.counts.status_retry();
                 self.pending_statuses.push_back(msg);
             }
             return;
         }
-        // Behind older waiting statuses: queued, not written (recorded and served now, when
-        // it was made).
+        // Behind older waiting statuses: queued, not written (to the sinks now, when it was
+        // made).
         self.counts.attempt(stream);
         let now = wall_ns();
-        self.sinks.received(stream, &msg, now, now);
+        sinks.record(stream, &msg, now, now);
         if self.pending_statuses.len() < MAX_PENDING_STATUSES {
             self.pending_statuses.push_back(msg);
         } else {
@@ -215,9 +158,7 @@ impl PublisherSide {
     }
 
     fn publish_marker(&mut self, params: &WingParameters) {
-        if let Some(sc) = self.scene.as_mut() {
-            sc.on_parameters(params);
-        }
+        self.scene.on_parameters(params);
         let mk = convert::planform(params, wall_ns(), &self.frames);
         send(
             &self.pubs.marker,
@@ -258,7 +199,7 @@ impl PublisherSide {
             self.controller.settle_rejection(&st);
             self.send_status(convert::command_status(&st));
         }
-        let (sinks, c) = (&self.sinks, &*self.counts);
+        let (sinks, c) = (&*self.sinks, &*self.counts);
         let scene_wanted = sinks.wants(Stream::Scene);
         while let Ok(s) = self.outputs.samples.pop() {
             any = true;
@@ -287,14 +228,10 @@ impl PublisherSide {
                 c,
             );
             send(&p.tf, Stream::Tf, convert::transform(v, ns, f), sinks, c);
-            if let Some(sc) = self.scene.as_mut().filter(|_| scene_wanted)
-                && let Some(u) = sc.on_sample(v, ns)
-            {
+            if scene_wanted && let Some(u) = self.scene.on_sample(v, ns) {
                 c.attempt(Stream::Scene);
                 c.result(Stream::Scene, true);
-                let live = sinks.live(Stream::Scene);
-                let data = cdr_bytes(&u);
-                deliver(Stream::Scene, data, ns, wall_ns(), sinks.tap.as_ref(), live);
+                sinks.record(Stream::Scene, &u, ns, wall_ns());
             }
         }
         // At most WINGBEATS_PER_DRAIN, so that a status is never queued behind a long run of
@@ -304,8 +241,8 @@ impl PublisherSide {
                 break;
             };
             any = true;
-            if let Some(sc) = self.scene.as_mut().filter(|_| scene_wanted) {
-                sc.on_wingbeat(self.outputs.wingbeats.last_angles());
+            if scene_wanted {
+                self.scene.on_wingbeat(self.outputs.wingbeats.last_angles());
             }
             let msg = convert::wingbeat(&w.value, w.stamp_ns, &self.frames);
             send(&self.pubs.wingbeat, Stream::Wingbeat, msg, sinks, c);

@@ -1,5 +1,5 @@
-//! The wing's scene in the node's recordings (`/flapwing/scene`, recorded only: Foxglove shows
-//! it when it opens the file or connects to the Foxglove server). One scene per
+//! The wing's scene in the node's streams (`/flapwing/scene`, to the sinks only, not over DDS:
+//! Foxglove shows it when it opens a recording or connects to the Foxglove server). One scene per
 //! [`SCENES_PER_SECOND`]-th of a second of published samples, its tip path the last wingbeat's
 //! every step (the samples its Fourier fit used), built on the publisher thread.
 
