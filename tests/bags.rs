@@ -98,9 +98,12 @@ fn replay_sends_the_recorded_bytes() {
         };
         let list = Playlist::new(&bag, &all).expect("a playlist");
         let in_file = bag.messages().filter(|m| m.is_ok()).count();
-        assert_eq!(list.messages.len(), in_file, "{name}");
+        assert_eq!(list.count, in_file as u64, "{name}");
         assert!(list.truncated.is_none(), "{name}");
-        for m in &list.messages {
+        let mut played = 0;
+        for m in list.read() {
+            let m = m.expect("message");
+            played += 1;
             let ch = &list.channels[&m.channel.id];
             let sent = ch.cdr(&m.data).expect("re-encodes");
             assert!(
@@ -110,6 +113,10 @@ fn replay_sends_the_recorded_bytes() {
                 m.sequence
             );
         }
+        assert_eq!(
+            played, in_file,
+            "{name}: each play reads the messages again"
+        );
         let default = Playlist::new(&bag, &Selection::default()).expect("a playlist");
         assert!(
             default
@@ -120,7 +127,7 @@ fn replay_sends_the_recorded_bytes() {
         );
         println!(
             "{name}: {} messages on {} channels replay as recorded",
-            list.messages.len(),
+            list.count,
             list.channels.len()
         );
     }
