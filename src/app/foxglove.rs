@@ -20,7 +20,6 @@ use crate::realtime::runtime::Telemetry;
 use crate::ros::node::{Endpoints, Handles};
 use futures::future::BoxFuture;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{SystemTime, UNIX_EPOCH};
 
 fn wall_ns() -> i64 {
@@ -46,7 +45,6 @@ pub fn start(
         commands: Some(Arc::new(Commands {
             controller: h.controller.clone(),
             sinks: sinks.clone(),
-            dropped: AtomicU64::new(0),
         })),
         services: Some(Arc::new(Calls {
             controller: h.controller.clone(),
@@ -138,7 +136,6 @@ impl ParameterListener for Panel {
 struct Commands {
     controller: Arc<Controller>,
     sinks: Arc<Fanout>,
-    dropped: AtomicU64,
 }
 
 impl CommandListener for Commands {
@@ -150,7 +147,6 @@ impl CommandListener for Commands {
             .submit(Change::Command(command.coefficients()))
             .queued
         {
-            self.dropped.fetch_add(1, Ordering::Relaxed);
             return Err(Refusal::new("", "control queue full: command not applied"));
         }
         Ok(())

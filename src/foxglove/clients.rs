@@ -174,6 +174,15 @@ impl Listener {
         }
     }
 
+    /// Clients connected now and connections since the start, leaving the records of gone
+    /// clients for [`Self::stats`] (which folds them away once it has reported them).
+    pub(super) fn connection_counts(&self) -> (usize, u64) {
+        (
+            self.connected.load(Ordering::Relaxed),
+            self.connections.load(Ordering::Relaxed),
+        )
+    }
+
     pub(super) fn stats(&self) -> ServerStats {
         let mut book = match self.book.lock() {
             Ok(b) => b,

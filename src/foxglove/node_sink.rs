@@ -208,15 +208,14 @@ impl Sink for NodeSink {
     }
 
     fn status(&self) -> Option<SinkStatus> {
-        let stats = lock(&self.server).as_ref()?.stats();
-        let now = stats.connected;
+        // Not stats(): it folds away the clients that left, which the exit summary lists.
+        let (now, connections) = lock(&self.server).as_ref()?.connection_counts();
         Some(SinkStatus {
             level: m::DiagnosticStatus::OK,
             message: format!("serving ws://{}: {now} client(s)", self.addr),
             values: vec![
                 ("clients", now.to_string()),
-                ("connections", stats.connections.to_string()),
-                ("dropped_for_slow_clients", stats.dropped.to_string()),
+                ("connections", connections.to_string()),
             ],
         })
     }

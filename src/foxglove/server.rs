@@ -224,7 +224,13 @@ impl FoxgloveServer {
         self.channels.values()
     }
 
-    /// Clients, subscriptions and what slow clients lost.
+    /// Clients connected now and connections since the start (cheap; changes nothing).
+    pub fn connection_counts(&self) -> (usize, u64) {
+        self.listener.connection_counts()
+    }
+
+    /// Clients, subscriptions and what slow clients lost; the clients that left are reported
+    /// once, then folded into the total.
     pub fn stats(&self) -> ServerStats {
         self.listener.stats()
     }
