@@ -2,8 +2,9 @@
 # Checks that the layers point down (the project's guide): the physics, the loop, the messages
 # and the configuration (and the wing's 3D scene) know neither files nor DDS; `bag` knows files
 # and never names `ros`, ros2-client or RustDDS; `ros` knows DDS and never names `bag`;
-# `foxglove` (the WebSocket server) knows no DDS, and neither `bag` nor `ros` names it; only
-# `app` (and the CLI) join them. Comments are not code: `//` lines are left out.
+# `foxglove` (the WebSocket server) knows no DDS, and neither `bag` nor `ros` names it; `hil`
+# (sockets and ttys) knows none of them; only `app` (and the CLI) join them. Comments are not
+# code: `//` lines are left out.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
@@ -30,6 +31,7 @@ done
 check bag "$DDS|$FOX|$ABOVE" "must not reach DDS (no ROS here), the Foxglove server or the assembly"
 check ros "$BAG|$FOX|$ABOVE" "must not reach files (no bag here), the Foxglove server or the assembly"
 check foxglove "$DDS|$ABOVE" "must not reach DDS (no ROS here) or the assembly"
+check hil "$DDS|$BAG|$FOX|$ABOVE" "must not reach DDS, files, the Foxglove server or the assembly (its ROS link is in ros)"
 check app "$(names cli)" "must not reach the CLI"
-[ "$status" -eq 0 ] && echo "check-layers: model, solver, analysis, realtime, msgs, config, study, plot, scene below bag, foxglove and ros; bag and ros independent, neither names foxglove; app above all three"
+[ "$status" -eq 0 ] && echo "check-layers: model, solver, analysis, realtime, msgs, config, study, plot, scene below bag, foxglove and ros; hil below bag, foxglove and ros; bag and ros independent, neither names foxglove; app above all"
 exit "$status"

@@ -30,6 +30,13 @@ pub enum Stream {
     Command,
     /// Received: accepted parameter changes, as `rcl_interfaces/ParameterEvent`.
     ParameterEvents,
+    /// Received (hardware in the loop): every drive frame, on any link; `~/drive` in from a
+    /// micro-ROS board.
+    Drive,
+    /// Hardware in the loop: every sensor frame made; `~/sensors` out to a micro-ROS board.
+    Sensors,
+    /// Hardware in the loop, lockstep: the simulated time, `/clock`.
+    Clock,
 }
 
 pub const SENSOR_DATA: OfferedQos = OfferedQos {
@@ -67,6 +74,18 @@ pub const SERVICES: OfferedQos = OfferedQos {
     depth: 10,
     transient_local: false,
 };
+/// A board's link over ROS (issue 12 §2): best effort, keep last 1.
+pub const HIL_LINK: OfferedQos = OfferedQos {
+    reliable: false,
+    depth: 1,
+    transient_local: false,
+};
+/// rclcpp's `ClockQoS` (best effort, keep last 1, volatile): what `use_sim_time` nodes ask.
+pub const CLOCK: OfferedQos = OfferedQos {
+    reliable: false,
+    depth: 1,
+    transient_local: false,
+};
 /// rclcpp's parameter-events QoS (reliable, keep last 1000, volatile).
 pub const PARAMETER_EVENTS: OfferedQos = OfferedQos {
     reliable: true,
@@ -75,7 +94,7 @@ pub const PARAMETER_EVENTS: OfferedQos = OfferedQos {
 };
 
 impl Stream {
-    pub const ALL: [Stream; 11] = [
+    pub const ALL: [Stream; 14] = [
         Stream::State,
         Stream::Aero,
         Stream::Power,
@@ -87,7 +106,21 @@ impl Stream {
         Stream::Scene,
         Stream::Command,
         Stream::ParameterEvents,
+        Stream::Drive,
+        Stream::Sensors,
+        Stream::Clock,
     ];
+
+    /// True for the hardware-in-the-loop streams: a node has them only with `--hil`.
+    pub fn hil(self) -> bool {
+        matches!(self, Stream::Drive | Stream::Sensors | Stream::Clock)
+    }
+
+    /// The streams of a node (with the hardware-in-the-loop ones if `hil`), in [`Self::ALL`]
+    /// order.
+    pub fn of_node(hil: bool) -> impl Iterator<Item = Stream> {
+        Self::ALL.into_iter().filter(move |s| hil || !s.hil())
+    }
 
     /// Position in [`Stream::ALL`].
     pub fn index(self) -> usize {
@@ -108,6 +141,9 @@ impl Stream {
             Stream::Scene => "foxglove_msgs/SceneUpdate",
             Stream::Command => "flapwing_msgs/WingCommand",
             Stream::ParameterEvents => "rcl_interfaces/ParameterEvent",
+            Stream::Drive => "flapwing_msgs/DriveSample",
+            Stream::Sensors => "flapwing_msgs/SensorFrame",
+            Stream::Clock => "rosgraph_msgs/Clock",
         }
     }
 
@@ -120,6 +156,8 @@ impl Stream {
             Stream::Diagnostics => DIAGNOSTICS,
             Stream::Command => COMMAND,
             Stream::ParameterEvents => PARAMETER_EVENTS,
+            Stream::Drive | Stream::Sensors => HIL_LINK,
+            Stream::Clock => CLOCK,
         }
     }
 
@@ -129,6 +167,7 @@ impl Stream {
             Stream::Tf => return "/tf".into(),
             Stream::Diagnostics => return "/diagnostics".into(),
             Stream::ParameterEvents => return "/parameter_events".into(),
+            Stream::Clock => return "/clock".into(),
             Stream::State => "state",
             Stream::Aero => "aero",
             Stream::Power => "power",
@@ -137,6 +176,8 @@ impl Stream {
             Stream::Marker => "marker",
             Stream::Scene => "scene",
             Stream::Command => "command",
+            Stream::Drive => "drive",
+            Stream::Sensors => "sensors",
         };
         format!("{private}/{base}")
     }
@@ -148,7 +189,10 @@ impl Stream {
 
     /// True for what the node receives rather than publishes.
     pub fn received(self) -> bool {
-        matches!(self, Stream::Command | Stream::ParameterEvents)
+        matches!(
+            self,
+            Stream::Command | Stream::ParameterEvents | Stream::Drive
+        )
     }
 
     /// The stream a topic of a node with private namespace `private` carries.

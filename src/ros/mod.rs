@@ -48,6 +48,18 @@ pub enum RosError {
     /// What the caller's `before_publishing` could not set up (a sink); nothing had started.
     #[error("before publishing")]
     Setup(#[source] DdsError),
+    #[error("actuator: {0}")]
+    Actuator(#[from] crate::model::ActuatorError),
+    #[error("hardware in the loop: {0}")]
+    Hil(#[from] crate::hil::HilError),
+    #[error("cannot open the hardware-in-the-loop link {link}")]
+    Link {
+        link: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("the hardware-in-the-loop link failed")]
+    LinkFailed(#[source] std::io::Error),
 }
 
 /// An error of ros2-client or RustDDS, kept whole (their types differ per call).

@@ -5,7 +5,8 @@
 //! the wing's scene ([`SceneTap`]) to the sinks only (a Foxglove type, not over DDS), and only
 //! while one wants it.
 
-use super::{PublishCounters, wall_ns};
+use super::hil::HilSide;
+use super::{PublishCounters, Stamper, wall_ns};
 use crate::model::WingParameters;
 use crate::msgs::convert::{self, Frames};
 use crate::msgs::sink::Fanout;
@@ -107,6 +108,11 @@ pub(super) struct PublisherSide {
     pub pending_statuses: VecDeque<m::CommandStatus>,
     /// The wing's scene, built while a sink wants it.
     pub scene: SceneTap,
+    /// With a board in the loop: its frames, `~/sensors`, `/clock`.
+    pub hil: Option<HilSide>,
+    /// Wakes the diagnostics task (a HIL watchdog event goes out at once).
+    pub diag_wake: Arc<tokio::sync::Notify>,
+    pub stamper: Stamper,
 }
 
 /// True if the planform marker of `b` differs from `a`'s.
@@ -159,7 +165,7 @@ impl PublisherSide {
 
     fn publish_marker(&mut self, params: &WingParameters) {
         self.scene.on_parameters(params);
-        let mk = convert::planform(params, wall_ns(), &self.frames);
+        let mk = convert::planform(params, self.stamper.now_ns(), &self.frames);
         send(
             &self.pubs.marker,
             Stream::Marker,
@@ -182,6 +188,11 @@ impl PublisherSide {
         }
         if st.params != before {
             self.in_force.send_replace(st.params);
+        }
+        if let Source::Hil { event, .. } = st.source
+            && matches!(event, "watchdog" | "stalled" | "resumed")
+        {
+            self.diag_wake.notify_one();
         }
         self.send_status(convert::command_status(&st));
     }
@@ -233,6 +244,9 @@ impl PublisherSide {
                 c.result(Stream::Scene, true);
                 sinks.record(Stream::Scene, &u, ns, wall_ns());
             }
+        }
+        if let Some(h) = &mut self.hil {
+            any |= h.drain(sinks, c);
         }
         // At most WINGBEATS_PER_DRAIN, so that a status is never queued behind a long run of
         // them (the caller drains again at once while there is work).
