@@ -3,14 +3,18 @@
 //! set, refused with the reason and left unchanged; commands published as JSON and CDR reach the
 //! command listener, bad ones are refused back to the client; the three services answer; status
 //! messages reach the client; a channel nobody subscribes to encodes nothing; a latched one gives
-//! its last message to each new subscriber.
+//! its last message to each new subscriber; the node's sink serves the HIL streams the node
+//! has, logged at the simulated time in lockstep.
 
 use flapwing::bag::writer::cdr_bytes;
 use flapwing::foxglove::{
     ChannelSpec, CommandListener, Control, FoxgloveServer, ParamValue, ParameterListener, Refusal,
     ServerConfig, ServiceCall, ServiceListener, StatusLevel,
 };
+use flapwing::foxglove::{NodeSink, SimClock};
 use flapwing::msgs::WingCommand;
+use flapwing::msgs::sink::{Record, Sink};
+use flapwing::msgs::streams::Stream;
 use futures::future::BoxFuture;
 use futures::{SinkExt, StreamExt};
 use serde_json::{Value, json};
@@ -519,4 +523,99 @@ fn replay_foxglove_refuses_bad_options_clearly() {
         &flapwing(&["replay", bag, "--foxglove", &busy]),
         &["cannot serve Foxglove on"],
     );
+}
+
+/// The topics a client of `sink` is advertised.
+async fn advertised(ws: &mut Ws) -> Vec<(String, u64)> {
+    let adv = next_op(ws, "advertise").await;
+    adv["channels"]
+        .as_array()
+        .expect("channels")
+        .iter()
+        .map(|c| {
+            let topic = c["topic"].as_str().expect("topic").to_owned();
+            (topic, c["id"].as_u64().expect("id"))
+        })
+        .collect()
+}
+
+#[test]
+fn the_node_sink_serves_the_hil_streams_at_the_simulated_time() {
+    let config = ServerConfig {
+        addr: "127.0.0.1:0".parse().expect("addr"),
+        ..ServerConfig::default()
+    };
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .expect("runtime");
+    // Without HIL: no drive, sensors or clock channels.
+    let plain: Vec<Stream> = Stream::of_node(false).collect();
+    let sink =
+        NodeSink::start(&config, "/flapwing", &plain, None, Control::default()).expect("starts");
+    let topics = rt.block_on(async {
+        let mut ws = connect(sink.addr(), "foxglove.websocket.v1").await;
+        advertised(&mut ws).await
+    });
+    sink.stop();
+    let names: Vec<&str> = topics.iter().map(|t| t.0.as_str()).collect();
+    assert!(
+        names.contains(&"/flapwing/state") && names.contains(&"/flapwing/scene"),
+        "{names:?}"
+    );
+    for absent in [
+        "/flapwing/drive",
+        "/flapwing/sensors",
+        "/clock",
+        "/parameter_events",
+    ] {
+        assert!(!names.contains(&absent), "{absent} in {names:?}");
+    }
+    // Lockstep: all three, and a message logged at the clock's time, not its wall-clock one.
+    let hil: Vec<Stream> = Stream::of_node(true).collect();
+    let sim_ns = 2_500_000_000i64;
+    let clock: SimClock = Arc::new(move || sim_ns);
+    let sink = NodeSink::start(&config, "/flapwing", &hil, Some(clock), Control::default())
+        .expect("starts");
+    rt.block_on(async {
+        let mut ws = connect(sink.addr(), "foxglove.websocket.v1").await;
+        let topics = advertised(&mut ws).await;
+        let id = |name: &str| {
+            topics
+                .iter()
+                .find(|t| t.0 == name)
+                .unwrap_or_else(|| panic!("{name} advertised: {topics:?}"))
+                .1
+        };
+        let (_, _) = (id("/flapwing/drive"), id("/flapwing/sensors"));
+        let sub =
+            json!({"op": "subscribe", "subscriptions": [{"id": 7, "channelId": id("/clock")}]});
+        ws.send(Message::Text(sub.to_string().into()))
+            .await
+            .expect("send");
+        let t0 = std::time::Instant::now();
+        while !sink.wants(Stream::Clock) {
+            assert!(
+                t0.elapsed() < Duration::from_secs(10),
+                "subscription not taken"
+            );
+            tokio::time::sleep(Duration::from_millis(5)).await;
+        }
+        let wall = 1_797_000_000_000_000_000i64;
+        let payload: Arc<[u8]> = Arc::from(&[0u8, 1, 0, 0, 2, 0, 0, 0, 0, 0, 0, 0][..]);
+        let r = Record {
+            stream: Stream::Clock,
+            publish_ns: wall,
+            log_ns: wall,
+            data: payload.clone(),
+        };
+        assert!(sink.offer(&r));
+        let m = loop {
+            if let Message::Binary(b) = next(&mut ws).await {
+                break b;
+            }
+        };
+        assert_eq!(data(&m), (7, sim_ns as u64, payload.to_vec()));
+    });
+    sink.stop();
 }

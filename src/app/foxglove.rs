@@ -8,7 +8,7 @@
 use crate::config::parameters::{self, Value};
 use crate::foxglove::{
     CommandListener, Control, FoxgloveError, NodeSink, ParamValue, ParameterListener, Refusal,
-    ServerConfig, ServiceCall, ServiceListener,
+    ServerConfig, ServiceCall, ServiceListener, SimClock,
 };
 use crate::msgs::convert;
 use crate::msgs::sink::Fanout;
@@ -17,7 +17,7 @@ use crate::msgs::{self as m};
 use crate::realtime::control::{Change, Controller, Submitted};
 use crate::realtime::requests::{self, ANSWER_TIMEOUT, Trigger};
 use crate::realtime::runtime::Telemetry;
-use crate::ros::node::{Endpoints, Handles};
+use crate::ros::node::{Endpoints, Handles, Stamper};
 use futures::future::BoxFuture;
 use std::sync::Arc;
 use std::time::{SystemTime, UNIX_EPOCH};
@@ -29,7 +29,8 @@ fn wall_ns() -> i64 {
         .unwrap_or(0)
 }
 
-/// Starts the server for the node of `e` and subscribes it to `sinks`.
+/// Starts the server for the node of `e` (its streams, and in lockstep its simulated time, as
+/// DDS stamps them) and subscribes it to `sinks`.
 pub fn start(
     config: &ServerConfig,
     e: &Endpoints,
@@ -52,7 +53,16 @@ pub fn start(
         })),
         ..Control::default()
     };
-    let sink = Arc::new(NodeSink::start(config, &e.node, control)?);
+    let clock = match &h.stamper {
+        Stamper::Wall => None,
+        sim @ Stamper::Sim(_) => {
+            let sim = sim.clone();
+            Some(Arc::new(move || sim.now_ns()) as SimClock)
+        }
+    };
+    let sink = Arc::new(NodeSink::start(
+        config, &e.node, &h.streams, clock, control,
+    )?);
     sinks.subscribe(sink.clone());
     Ok(sink)
 }

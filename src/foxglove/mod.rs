@@ -34,7 +34,7 @@ pub use control::{
     CommandListener, Control, ParamValue, ParameterListener, Refusal, ServiceCall, ServiceListener,
     StatusLevel,
 };
-pub use node_sink::{LiveReport, NodeSink};
+pub use node_sink::{LiveReport, NodeSink, SimClock};
 pub use server::{DEFAULT_ADDR, FoxgloveServer, SERVER_THREAD, ServerConfig, parse_addr};
 
 use thiserror::Error;

@@ -5,7 +5,8 @@
 //! message). Two streams are read as they pass: `/diagnostics`, whose WARN and ERROR lines
 //! become server status messages (withdrawn once OK again), and `~/command_status`, after which
 //! the parameters that changed are sent to the clients (a change from ROS, a WingCommand, or
-//! another client all answer there).
+//! another client all answer there). The hardware-in-the-loop streams are served when the node
+//! has them; in lockstep every message is logged at the simulated time, like its stamps.
 
 use super::control::{Control, ParamValue, ParameterListener, StatusLevel};
 use super::cpu::cpu_seconds;
@@ -34,11 +35,16 @@ fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|p| p.into_inner())
 }
 
+/// The time a message is logged at (ns): the simulated time the node has reached, in lockstep.
+pub type SimClock = Arc<dyn Fn() -> i64 + Send + Sync>;
+
 /// The running server as a sink of the node's streams.
 pub struct NodeSink {
     server: Mutex<Option<FoxgloveServer>>,
     addr: SocketAddr,
     channels: [Option<Arc<Channel>>; Stream::ALL.len()],
+    /// None: a message is logged when it was sent (wall clock).
+    clock: Option<SimClock>,
     parameters: Option<Arc<dyn ParameterListener>>,
     /// Ids of the status messages raised from /diagnostics and not yet withdrawn.
     raised: Mutex<BTreeSet<String>>,
@@ -63,15 +69,18 @@ pub struct LiveReport {
 
 impl NodeSink {
     /// Binds the server (a busy address is an error) and opens one channel per served stream of
-    /// the node at `private`; `control` takes the Parameters panel, client publish and the
-    /// services.
+    /// `streams`, those of the node at `private`; `control` takes the Parameters panel, client
+    /// publish and the services; `clock` (lockstep) gives the log time of every message.
     pub fn start(
         config: &ServerConfig,
         private: &str,
+        streams: &[Stream],
+        clock: Option<SimClock>,
         mut control: Control,
     ) -> Result<Self, FoxgloveError> {
+        let serve = |s: Stream| served(s) && streams.contains(&s);
         let mut specs = Vec::new();
-        for s in Stream::ALL.into_iter().filter(|s| served(*s)) {
+        for s in Stream::ALL.into_iter().filter(|s| serve(*s)) {
             specs.push(ChannelSpec::of_type(&s.topic(private), s.type_name())?.latched(latched(s)));
         }
         control.command_topic = Stream::Command.topic(private);
@@ -82,7 +91,7 @@ impl NodeSink {
         let server = FoxgloveServer::start(&config, &specs, control, None)?;
         let channels = std::array::from_fn(|i| {
             let s = Stream::ALL[i];
-            served(s)
+            serve(s)
                 .then(|| server.channel(&s.topic(private)).cloned())
                 .flatten()
         });
@@ -94,6 +103,7 @@ impl NodeSink {
             addr: server.addr(),
             server: Mutex::new(Some(server)),
             channels,
+            clock,
             parameters,
             raised: Mutex::new(BTreeSet::new()),
             announced: Mutex::new(announced),
@@ -194,7 +204,8 @@ impl Sink for NodeSink {
 
     fn offer(&self, r: &Record) -> bool {
         if let Some(ch) = self.wanted(r.stream) {
-            ch.publish_cdr(&r.data, r.publish_ns.max(0) as u64);
+            let t = self.clock.as_ref().map_or(r.publish_ns, |c| c());
+            ch.publish_cdr(&r.data, t.max(0) as u64);
         }
         match r.stream {
             Stream::Diagnostics => match cdr::decode::<m::DiagnosticArray>(&r.data) {

@@ -147,11 +147,16 @@ pub struct Endpoints {
 }
 
 /// What other front ends (the Foxglove server) share with the node's own: the one control
-/// path into the loop, and the loop's telemetry.
+/// path into the loop, the loop's telemetry, the node's streams and its clock.
 #[derive(Clone)]
 pub struct Handles {
     pub controller: Arc<Controller>,
     pub telemetry: Arc<Telemetry>,
+    /// Every stream this node has, over DDS or to the sinks only, in [`Stream::ALL`] order (the
+    /// HIL ones with `--hil`, `/clock` in lockstep only).
+    pub streams: Vec<Stream>,
+    /// The stamp of what the node makes outside its loop (sim time in lockstep).
+    pub stamper: Stamper,
 }
 
 /// Messages published per stream, counted as they go (shared by the publisher thread and the
@@ -210,7 +215,7 @@ fn wall_ns() -> i64 {
 /// The stamp of what the node makes outside its loop: the wall clock, or in lockstep the
 /// simulated time the loop has reached.
 #[derive(Clone)]
-pub(crate) enum Stamper {
+pub enum Stamper {
     Wall,
     Sim(Arc<HilTelemetry>),
 }
@@ -375,6 +380,10 @@ pub fn run(
     let handles = Handles {
         controller: controller.clone(),
         telemetry: telemetry.clone(),
+        streams: Stream::of_node(config.hil.is_some())
+            .filter(|s| *s != Stream::Clock || lockstep)
+            .collect(),
+        stamper: stamper.clone(),
     };
     before_publishing(&endpoints, &handles).map_err(RosError::Setup)?;
 
