@@ -166,7 +166,15 @@ fn typed_table() -> HashMap<&'static str, Typed> {
             )*])
         };
     }
-    table!(
+    // The wing's 3D scene (foxglove_msgs), recorded and served next to the ROS types.
+    macro_rules! scene {
+        ($($t:ident),* $(,)?) => {
+            [$(
+                (leak(&format!("{}/{}", m::scene::$t::PACKAGE, m::scene::$t::TYPE)), typed::<m::scene::$t> as Typed),
+            )*]
+        };
+    }
+    let mut t = table!(
         Time,
         Duration,
         Header,
@@ -199,7 +207,23 @@ fn typed_table() -> HashMap<&'static str, Typed> {
         Clock,
         DriveSample,
         SensorFrame,
-    )
+    );
+    t.extend(scene!(
+        Color,
+        KeyValuePair,
+        ArrowPrimitive,
+        CubePrimitive,
+        SpherePrimitive,
+        CylinderPrimitive,
+        LinePrimitive,
+        TriangleListPrimitive,
+        TextPrimitive,
+        ModelPrimitive,
+        SceneEntity,
+        SceneEntityDeletion,
+        SceneUpdate,
+    ));
+    t
 }
 
 /// (type index, generated value) over every recorded type.
