@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # Checks that the layers point down (the project's guide): the physics, the loop, the messages
-# and the configuration know neither files nor DDS; `bag` knows files and never names `ros`,
-# ros2-client or RustDDS; `ros` knows DDS and never names `bag`; `hil` (sockets and ttys) knows
-# neither; only `app` (and the CLI) join them. Comments are not code: `//` lines are left out.
+# and the configuration (and the wing's 3D scene) know neither files nor DDS; `bag` knows files
+# and never names `ros`, ros2-client or RustDDS; `ros` knows DDS and never names `bag`;
+# `foxglove` (the WebSocket server) knows no DDS, and neither `bag` nor `ros` names it; `hil`
+# (sockets and ttys) knows none of them; only `app` (and the CLI) join them. Comments are not
+# code: `//` lines are left out.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
@@ -22,12 +24,14 @@ names() { echo "crate::$1\b|crate::\{[^}]*\b$1\b"; }
 DDS="$(names ros)|ros2_client|rustdds"
 BAG=$(names bag)
 ABOVE="$(names app)|$(names cli)"
-for pure in model solver analysis realtime msgs config study plot; do
-  check "$pure" "$DDS|$BAG|$ABOVE" "must not reach files, DDS, the assembly or the CLI"
+FOX=$(names foxglove)
+for pure in model solver analysis realtime msgs config study plot scene; do
+  check "$pure" "$DDS|$BAG|$FOX|$ABOVE" "must not reach files, DDS, the assembly or the CLI"
 done
-check bag "$DDS|$ABOVE" "must not reach DDS (no ROS here) or the assembly"
-check ros "$BAG|$ABOVE" "must not reach files (no bag here) or the assembly"
-check hil "$DDS|$BAG|$ABOVE" "must not reach DDS, files or the assembly (its ROS link is in ros)"
+check bag "$DDS|$FOX|$ABOVE" "must not reach DDS (no ROS here), the Foxglove server or the assembly"
+check ros "$BAG|$FOX|$ABOVE" "must not reach files (no bag here), the Foxglove server or the assembly"
+check foxglove "$DDS|$ABOVE" "must not reach DDS (no ROS here) or the assembly"
+check hil "$DDS|$BAG|$FOX|$ABOVE" "must not reach DDS, files, the Foxglove server or the assembly (its ROS link is in ros)"
 check app "$(names cli)" "must not reach the CLI"
-[ "$status" -eq 0 ] && echo "check-layers: model, solver, analysis, realtime, msgs, config, study, plot below bag and ros; hil below bag and ros; bag and ros independent; app above both"
+[ "$status" -eq 0 ] && echo "check-layers: model, solver, analysis, realtime, msgs, config, study, plot, scene below bag, foxglove and ros; hil below bag, foxglove and ros; bag and ros independent, neither names foxglove; app above all"
 exit "$status"

@@ -7,7 +7,7 @@
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
-echo "== gates: cargo fmt, clippy, rust-version, vendored rustdds and ros2-client, layers"
+echo "== gates: cargo fmt, clippy, rust-version, vendored rustdds, ros2-client and foxglove, layers"
 cargo fmt --check
 cargo clippy --release --all-targets -- -D warnings
 scripts/check-msrv.sh

@@ -10,7 +10,10 @@
 //!   (no ROS, no I/O);
 //! - [`msgs`]: the message types the node publishes and records, and their conversion from
 //!   engine values (neither DDS nor a file format);
+//! - [`scene`]: the wing as a 3D scene for Foxglove (pure);
 //! - [`bag`]: MCAP recordings (files only);
+//! - [`ros`]: the ROS 2 node and `replay` over DDS;
+//! - [`foxglove`]: the Foxglove WebSocket server (no DDS, no files);
 //! - [`ros`]: the ROS 2 node and a raw-CDR node over DDS (DDS only);
 //! - [`hil`]: hardware in the loop: the frame codec, the lockstep and watchdog rules, the links;
 //! - [`app`]: the node with its recording, and `replay`: `ros` and `bag` joined;
@@ -25,6 +28,7 @@ pub mod analysis;
 pub mod app;
 pub mod bag;
 pub mod config;
+pub mod foxglove;
 pub mod hil;
 pub mod model;
 pub mod msgs;
@@ -32,5 +36,6 @@ pub mod plot;
 pub mod readable;
 pub mod realtime;
 pub mod ros;
+pub mod scene;
 pub mod solver;
 pub mod study;

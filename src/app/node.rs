@@ -1,12 +1,15 @@
 //! `flapwing node` assembled: the ROS node ([`crate::ros::node`]) and, when asked, its recording
-//! ([`crate::bag::node_recording`]) subscribed to the node's streams before anything is
-//! published, finished after the node stops.
+//! ([`crate::bag::node_recording`]) and the Foxglove server ([`super::foxglove`]) subscribed to
+//! the node's streams before anything is published, finished after the node stops.
 
 use super::AppError;
 use crate::bag::node_recording::{NodeRecording, NotRecording, Recording};
 use crate::bag::recorder::RecorderConfig;
+use crate::foxglove::{LiveReport, ServerConfig};
 use crate::msgs::run_info::{RunInfo, run_metadata};
-use crate::ros::node::{self, Endpoints, NodeConfig, Summary};
+use crate::ros::DdsError;
+use crate::ros::node::{self, Endpoints, Handles, NodeConfig, Summary};
+use std::net::SocketAddr;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 use std::time::{SystemTime, UNIX_EPOCH};
@@ -25,6 +28,8 @@ pub struct NodeRun {
     pub summary: Summary,
     /// None if no recording was asked for.
     pub recording: Option<Recording>,
+    /// The Foxglove server's clients and what it sent (None: not asked for).
+    pub foxglove: Option<LiveReport>,
 }
 
 fn wall_ns() -> i64 {
@@ -34,14 +39,16 @@ fn wall_ns() -> i64 {
         .unwrap_or(0)
 }
 
-/// Runs the node (see [`node::run`]), recording its streams if `record` says so. A recorder that
-/// cannot start is reported (log, `/diagnostics`, the returned [`Recording`]) and the node runs
-/// without it.
+/// Runs the node (see [`node::run`]), recording its streams if `record` says so and serving
+/// them to Foxglove if `foxglove` does. A recorder that cannot start is reported (log,
+/// `/diagnostics`, the returned [`Recording`]) and the node runs without it; a Foxglove address
+/// that cannot be bound stops the start. `on_start` gets where Foxglove is served.
 pub fn run(
     config: NodeConfig,
     record: Option<RecordSetup>,
+    foxglove: Option<ServerConfig>,
     stop: &AtomicBool,
-    on_start: impl FnOnce(&Endpoints),
+    on_start: impl FnOnce(&Endpoints, Option<SocketAddr>),
 ) -> Result<NodeRun, AppError> {
     let sinks = config.sinks.clone();
     let hil = config.hil.as_ref().map(|h| h.metadata());
@@ -52,10 +59,14 @@ pub fn run(
         config.publish_rate,
     );
     let mut recorder: Result<Option<NodeRecording>, String> = Ok(None);
-    let before_publishing = |e: &Endpoints| {
+    let live = std::cell::OnceCell::new();
+    let before_publishing = |e: &Endpoints, h: &Handles| -> Result<(), DdsError> {
+        if let Some(fc) = &foxglove {
+            let _ = live.set(super::foxglove::start(fc, e, h, &sinks)?);
+        }
         let Some(setup) = record else {
             sinks.subscribe(Arc::new(NotRecording { reason: None }));
-            return;
+            return Ok(());
         };
         let mut extra: Vec<(&'static str, String)> = vec![
             ("rate", format!("{rate:?}")),
@@ -91,13 +102,22 @@ pub fn run(
                 recorder = Err(e.to_string());
             }
         }
+        Ok(())
     };
-    let summary = node::run(config, stop, before_publishing, on_start)?;
+    let summary = node::run(config, stop, before_publishing, |e| {
+        on_start(e, live.get().map(|l| l.addr()))
+    });
+    let foxglove = live.into_inner().map(|l| l.stop());
+    let summary = summary?;
     let attempted = summary.published.attempted;
     let recording = match recorder {
         Ok(Some(r)) => Some(r.finish(|s| attempted[s.index()])),
         Ok(None) => None,
         Err(e) => Some(Recording::failed(e)),
     };
-    Ok(NodeRun { summary, recording })
+    Ok(NodeRun {
+        summary,
+        recording,
+        foxglove,
+    })
 }

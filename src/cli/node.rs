@@ -1,5 +1,5 @@
 //! `flapwing node`: the wing as a ROS 2 node, integrated in real time (see `flapwing::ros`),
-//! recording its streams when asked (`flapwing::app::node`).
+//! recording its streams and serving them to Foxglove when asked (`flapwing::app::node`).
 
 use anyhow::{Context, Result, bail};
 use clap::Args as ClapArgs;
@@ -9,6 +9,7 @@ use flapwing::bag::node_recording::Recording;
 use flapwing::bag::recorder::{RecorderConfig, Split};
 use flapwing::bag::writer::{BagOptions, Compression};
 use flapwing::config::ParamsFile;
+use flapwing::foxglove::{LiveReport, ServerConfig};
 use flapwing::hil::{EncoderConfig, HilConfig, LinkSpec, Mode};
 use flapwing::model::WingParameters;
 use flapwing::model::{ActuatorKind, ActuatorParams};
@@ -20,6 +21,7 @@ use flapwing::realtime::ceiling::WINGBEATS_PER_SECOND;
 use flapwing::realtime::pacing::Rate;
 use flapwing::ros::node::{Endpoints, HilSetup, HilSummary, NodeConfig};
 use flapwing::ros::shutdown;
+use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -55,6 +57,20 @@ pub struct Args {
     duration: Option<f64>,
     #[command(flatten)]
     record: RecordArgs,
+    /// Serve Foxglove's WebSocket protocol too: every topic, the 3D scene, the Parameters panel,
+    /// client publish of WingCommand and the services (default address 127.0.0.1:8765, the one
+    /// Foxglove's "Open connection" proposes; another only when given).
+    #[arg(
+        long,
+        value_name = "ADDR:PORT",
+        num_args = 0..=1,
+        default_missing_value = flapwing::foxglove::DEFAULT_ADDR
+    )]
+    foxglove: Option<String>,
+    /// With --foxglove: each client's queue, in messages; a client that falls further behind
+    /// loses its oldest ones (its own, nobody else's).
+    #[arg(long, requires = "foxglove", value_name = "MESSAGES", default_value_t = flapwing::foxglove::server::DEFAULT_QUEUE)]
+    foxglove_queue: usize,
     #[command(flatten)]
     hil: HilArgs,
 }
@@ -302,7 +318,13 @@ pub fn domain_id() -> Result<u16> {
     }
 }
 
-fn print_start(e: &Endpoints, domain: u16, rate: Rate, hil: Option<&HilSetup>) {
+fn print_start(
+    e: &Endpoints,
+    foxglove: Option<SocketAddr>,
+    domain: u16,
+    rate: Rate,
+    hil: Option<&HilSetup>,
+) {
     let rate = match (rate, hil) {
         (_, Some(h)) => format!(
             "hil {} ({}, {} at {} Hz)",
@@ -318,12 +340,45 @@ fn print_start(e: &Endpoints, domain: u16, rate: Rate, hil: Option<&HilSetup>) {
         (Rate::Factor(f), None) => format!("{f}"),
     };
     println!(
-        "flapwing node: domain {domain}, node {}, rate {rate}, decimation {}, topics {}, services {}",
+        "flapwing node: domain {domain}, node {}, rate {rate}, decimation {}, topics {}, services {}{}",
         e.node,
         e.decimation,
         e.topics.join(" "),
-        e.services.join(" ")
+        e.services.join(" "),
+        foxglove
+            .map(|a| format!(", serving Foxglove on ws://{a}"))
+            .unwrap_or_default()
     );
+}
+
+fn print_foxglove(r: &LiveReport) {
+    let pct = |cpu: Option<f64>| match cpu {
+        Some(c) if r.seconds > 0.0 => format!("{:.1} %", 100.0 * c / r.seconds),
+        _ => "n/a".into(),
+    };
+    let s = &r.stats;
+    println!(
+        "flapwing node: Foxglove on ws://{}: {} connection(s), {} messages sent, {} dropped for slow clients; \
+         {} commands taken, {} refused; CPU over {:.1} s: process {}, server thread {} of a core",
+        r.addr,
+        s.connections,
+        r.sent,
+        s.dropped,
+        s.commands_taken,
+        s.commands_refused,
+        r.seconds,
+        pct(r.cpu_process_s),
+        pct(r.cpu_server_thread_s)
+    );
+    for c in &s.clients {
+        println!(
+            "  client {}: {} subscriptions, {} dropped{}",
+            c.id,
+            c.subscriptions,
+            c.dropped,
+            if c.connected { "" } else { " (gone)" }
+        );
+    }
 }
 
 fn print_summary(run: &NodeRun) {
@@ -369,6 +424,9 @@ fn print_summary(run: &NodeRun) {
     }
     if let Some(r) = &run.recording {
         print_recording(r);
+    }
+    if let Some(f) = &run.foxglove {
+        print_foxglove(f);
     }
 }
 
@@ -482,6 +540,19 @@ pub fn run(args: Args) -> Result<()> {
             Readable(d)
         ),
     };
+    let foxglove = match &args.foxglove {
+        None => None,
+        Some(addr) => {
+            if args.foxglove_queue == 0 {
+                bail!("--foxglove-queue must be at least 1");
+            }
+            Some(ServerConfig {
+                addr: flapwing::foxglove::parse_addr(addr)?,
+                queue: args.foxglove_queue,
+                ..ServerConfig::default()
+            })
+        }
+    };
     let domain = domain_id()?;
     let config = NodeConfig {
         name: args.name,
@@ -508,8 +579,8 @@ pub fn run(args: Args) -> Result<()> {
     let stop = shutdown::install();
     let rate = config.rate;
     let hil = config.hil.clone();
-    let run = flapwing::app::node::run(config, record, stop, |e| {
-        print_start(e, domain, rate, hil.as_ref())
+    let run = flapwing::app::node::run(config, record, foxglove, stop, |e, f| {
+        print_start(e, f, domain, rate, hil.as_ref())
     })
     .context("ROS 2 node")?;
     print_summary(&run);

@@ -24,6 +24,8 @@ pub enum Stream {
     Tf,
     Marker,
     Diagnostics,
+    /// The wing as a `foxglove_msgs/SceneUpdate` ([`crate::scene`]).
+    Scene,
     /// Received: `~/command`.
     Command,
     /// Received: accepted parameter changes, as `rcl_interfaces/ParameterEvent`.
@@ -92,7 +94,7 @@ pub const PARAMETER_EVENTS: OfferedQos = OfferedQos {
 };
 
 impl Stream {
-    pub const ALL: [Stream; 13] = [
+    pub const ALL: [Stream; 14] = [
         Stream::State,
         Stream::Aero,
         Stream::Power,
@@ -101,6 +103,7 @@ impl Stream {
         Stream::Tf,
         Stream::Marker,
         Stream::Diagnostics,
+        Stream::Scene,
         Stream::Command,
         Stream::ParameterEvents,
         Stream::Drive,
@@ -135,6 +138,7 @@ impl Stream {
             Stream::Tf => "tf2_msgs/TFMessage",
             Stream::Marker => "visualization_msgs/Marker",
             Stream::Diagnostics => "diagnostic_msgs/DiagnosticArray",
+            Stream::Scene => "foxglove_msgs/SceneUpdate",
             Stream::Command => "flapwing_msgs/WingCommand",
             Stream::ParameterEvents => "rcl_interfaces/ParameterEvent",
             Stream::Drive => "flapwing_msgs/DriveSample",
@@ -145,7 +149,7 @@ impl Stream {
 
     pub fn qos(self) -> OfferedQos {
         match self {
-            Stream::State | Stream::Aero | Stream::Power => SENSOR_DATA,
+            Stream::State | Stream::Aero | Stream::Power | Stream::Scene => SENSOR_DATA,
             Stream::Wingbeat | Stream::CommandStatus => LATCHED_EVENTS,
             Stream::Tf => TF,
             Stream::Marker => MARKER,
@@ -170,11 +174,17 @@ impl Stream {
             Stream::Wingbeat => "wingbeat",
             Stream::CommandStatus => "command_status",
             Stream::Marker => "marker",
+            Stream::Scene => "scene",
             Stream::Command => "command",
             Stream::Drive => "drive",
             Stream::Sensors => "sensors",
         };
         format!("{private}/{base}")
+    }
+
+    /// False for what goes to recordings and Foxglove only (the scene, a Foxglove type).
+    pub fn over_dds(self) -> bool {
+        self != Stream::Scene
     }
 
     /// True for what the node receives rather than publishes.

@@ -13,7 +13,8 @@
 //!   equal to what is in force, then shuts the others down.
 //!
 //! Every message published, and every command and parameter change received, also goes to the
-//! sinks of [`NodeConfig::sinks`] (the recorder, when [`crate::app`] subscribes one).
+//! sinks of [`NodeConfig::sinks`] (the recorder and the Foxglove server, when [`crate::app`]
+//! subscribes them); the wing's scene goes to them only, while one wants it.
 
 mod diagnostics;
 mod hil;
@@ -21,7 +22,7 @@ mod parameters;
 mod publishing;
 mod services;
 
-use super::{RosError, dds, types};
+use super::{DdsError, RosError, dds, types};
 use crate::hil::runtime::{HilLoop, HilLoopConfig, HilTelemetry};
 use crate::hil::session::Counters;
 use crate::hil::{LinkSpec, Mode, Rig};
@@ -36,6 +37,7 @@ use crate::realtime::control::Controller;
 use crate::realtime::pacing::{LoopStats, Rate};
 use crate::realtime::runtime::{Loop, LoopConfig, Ports, Telemetry};
 use crate::realtime::{Engine, EngineConfig};
+use crate::scene::tap::SceneTap;
 use diagnostics::Diagnostics;
 pub use hil::HilSetup;
 use parameters::ParamCallbacks;
@@ -144,6 +146,19 @@ pub struct Endpoints {
     pub decimation: u64,
 }
 
+/// What other front ends (the Foxglove server) share with the node's own: the one control
+/// path into the loop, the loop's telemetry, the node's streams and its clock.
+#[derive(Clone)]
+pub struct Handles {
+    pub controller: Arc<Controller>,
+    pub telemetry: Arc<Telemetry>,
+    /// Every stream this node has, over DDS or to the sinks only, in [`Stream::ALL`] order (the
+    /// HIL ones with `--hil`, `/clock` in lockstep only).
+    pub streams: Vec<Stream>,
+    /// The stamp of what the node makes outside its loop (sim time in lockstep).
+    pub stamper: Stamper,
+}
+
 /// Messages published per stream, counted as they go (shared by the publisher thread and the
 /// tasks that publish).
 #[derive(Debug, Default)]
@@ -200,7 +215,7 @@ fn wall_ns() -> i64 {
 /// The stamp of what the node makes outside its loop: the wall clock, or in lockstep the
 /// simulated time the loop has reached.
 #[derive(Clone)]
-pub(crate) enum Stamper {
+pub enum Stamper {
     Wall,
     Sim(Arc<HilTelemetry>),
 }
@@ -265,11 +280,12 @@ fn topic_name(full: &str) -> Result<Name, RosError> {
 
 /// Builds the node, runs it until `duration` or `stop`, and shuts it down cleanly.
 /// `before_publishing` is called once the loop is built and before anything is published (a
-/// sink subscribed then sees every message), `on_start` once everything is up.
+/// sink subscribed then sees every message; an error there stops the start, before DDS),
+/// `on_start` once everything is up.
 pub fn run(
     config: NodeConfig,
     stop: &AtomicBool,
-    before_publishing: impl FnOnce(&Endpoints),
+    before_publishing: impl FnOnce(&Endpoints, &Handles) -> Result<(), DdsError>,
     on_start: impl FnOnce(&Endpoints),
 ) -> Result<Summary, RosError> {
     let bounds = config.engine.bounds;
@@ -345,7 +361,7 @@ pub fn run(
         node: private.clone(),
         topics: Stream::ALL
             .iter()
-            .filter(|s| **s != Stream::ParameterEvents)
+            .filter(|s| s.over_dds() && **s != Stream::ParameterEvents)
             .filter(|s| match s {
                 Stream::Drive | Stream::Sensors => {
                     config.hil.as_ref().is_some_and(|h| h.link == LinkSpec::Ros)
@@ -361,7 +377,15 @@ pub fn run(
             .collect(),
         decimation,
     };
-    before_publishing(&endpoints);
+    let handles = Handles {
+        controller: controller.clone(),
+        telemetry: telemetry.clone(),
+        streams: Stream::of_node(config.hil.is_some())
+            .filter(|s| *s != Stream::Clock || lockstep)
+            .collect(),
+        stamper: stamper.clone(),
+    };
+    before_publishing(&endpoints, &handles).map_err(RosError::Setup)?;
 
     // ---- the ROS node -----------------------------------------------------------------
     let context = Context::with_options(ContextOptions::new().domain_id(config.domain_id))
@@ -493,6 +517,7 @@ pub fn run(
         rejections,
         controller: controller.clone(),
         in_force: in_force_tx,
+        scene: SceneTap::new(&config.params, frames.clone(), config.publish_rate),
         frames,
         counts: counts.clone(),
         sinks: sinks.clone(),

@@ -1,7 +1,9 @@
 //! The publisher thread: it drains the loop's rings (statuses first, then samples, then
 //! wingbeats, each fitted here), settles every status with the [`Controller`], and publishes:
 //! state, aero, power and /tf per sample, the wingbeat summaries, the command statuses (a failed
-//! status write is kept and sent again, in order), and the planform marker when it changes.
+//! status write is kept and sent again, in order), and the planform marker when it changes;
+//! the wing's scene ([`SceneTap`]) to the sinks only (a Foxglove type, not over DDS), and only
+//! while one wants it.
 
 use super::hil::HilSide;
 use super::{PublishCounters, Stamper, wall_ns};
@@ -13,6 +15,7 @@ use crate::msgs::{self as m, RosMessage};
 use crate::realtime::control::{Controller, Source, StatusEvent};
 use crate::realtime::runtime::LoopOutputs;
 use crate::ros::{RosError, dds, types};
+use crate::scene::tap::SceneTap;
 use ros2_client::{Node, Publisher};
 use std::collections::VecDeque;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -103,6 +106,8 @@ pub(super) struct PublisherSide {
     pub sinks: Arc<Fanout>,
     /// Command statuses whose write failed, sent again in order before any newer one.
     pub pending_statuses: VecDeque<m::CommandStatus>,
+    /// The wing's scene, built while a sink wants it.
+    pub scene: SceneTap,
     /// With a board in the loop: its frames, `~/sensors`, `/clock`.
     pub hil: Option<HilSide>,
     /// Wakes the diagnostics task (a HIL watchdog event goes out at once).
@@ -159,6 +164,7 @@ impl PublisherSide {
     }
 
     fn publish_marker(&mut self, params: &WingParameters) {
+        self.scene.on_parameters(params);
         let mk = convert::planform(params, self.stamper.now_ns(), &self.frames);
         send(
             &self.pubs.marker,
@@ -205,6 +211,7 @@ impl PublisherSide {
             self.send_status(convert::command_status(&st));
         }
         let (sinks, c) = (&*self.sinks, &*self.counts);
+        let scene_wanted = sinks.wants(Stream::Scene);
         while let Ok(s) = self.outputs.samples.pop() {
             any = true;
             let f = &self.frames;
@@ -232,6 +239,11 @@ impl PublisherSide {
                 c,
             );
             send(&p.tf, Stream::Tf, convert::transform(v, ns, f), sinks, c);
+            if scene_wanted && let Some(u) = self.scene.on_sample(v, ns) {
+                c.attempt(Stream::Scene);
+                c.result(Stream::Scene, true);
+                sinks.record(Stream::Scene, &u, ns, wall_ns());
+            }
         }
         if let Some(h) = &mut self.hil {
             any |= h.drain(sinks, c);
@@ -243,6 +255,9 @@ impl PublisherSide {
                 break;
             };
             any = true;
+            if scene_wanted {
+                self.scene.on_wingbeat(self.outputs.wingbeats.last_angles());
+            }
             let msg = convert::wingbeat(&w.value, w.stamp_ns, &self.frames);
             send(&self.pubs.wingbeat, Stream::Wingbeat, msg, sinks, c);
         }

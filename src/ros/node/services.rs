@@ -6,7 +6,8 @@ use super::wall_ns;
 use crate::msgs::sink::Fanout;
 use crate::msgs::streams::Stream;
 use crate::msgs::{self as m};
-use crate::realtime::control::{Change, Controller, Submitted};
+use crate::realtime::control::{Change, Controller};
+use crate::realtime::requests;
 use crate::realtime::runtime::Telemetry;
 use ros2_client::dds::rustdds::{DomainParticipant, GUID};
 use ros2_client::{Server, Subscription};
@@ -14,35 +15,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
 
-/// The loop answers a change within a tick; this long is a loop that is not running.
-const ANSWER_TIMEOUT: Duration = Duration::from_millis(500);
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(super) enum Trigger {
-    Reset,
-    Pause,
-    Resume,
-}
-
-impl Trigger {
-    pub const ALL: [Trigger; 3] = [Trigger::Reset, Trigger::Pause, Trigger::Resume];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Trigger::Reset => "reset",
-            Trigger::Pause => "pause",
-            Trigger::Resume => "resume",
-        }
-    }
-
-    fn change(self) -> Change {
-        match self {
-            Trigger::Reset => Change::Reset,
-            Trigger::Pause => Change::Pause,
-            Trigger::Resume => Change::Resume,
-        }
-    }
-}
+pub(super) use crate::realtime::requests::Trigger;
 
 /// Shared by the service tasks.
 pub(super) struct Services {
@@ -53,41 +26,15 @@ pub(super) struct Services {
     pub served: AtomicU64,
 }
 
-fn fail(message: &str) -> m::TriggerResponse {
-    m::TriggerResponse {
-        success: false,
-        message: message.into(),
-    }
-}
-
 impl Services {
+    /// The request through the path every front end shares ([`requests::trigger`]).
     async fn handle(&self, kind: Trigger) -> m::TriggerResponse {
-        let paused = self.telemetry.paused.load(Ordering::Relaxed);
-        match kind {
-            Trigger::Pause if paused => return fail("already paused"),
-            Trigger::Resume if !paused => return fail("not paused"),
-            _ => {}
-        }
-        if !self.telemetry.running.load(Ordering::Relaxed) {
-            return fail("the real-time loop is not running");
-        }
-        let Submitted { answer, queued } = self.controller.submit(kind.change());
-        if !queued {
-            return fail("control queue full");
-        }
-        let st = match tokio::time::timeout(ANSWER_TIMEOUT, answer).await {
-            Ok(Ok(st)) => st,
-            _ => return fail("the real-time loop did not answer within 500 ms"),
-        };
-        let what = match kind {
-            Trigger::Reset => "reset to rest",
-            Trigger::Pause => "paused",
-            Trigger::Resume => "resumed",
-        };
-        m::TriggerResponse {
-            success: true,
-            message: format!("{what} at step {}", st.step),
-        }
+        let (success, message) =
+            match requests::trigger(&self.controller, &self.telemetry, kind).await {
+                Ok(m) => (true, m),
+                Err(m) => (false, m),
+            };
+        m::TriggerResponse { success, message }
     }
 }
 
