@@ -3,9 +3,12 @@
 //!
 //! - [`node`]: `flapwing node`, the ROS node with its recording subscribed as a sink of its
 //!   streams ([`crate::msgs::sink`]);
+//! - [`foxglove`]: `node --foxglove`, the Foxglove server as another sink, its listeners on the
+//!   node's control path;
 //! - [`replay`]: `flapwing replay`, the records of a file ([`crate::bag::playlist`]) sent as raw
 //!   CDR through a ROS node ([`crate::ros::raw`]) with their recorded timing.
 
+pub mod foxglove;
 pub mod node;
 pub mod replay;
 

@@ -3,7 +3,9 @@
 //! a file format: [`crate::ros`] sends them, [`crate::bag`] records them, [`convert`] makes them
 //! from engine values, [`streams`] lists the topics that carry them, [`cdr`] encodes them,
 //! [`sink`] fans the node's streams out to the recorder and other sinks, [`run_info`] names
-//! and writes a recording's metadata records.
+//! and writes a recording's metadata records; [`scene`] holds the `foxglove_msgs` types of the
+//! wing's 3D scene, as Foxglove's generator writes them (data/ros2msg/foxglove_msgs, made by
+//! tests/foxglove/gen_foxglove_msgs.mjs).
 //!
 //! `flapwing_msgs` mirrors `msg/msg/*.msg` (the source of truth; `tests/ros_messages.rs` checks
 //! every `FIELDS` table against it); the standard types mirror the ROS 2 Kilted definitions.
@@ -50,6 +52,9 @@ macro_rules! ros_message {
     (@name $field:ident) => { stringify!($field) };
     (@name $field:ident $ros:literal) => { $ros };
 }
+
+// After the macro, which it uses.
+pub mod scene;
 
 // ---- builtin_interfaces, std_msgs, geometry_msgs ------------------------------------------
 

@@ -45,6 +45,9 @@ pub enum RosError {
     Cdr(#[from] crate::msgs::cdr::CdrError),
     #[error("cannot start thread {0}")]
     Thread(String),
+    /// What the caller's `before_publishing` could not set up (a sink); nothing had started.
+    #[error("before publishing")]
+    Setup(#[source] DdsError),
     #[error("actuator: {0}")]
     Actuator(#[from] crate::model::ActuatorError),
     #[error("hardware in the loop: {0}")]
