@@ -433,7 +433,12 @@ impl Ports {
                         .fetch_add(1, Ordering::Relaxed);
                 } else if self
                     .wingbeats
-                    .push(self.stamp_ns(), w, engine.completed_samples())
+                    // Stamped at the instant admitted, so the stamps keep the ceiling too.
+                    .push(
+                        self.sim_stamp_ns.unwrap_or(wall),
+                        w,
+                        engine.completed_samples(),
+                    )
                     .is_err()
                 {
                     self.telemetry
