@@ -314,12 +314,20 @@ def client(ros, start_node):
 # own node (two nodes named /flapwing at once would mix their topics).
 
 
-def wait_no_flapwing(ros, timeout=3.0):
-    """Before starting a node: no other /flapwing in the graph (a previous one gone)."""
+def wait_no_flapwing(ros, timeout=3.0, endpoints=False):
+    """Before starting a node: no other /flapwing in the graph (a previous one gone). With
+    `endpoints`, also no publisher of /flapwing/state left by any participant: one killed without
+    a goodbye (an earlier test's node, board or bridge) stays until its lease expires."""
     t0 = time.monotonic()
-    while ("flapwing", "/") in ros.node.get_node_names_and_namespaces():
+
+    def present():
+        if ("flapwing", "/") in ros.node.get_node_names_and_namespaces():
+            return True
+        return endpoints and bool(ros.node.get_publishers_info_by_topic("/flapwing/state"))
+
+    while present():
         if time.monotonic() - t0 > timeout:
-            print(f"[graph] WARNING: a /flapwing node is still in the graph {timeout:.0f} s after the last one stopped")
+            print(f"[graph] WARNING: a /flapwing node or publisher is still in the graph {timeout:.0f} s after the last one stopped")
             return
         time.sleep(0.1)
     if time.monotonic() - t0 > 0.2:
@@ -333,7 +341,7 @@ def r3(ros, tmp_path_factory):
     require_netns()
     check_node_binary()
     cmd = node_command_prefix() + ["node", "--duration", "300", "--rate", "max", "--publish-rate", str(PUBLISH_RATE)]
-    wait_no_flapwing(ros)
+    wait_no_flapwing(ros, timeout=40.0, endpoints=True)  # test_graph_names_and_types counts publishers
     proc = NodeProcess(cmd, tmp_path_factory.mktemp("r3") / "node.log")
     print(f"[node] started: {' '.join(cmd)}")
     c = Client(ros, proc)
