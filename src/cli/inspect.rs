@@ -7,7 +7,7 @@
 use anyhow::Result;
 use clap::Args as ClapArgs;
 use flapwing::bag::folder::BagSet;
-use flapwing::bag::inspect::{self, BagInfo, FolderInfo, Verification};
+use flapwing::bag::inspect::{self, BagInfo, FolderInfo, TopicInfo, Verification};
 use flapwing::bag::integrity::CrcCheck;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -143,6 +143,34 @@ fn render_verification(out: &mut String, v: &Verification) {
     line("Verified:", verdict);
 }
 
+/// The topic table of a file or a folder; a folder's topics may come from files of several
+/// formats, so it leaves the serialization format out.
+fn render_topics(out: &mut String, topics: &[TopicInfo], with_format: bool) {
+    out.push_str(&format!("Topics:            {}\n", topics.len()));
+    let width = topics.iter().map(|t| t.name.len()).max().unwrap_or(0);
+    let twidth = topics.iter().map(|t| t.type_name.len()).max().unwrap_or(0);
+    for t in topics {
+        let type_name = if t.type_name.is_empty() {
+            "-"
+        } else {
+            &t.type_name
+        };
+        let format = if with_format {
+            format!("{}  ", t.serialization_format)
+        } else {
+            String::new()
+        };
+        out.push_str(&format!(
+            "  {:<width$}  {:<twidth$}  {:>8} msgs  {:>11}  {format}{}\n",
+            t.name,
+            type_name,
+            t.messages,
+            t.rate_hz.map_or("-".to_owned(), |r| format!("{r:.3} Hz")),
+            t.qos_summary(),
+        ));
+    }
+}
+
 fn render(info: &BagInfo) -> String {
     let mut out = String::new();
     let line = |out: &mut String, k: &str, v: String| out.push_str(&format!("{k:<19}{v}\n"));
@@ -227,29 +255,7 @@ fn render(info: &BagInfo) -> String {
         }
     }
     line(&mut out, "Messages:", info.messages.to_string());
-    out.push_str(&format!("Topics:            {}\n", info.topics.len()));
-    let width = info.topics.iter().map(|t| t.name.len()).max().unwrap_or(0);
-    let twidth = info
-        .topics
-        .iter()
-        .map(|t| t.type_name.len())
-        .max()
-        .unwrap_or(0);
-    for t in &info.topics {
-        out.push_str(&format!(
-            "  {:<width$}  {:<twidth$}  {:>8} msgs  {:>11}  {}  {}\n",
-            t.name,
-            if t.type_name.is_empty() {
-                "-"
-            } else {
-                &t.type_name
-            },
-            t.messages,
-            t.rate_hz.map_or("-".to_owned(), |r| format!("{r:.3} Hz")),
-            t.serialization_format,
-            t.qos_summary(),
-        ));
-    }
+    render_topics(&mut out, &info.topics, true);
     out.push_str(&format!("Metadata records:  {}\n", info.metadata.len()));
     for m in &info.metadata {
         out.push_str(&format!("  {}\n", m.name));
@@ -318,28 +324,7 @@ fn render_folder(info: &FolderInfo) -> String {
         None => String::new(),
     };
     line(&mut out, "Messages:", format!("{}{yaml}", info.messages));
-    out.push_str(&format!("Topics:            {}\n", info.topics.len()));
-    let width = info.topics.iter().map(|t| t.name.len()).max().unwrap_or(0);
-    let twidth = info
-        .topics
-        .iter()
-        .map(|t| t.type_name.len())
-        .max()
-        .unwrap_or(0);
-    for t in &info.topics {
-        out.push_str(&format!(
-            "  {:<width$}  {:<twidth$}  {:>8} msgs  {:>11}  {}\n",
-            t.name,
-            if t.type_name.is_empty() {
-                "-"
-            } else {
-                &t.type_name
-            },
-            t.messages,
-            t.rate_hz.map_or("-".to_owned(), |r| format!("{r:.3} Hz")),
-            t.qos_summary(),
-        ));
-    }
+    render_topics(&mut out, &info.topics, false);
     out.push_str("Files in order:\n");
     for f in &info.files {
         out.push_str(&format!(
