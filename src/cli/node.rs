@@ -71,6 +71,13 @@ pub struct Args {
     /// loses its oldest ones (its own, nobody else's).
     #[arg(long, requires = "foxglove", value_name = "MESSAGES", default_value_t = flapwing::foxglove::server::DEFAULT_QUEUE)]
     foxglove_queue: usize,
+    /// DDS Security: the SROS2 enclave directory (cert.pem, key.pem, the two CA certificates,
+    /// governance.p7s, permissions.p7s; scripts/make-keystore.sh writes one), enforced: the node
+    /// does not start without valid files. Without it, ROS_SECURITY_ENABLE=true,
+    /// ROS_SECURITY_KEYSTORE, ROS_SECURITY_ENCLAVE_OVERRIDE (default enclave /flapwing) and
+    /// ROS_SECURITY_STRATEGY=Enforce|Permissive have their ROS meaning.
+    #[arg(long, value_name = "DIR")]
+    enclave: Option<PathBuf>,
     #[command(flatten)]
     hil: HilArgs,
 }
@@ -318,10 +325,30 @@ pub fn domain_id() -> Result<u16> {
     }
 }
 
+/// The enclave directory of a secure node, from `--enclave` or the ROS_SECURITY_* variables.
+fn security(enclave: Option<&std::path::Path>) -> Result<Option<PathBuf>> {
+    use flapwing::ros::security::{Security, resolve};
+    match resolve(
+        enclave,
+        |k| std::env::var(k).ok(),
+        cfg!(feature = "security"),
+    )
+    .context("DDS Security")?
+    {
+        Security::Off => Ok(None),
+        Security::Unsecured { warning } => {
+            log::warn!("{warning}");
+            Ok(None)
+        }
+        Security::Enclave(dir) => Ok(Some(dir)),
+    }
+}
+
 fn print_start(
     e: &Endpoints,
     foxglove: Option<SocketAddr>,
     domain: u16,
+    enclave: Option<&std::path::Path>,
     rate: Rate,
     hil: Option<&HilSetup>,
 ) {
@@ -339,8 +366,11 @@ fn print_start(
         (Rate::Max, None) => "max".to_string(),
         (Rate::Factor(f), None) => format!("{f}"),
     };
+    let security = enclave
+        .map(|d| format!(" (DDS Security, enclave {})", d.display()))
+        .unwrap_or_default();
     println!(
-        "flapwing node: domain {domain}, node {}, rate {rate}, decimation {}, topics {}, services {}{}",
+        "flapwing node: domain {domain}{security}, node {}, rate {rate}, decimation {}, topics {}, services {}{}",
         e.node,
         e.decimation,
         e.topics.join(" "),
@@ -554,10 +584,12 @@ pub fn run(args: Args) -> Result<()> {
         }
     };
     let domain = domain_id()?;
+    let enclave = security(args.enclave.as_deref())?;
     let config = NodeConfig {
         name: args.name,
         namespace: args.namespace,
         domain_id: domain,
+        enclave,
         params,
         engine,
         rate: args.rate,
@@ -579,8 +611,9 @@ pub fn run(args: Args) -> Result<()> {
     let stop = shutdown::install();
     let rate = config.rate;
     let hil = config.hil.clone();
+    let enclave = config.enclave.clone();
     let run = flapwing::app::node::run(config, record, foxglove, stop, |e, f| {
-        print_start(e, f, domain, rate, hil.as_ref())
+        print_start(e, f, domain, enclave.as_deref(), rate, hil.as_ref())
     })
     .context("ROS 2 node")?;
     print_summary(&run);

@@ -8,6 +8,7 @@
 //! - [`params`]: ros2-client's parameter values and descriptors from the project's own and back;
 //! - [`node`]: the node itself (its tasks, publisher thread, parameters and services);
 //! - [`raw`]: a node publishing raw CDR on any topic (what `replay` sends through);
+//! - [`security`]: the SROS2 enclave from `--enclave` or the ROS_SECURITY_* variables;
 //! - [`rosout`]: what the library logs, also on `/rosout` while a node runs;
 //! - [`shutdown`]: SIGINT/SIGTERM to a flag.
 
@@ -16,6 +17,7 @@ pub mod params;
 pub mod qos;
 pub mod raw;
 pub mod rosout;
+pub mod security;
 pub mod shutdown;
 pub mod types;
 
@@ -58,6 +60,8 @@ pub enum RosError {
         #[source]
         source: std::io::Error,
     },
+    #[error(transparent)]
+    Security(#[from] security::SecurityError),
     #[error("the hardware-in-the-loop link failed")]
     LinkFailed(#[source] std::io::Error),
 }

@@ -56,6 +56,9 @@ pub struct NodeConfig {
     /// "/" or "/a/b".
     pub namespace: String,
     pub domain_id: u16,
+    /// The SROS2 enclave directory of a secure participant (checked by
+    /// [`crate::ros::security::resolve`]); None: a plain one.
+    pub enclave: Option<std::path::PathBuf>,
     pub params: WingParameters,
     pub engine: EngineConfig,
     pub rate: Rate,
@@ -282,6 +285,30 @@ fn topic_name(full: &str) -> Result<Name, RosError> {
 /// `before_publishing` is called once the loop is built and before anything is published (a
 /// sink subscribed then sees every message; an error there stops the start, before DDS),
 /// `on_start` once everything is up.
+/// The node's participant: secure with the enclave in `enclave`, plain without one.
+fn participant(domain_id: u16, enclave: Option<&std::path::Path>) -> Result<Context, RosError> {
+    let options = ContextOptions::new().domain_id(domain_id);
+    let Some(dir) = enclave else {
+        return Context::with_options(options).map_err(dds("create participant"));
+    };
+    #[cfg(feature = "security")]
+    {
+        // sros2 writes unencrypted keys: no password.
+        Context::with_options(options.enable_security(dir, String::new())).map_err(|e| {
+            super::security::SecurityError::Refused {
+                dir: dir.to_path_buf(),
+                reason: e.to_string(),
+            }
+            .into()
+        })
+    }
+    #[cfg(not(feature = "security"))]
+    {
+        let _ = (dir, options);
+        Err(super::security::SecurityError::NotBuilt.into())
+    }
+}
+
 pub fn run(
     config: NodeConfig,
     stop: &AtomicBool,
@@ -388,8 +415,7 @@ pub fn run(
     before_publishing(&endpoints, &handles).map_err(RosError::Setup)?;
 
     // ---- the ROS node -----------------------------------------------------------------
-    let context = Context::with_options(ContextOptions::new().domain_id(config.domain_id))
-        .map_err(dds("create participant"))?;
+    let context = participant(config.domain_id, config.enclave.as_deref())?;
     let node_name_ros = NodeName::new(&ns, &node_name).map_err(|e| RosError::Name {
         name: format!("{ns}/{node_name}"),
         reason: e.to_string(),
