@@ -3,7 +3,8 @@
 # build), then the Python interop tests against a real rclpy (the venv is made by
 # scripts/setup-ros-venv.sh): serialization round-trips and, over DDS, the `flapwing node`
 # binary. The DDS tests run inside a private loopback-only network namespace
-# (scripts/test-interop.sh -> scripts/netns-run.sh; needs root, as CI has).
+# (scripts/test-interop.sh -> scripts/netns-run.sh; needs root, as CI has); last, the DDS
+# Security tests, built with --features security (scripts/test-security.sh, also in a netns).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
@@ -24,3 +25,6 @@ echo "== rclpy interop (flapwing_msgs + tf2_msgs built into .venv; node over DDS
 scripts/setup-ros-venv.sh
 tests/foxglove/run.sh --install-only  # node + Foxglove's npm decoders, before the offline netns
 scripts/test-interop.sh
+
+echo "== DDS Security (--features security; node and RustDDS clients with SROS2 enclaves, in a netns)"
+scripts/test-security.sh
