@@ -127,6 +127,20 @@ def wait_future(fut, timeout, what="future"):
     return fut.result()
 
 
+def ask(call, what, timeout=10.0, tries=3):
+    """The answer to an idempotent service call, asked again when none comes within `timeout`:
+    a reply sent before the server has matched our reply reader is lost, not late (a busy
+    machine delays that match well after the request writer's)."""
+    for attempt in range(tries):
+        fut = call()
+        try:
+            return wait_future(fut, timeout, what=what)
+        except AssertionError:
+            if fut.done() or attempt == tries - 1:
+                raise
+            fut.cancel()
+
+
 def stamp_s(header) -> float:
     return header.stamp.sec + 1e-9 * header.stamp.nanosec
 

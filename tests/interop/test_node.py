@@ -42,7 +42,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import B3, R3, coeffs_of, percentile, same_coeffs, stamp_s, wait_future, wait_until
+from conftest import B3, R3, ask, coeffs_of, percentile, same_coeffs, stamp_s, wait_future, wait_until
 
 from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -211,7 +211,7 @@ class Client:
         return self._params
 
     def get_params(self, names, timeout=10.0):
-        resp = wait_future(self.params.get_parameters(names), timeout, what=f"get_parameters {names}")
+        resp = ask(lambda: self.params.get_parameters(names), f"get_parameters {names}", timeout)
         return {n: parameter_value_to_python(v) for n, v in zip(names, resp.values)}
 
     def set_params(self, timeout=10.0, **values):
@@ -526,7 +526,7 @@ class TestSharedR3Node:
         assert finite(stamp_s(st.header))
 
     def test_parameters_list_and_get(self, r3):
-        resp = wait_future(r3.params.list_parameters(), 10.0, what="list_parameters")
+        resp = ask(r3.params.list_parameters, what="list_parameters")
         names = set(resp.result.names)
         assert set(PARAMS) <= names, f"missing parameters: {set(PARAMS) - names}"
         got = r3.get_params(PARAMS)

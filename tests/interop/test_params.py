@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import NodeProcess, check_node_binary, node_command_prefix, require_netns, stamp_s, wait_future, wait_until
+from conftest import NodeProcess, ask, check_node_binary, node_command_prefix, require_netns, stamp_s, wait_future, wait_until
 
 from rcl_interfaces.msg import ParameterType
 from rclpy.parameter import Parameter, parameter_value_to_python
@@ -83,18 +83,18 @@ class Node:
             self.ros.node.destroy_client(getattr(self.params, attr))
 
     def names(self):
-        return list(wait_future(self.params.list_parameters(), 10.0, what="list_parameters").result.names)
+        return list(ask(self.params.list_parameters, "list_parameters").result.names)
 
     def get(self, names):
-        resp = wait_future(self.params.get_parameters(names), 10.0, what=f"get_parameters {names}")
+        resp = ask(lambda: self.params.get_parameters(names), f"get_parameters {names}")
         return {n: parameter_value_to_python(v) for n, v in zip(names, resp.values)}
 
     def types(self, names):
-        resp = wait_future(self.params.get_parameter_types(names), 10.0, what="get_parameter_types")
+        resp = ask(lambda: self.params.get_parameter_types(names), "get_parameter_types")
         return dict(zip(names, resp.types))
 
     def describe(self, names):
-        resp = wait_future(self.params.describe_parameters(names), 10.0, what="describe_parameters")
+        resp = ask(lambda: self.params.describe_parameters(names), "describe_parameters")
         return dict(zip(names, resp.descriptors))
 
     def set(self, name, value):
