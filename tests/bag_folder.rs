@@ -1,7 +1,7 @@
 //! A split recording read as one: the same run recorded into one file and into a bag folder
 //! (`--record-split-duration`'s recorder) gives the same messages, the same CSV export, the same
-//! rerun and the same playlist; `inspect` sums the files; a missing or damaged part is an error
-//! naming its file, or is left out with `--skip-damaged`.
+//! rerun, the same playlist and the same messages served to Foxglove; `inspect` sums the files;
+//! a missing or damaged part is an error naming its file, or is left out with `--skip-damaged`.
 
 mod common;
 
@@ -14,8 +14,11 @@ use flapwing::bag::reader::Bag;
 use flapwing::bag::recorder::{Recorder, RecorderConfig, Split, TopicSpec};
 use flapwing::bag::rerun::{self, RecordedRun};
 use flapwing::bag::writer::BagOptions;
+use flapwing::foxglove::ServerConfig;
+use flapwing::foxglove::replay as fox_replay;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
 /// (topic, sequence, log time, publish time, payload).
@@ -200,10 +203,11 @@ fn a_folder_reads_as_the_unsplit_recording() {
     );
     assert_eq!((l1.count, l1.first), (l2.count, l2.first));
     let played = |l: &Playlist| -> Vec<(String, u64, Vec<u8>)> {
+        let channels = l.ros_channels().expect("DDS channels");
         l.read()
             .map(|m| {
                 let m = m.expect("message");
-                let ch = &l.channels[&m.channel.id];
+                let ch = &channels[&m.channel.id];
                 (ch.topic.clone(), m.log_time, ch.cdr(&m.data).expect("cdr"))
             })
             .collect()
@@ -320,5 +324,105 @@ fn without_metadata_yaml_the_files_are_read_in_name_order() {
     let o = flapwing(&["inspect", empty.to_str().expect("p")]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("neither a metadata.yaml nor .mcap"));
+    let _ = std::fs::remove_dir_all(&r.dir);
+}
+
+/// Every message `replay --foxglove` serves from `recording`, as (topic, log time, payload), in
+/// the order received, a client subscribed to every channel until the server closes.
+fn served(recording: &(impl Recording + Sync)) -> Vec<(String, u64, Vec<u8>)> {
+    use futures::{SinkExt, StreamExt};
+    use tokio_tungstenite::tungstenite::Message;
+    use tokio_tungstenite::tungstenite::client::IntoClientRequest;
+    let config = fox_replay::ReplayConfig {
+        rate: 20.0,
+        repeat: false,
+        topics: None,
+        start: 0.0,
+        duration: None,
+        delay: 0.0,
+        wait_subscriber: true,
+        read: ReadOptions::default(),
+        server: ServerConfig {
+            addr: "127.0.0.1:0".parse().expect("addr"),
+            // The whole recording: nothing is dropped however busy the machine is.
+            queue: 1 << 20,
+            ..ServerConfig::default()
+        },
+    };
+    let stop = AtomicBool::new(false);
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::scope(|s| {
+        let replay = s.spawn(|| {
+            fox_replay::run(recording, &config, &stop, move |a| {
+                let _ = tx.send(a);
+            })
+        });
+        let addr = rx.recv_timeout(Duration::from_secs(60)).expect("serving");
+        let rt = tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .build()
+            .expect("runtime");
+        let got = rt.block_on(async {
+            let mut req = format!("ws://{addr}")
+                .into_client_request()
+                .expect("request");
+            req.headers_mut().insert(
+                "sec-websocket-protocol",
+                "foxglove.websocket.v1".parse().expect("header"),
+            );
+            let (mut ws, _) = tokio_tungstenite::connect_async(req)
+                .await
+                .expect("connects");
+            let mut topics: BTreeMap<u64, String> = BTreeMap::new();
+            let mut got = Vec::new();
+            while let Some(m) = ws.next().await {
+                match m.expect("no error") {
+                    Message::Text(t) => {
+                        let v: serde_json::Value = serde_json::from_str(&t).expect("json");
+                        if v["op"] != "advertise" {
+                            continue;
+                        }
+                        let mut subs = Vec::new();
+                        for c in v["channels"].as_array().expect("channels") {
+                            let id = c["id"].as_u64().expect("id");
+                            topics.insert(id, c["topic"].as_str().expect("topic").to_owned());
+                            subs.push(serde_json::json!({"id": id, "channelId": id}));
+                        }
+                        let sub = serde_json::json!({"op": "subscribe", "subscriptions": subs});
+                        ws.send(Message::Text(sub.to_string().into()))
+                            .await
+                            .expect("send");
+                    }
+                    Message::Binary(b) if b.first() == Some(&0x01) => {
+                        let sub = u32::from_le_bytes(b[1..5].try_into().expect("4"));
+                        let log_time = u64::from_le_bytes(b[5..13].try_into().expect("8"));
+                        got.push((topics[&(sub as u64)].clone(), log_time, b[13..].to_vec()));
+                    }
+                    Message::Close(_) => break,
+                    _ => {}
+                }
+            }
+            got
+        });
+        let summary = replay.join().expect("replay thread").expect("replay");
+        assert_eq!(
+            summary.played as usize,
+            got.len(),
+            "every played message arrived"
+        );
+        assert_eq!(summary.clients.dropped, 0);
+        got
+    })
+}
+
+#[test]
+fn replay_foxglove_serves_a_folder_as_the_unsplit_recording() {
+    let r = recorded("foxglove");
+    let whole = served(&Bag::open(&r.file).expect("file"));
+    let split = served(&BagSet::open(&r.folder, false).expect("folder"));
+    assert!(whole.len() > 1000, "{} messages", whole.len());
+    // What the node received is not served by default; what it published all is.
+    assert!(whole.iter().all(|(t, _, _)| !t.ends_with("/command")));
+    assert_eq!(split, whole);
     let _ = std::fs::remove_dir_all(&r.dir);
 }

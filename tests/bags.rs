@@ -100,11 +100,12 @@ fn replay_sends_the_recorded_bytes() {
         let in_file = bag.messages().filter(|m| m.is_ok()).count();
         assert_eq!(list.count, in_file as u64, "{name}");
         assert!(list.truncated.is_none(), "{name}");
+        let channels = list.ros_channels().expect("DDS channels");
         let mut played = 0;
         for m in list.read() {
             let m = m.expect("message");
             played += 1;
-            let ch = &list.channels[&m.channel.id];
+            let ch = &channels[&m.channel.id];
             let sent = ch.cdr(&m.data).expect("re-encodes");
             assert!(
                 sent == m.data,

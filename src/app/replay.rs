@@ -9,7 +9,7 @@ use super::AppError;
 use crate::bag::integrity::{CrcCheck, DamagedChunk};
 use crate::bag::messages::ReadOptions;
 use crate::bag::parts::Recording;
-use crate::bag::playlist::{Playlist, Selection};
+use crate::bag::playlist::{Playlist, PlaylistError, Selection};
 use crate::bag::schedule::{self, Lateness};
 use crate::config::parameters::ParameterError;
 use crate::ros::raw::{RawNode, RawPublisher};
@@ -99,6 +99,7 @@ pub fn run(
         read: config.read,
     };
     let list = Playlist::new(recording, &selection)?;
+    let channels = list.ros_channels().map_err(PlaylistError::File)?;
     let full_name = config
         .node
         .clone()
@@ -108,7 +109,7 @@ pub fn run(
     let mut node = RawNode::new(&full_name, config.domain_id)?;
     // One publisher per channel, with the messages it sent.
     let mut publishers: BTreeMap<u16, (RawPublisher, u64)> = BTreeMap::new();
-    for (id, ch) in &list.channels {
+    for (id, ch) in &channels {
         let p = node.publisher(&ch.topic, &ch.package, &ch.type_name, ch.qos)?;
         publishers.insert(*id, (p, 0));
     }
@@ -145,7 +146,7 @@ pub fn run(
                     break 'outer;
                 }
                 let (Some(ch), Some((publisher, sent))) = (
-                    list.channels.get(&m.channel.id),
+                    channels.get(&m.channel.id),
                     publishers.get_mut(&m.channel.id),
                 ) else {
                     continue;
@@ -177,8 +178,7 @@ pub fn run(
     summary.late_p50_us = lateness.quantile_us(0.5);
     summary.late_p99_us = lateness.quantile_us(0.99);
     summary.late_max_us = lateness.quantile_us(1.0);
-    summary.topics = list
-        .channels
+    summary.topics = channels
         .iter()
         .map(|(id, c)| {
             let sent = publishers.get(id).map_or(0, |(_, n)| *n);
@@ -189,7 +189,7 @@ pub fn run(
     drop(publishers);
     drop(node);
     match failure {
-        Some(e) => Err(crate::bag::playlist::PlaylistError::File(e).into()),
+        Some(e) => Err(PlaylistError::File(e).into()),
         None => Ok(summary),
     }
 }

@@ -19,8 +19,8 @@
 //! - [`folder`]: a path as a recording, one file or a bag folder's files; [`parts`]: several
 //!   files read as one recording;
 //! - [`inspect`], [`export`], [`repair`]: what the commands of the same names compute;
-//! - [`playlist`]: what `replay` sends, and [`schedule`]: when it sends each message;
-//! - [`playback`]: what `replay --foxglove` plays (the recorded bytes, topics, window) and its clock;
+//! - [`playlist`]: what `replay` sends (over DDS and Foxglove), and [`schedule`]: when it sends
+//!   each message;
 //! - [`simulation`]: an offline run written as a recording (`simulate --mcap`);
 //! - [`rerun`]: a node recording's controls fed into a fresh engine and compared (`replay --to-node`).
 
@@ -34,7 +34,6 @@ pub mod messages;
 pub mod msgdef;
 pub mod node_recording;
 pub mod parts;
-pub mod playback;
 pub mod playlist;
 pub mod qos;
 pub mod reader;

@@ -1,7 +1,9 @@
-//! What `replay` sends, read from the file: the wanted channels (their topic, `pkg/msg/Type` and
-//! offered QoS) and their messages in log-time order, cut to the window; each message as
-//! little-endian CDR decoded and re-encoded through its channel's schema ([`super::dynamic`]),
-//! so any ROS 2 recording replays. The sending (DDS, timing) is elsewhere.
+//! What `replay` sends, read from the file: the wanted channels and their messages in log-time
+//! order, cut to the window. Over Foxglove each message goes out as recorded, under its
+//! channel's own schema; over DDS ([`Playlist::ros_channels`]: topic, `pkg/msg/Type`, offered
+//! QoS) as little-endian CDR decoded and re-encoded through its channel's schema
+//! ([`super::dynamic`]), so any ROS 2 recording replays. The sending (DDS, WebSocket, timing) is
+//! elsewhere.
 //!
 //! A first read checks every CRC (nothing is replayed from a damaged recording unless asked)
 //! and finds the channels and the first log time in the window; [`Playlist::read`] then reads
@@ -13,7 +15,7 @@ use super::dynamic::Decoder;
 use super::integrity::{CrcCheck, DamagedChunk};
 use super::messages::ReadOptions;
 use super::parts::{Parts, Recording};
-use super::reader::BagMessage;
+use super::reader::{BagMessage, ChannelInfo};
 use super::schedule;
 use crate::config::parameters::ParameterError;
 use crate::msgs::run_info::RUN_METADATA;
@@ -32,7 +34,7 @@ pub struct Selection {
     pub read: ReadOptions,
 }
 
-/// One recorded channel, ready to replay.
+/// One recorded channel, ready to replay over DDS.
 pub struct PlayChannel {
     pub topic: String,
     /// As recorded: `pkg/msg/Type`.
@@ -61,8 +63,8 @@ pub struct Playlist<'a> {
     pub first: Option<u64>,
     /// Messages to replay.
     pub count: u64,
-    /// By channel id: every channel a message of `messages` is on.
-    pub channels: BTreeMap<u16, PlayChannel>,
+    /// By channel id, as recorded: every channel a message to replay is on.
+    pub channels: BTreeMap<u16, ChannelInfo>,
     /// The node that made the recording (`flapwing` metadata), if it says.
     pub recorded_node: Option<String>,
     /// Set if the file ended early (a crashed recording): what stopped the read.
@@ -141,21 +143,9 @@ impl<'a> Playlist<'a> {
             }
             count += 1;
             first = Some(first.map_or(m.log_time, |f| f.min(m.log_time)));
-            let ch = m.channel;
-            if channels.contains_key(&ch.id) {
-                continue;
-            }
-            let schema = ch.schema_name().to_owned();
-            let (package, type_name) = split_type(&schema, &ch.topic)?;
-            let channel = PlayChannel {
-                topic: ch.topic.clone(),
-                decoder: ch.decoder()?,
-                schema,
-                package,
-                type_name,
-                qos: ch.qos().unwrap_or(crate::msgs::streams::DIAGNOSTICS),
-            };
-            channels.insert(ch.id, channel);
+            channels
+                .entry(m.channel.id)
+                .or_insert_with(|| m.channel.clone());
         }
         let data_section = read.data_section()?;
         let skipped = read.skipped();
@@ -183,6 +173,26 @@ impl<'a> Playlist<'a> {
 }
 
 impl<'a> Playlist<'a> {
+    /// The channels as DDS topics: each one's `pkg/msg/Type`, offered QoS and the decoder that
+    /// re-encodes its messages; an error names the first channel that cannot be replayed so.
+    pub fn ros_channels(&self) -> Result<BTreeMap<u16, PlayChannel>, BagError> {
+        let mut out = BTreeMap::new();
+        for (id, ch) in &self.channels {
+            let schema = ch.schema_name().to_owned();
+            let (package, type_name) = split_type(&schema, &ch.topic)?;
+            let channel = PlayChannel {
+                topic: ch.topic.clone(),
+                decoder: ch.decoder()?,
+                schema,
+                package,
+                type_name,
+                qos: ch.qos().unwrap_or(crate::msgs::streams::DIAGNOSTICS),
+            };
+            out.insert(*id, channel);
+        }
+        Ok(out)
+    }
+
     /// The messages to replay, read again from the file, in log-time order.
     pub fn read(&self) -> impl Iterator<Item = Result<BagMessage<'_>, BagError>> + '_ {
         self.bag.read(self.selection.read).filter(move |m| match m {

@@ -7,7 +7,6 @@ use clap::Args as ClapArgs;
 use flapwing::app::replay::{self, ReplayConfig, ReplaySummary};
 use flapwing::bag::folder::BagSet;
 use flapwing::bag::messages::ReadOptions;
-use flapwing::bag::reader::Bag;
 use flapwing::bag::rerun::{self, RecordedRun, RerunReport};
 use flapwing::foxglove::ServerConfig;
 use flapwing::foxglove::replay as fox_replay;
@@ -218,7 +217,7 @@ fn foxglove(args: &Args, addr: &str) -> Result<()> {
     if args.foxglove_queue == 0 {
         bail!("--foxglove-queue must be at least 1");
     }
-    let bag = Bag::open(&args.file)?;
+    let set = BagSet::open(&args.file, args.skip_damaged)?;
     let config = fox_replay::ReplayConfig {
         rate: args.rate,
         repeat: args.repeat,
@@ -227,6 +226,7 @@ fn foxglove(args: &Args, addr: &str) -> Result<()> {
         duration: args.duration,
         delay: args.delay,
         wait_subscriber: args.wait_subscriber,
+        read: ReadOptions::skipping(args.skip_damaged),
         server: ServerConfig {
             addr: flapwing::foxglove::parse_addr(addr)?,
             queue: args.foxglove_queue,
@@ -234,12 +234,14 @@ fn foxglove(args: &Args, addr: &str) -> Result<()> {
         },
     };
     let stop = shutdown::install();
-    let summary = fox_replay::run(&bag, &config, stop, |a| {
+    super::damage::warn_set(&set);
+    let summary = fox_replay::run(&set, &config, stop, |a| {
         // One line a script can wait for, then the address to give Foxglove.
         println!("flapwing replay: serving Foxglove on ws://{a}");
     })
     .context("replay --foxglove")?;
     print_foxglove(&summary);
+    super::damage::report_skipped(set.path(), &summary.skipped, None, summary.data_section);
     Ok(())
 }
 

@@ -59,5 +59,5 @@ pub enum FoxgloveError {
         source: crate::bag::BagError,
     },
     #[error("recording: {0}")]
-    Recording(#[source] crate::bag::BagError),
+    Recording(#[source] crate::bag::playlist::PlaylistError),
 }

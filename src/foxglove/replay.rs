@@ -1,16 +1,20 @@
-//! `flapwing replay FILE --foxglove [ADDR]`: a recording served to Foxglove with its timing.
-//! Each recorded channel becomes a server channel with the recording's own schema (name,
-//! encoding, text) and message encoding; each message goes out as the recorded bytes, logged at
-//! its recorded log time, so the app shows the recording's timeline and decodes exactly what
-//! the file holds. No DDS. Waiting is coarse (sleep to the due time, then send everything due):
-//! the client renders at screen rate, and no CPU is spent spinning.
+//! `flapwing replay FILE|FOLDER --foxglove [ADDR]`: a recording (one file, or a split
+//! recording's parts in sequence) served to Foxglove with its timing. Each recorded channel
+//! becomes a server channel with the recording's own schema (name, encoding, text) and message
+//! encoding; each message goes out as the recorded bytes, logged at its recorded log time, so
+//! the app shows the recording's timeline and decodes exactly what the file holds. No DDS. The
+//! messages are read a chunk at a time on each pass ([`Playlist`]), never all held in memory.
+//! Waiting is coarse (sleep to the due time, then send everything due): the client renders at
+//! screen rate, and no CPU is spent spinning.
 
 use super::cpu::cpu_seconds;
 use super::server::{FoxgloveServer, SERVER_THREAD, ServerConfig};
 use super::{ChannelSpec, Control, FoxgloveError, ServerStats};
-use crate::bag::RUN_METADATA;
-use crate::bag::playback::{self, Playback};
-use crate::bag::reader::Bag;
+use crate::bag::integrity::{CrcCheck, DamagedChunk};
+use crate::bag::messages::ReadOptions;
+use crate::bag::parts::Recording;
+use crate::bag::playlist::{Playlist, PlaylistError, Selection};
+use crate::bag::reader::ChannelInfo;
 use crate::bag::schedule::{self, Lateness};
 use std::collections::BTreeMap;
 use std::net::SocketAddr;
@@ -29,6 +33,8 @@ pub struct ReplayConfig {
     pub delay: f64,
     /// Hold the first message until a client subscribes to a channel (then wait `delay`).
     pub wait_subscriber: bool,
+    /// Stop at a damaged chunk (before serving anything) or skip it.
+    pub read: ReadOptions,
     pub server: ServerConfig,
 }
 
@@ -46,65 +52,60 @@ pub struct ReplaySummary {
     pub late_p50_us: f64,
     pub late_p99_us: f64,
     pub late_max_us: f64,
+    /// Set if the file ended early (a crashed recording): what stopped the read.
     pub truncated: Option<String>,
+    /// Damaged chunks left out (only when asked to skip them).
+    pub skipped: Vec<DamagedChunk>,
+    pub data_section: CrcCheck,
     pub clients: ServerStats,
     /// CPU seconds of the whole process and of the server's runtime thread while playing (Linux).
     pub cpu_process_s: Option<f64>,
     pub cpu_server_thread_s: Option<f64>,
 }
 
-/// The channels of the played messages, as recorded.
-fn channel_specs(p: &Playback) -> Vec<ChannelSpec> {
-    let mut specs: BTreeMap<u16, ChannelSpec> = BTreeMap::new();
-    for m in &p.messages {
-        let ch = m.channel;
-        specs.entry(ch.id).or_insert_with(|| {
-            let (name, encoding, data) = match &ch.schema {
-                Some(s) => (s.name.clone(), s.encoding.clone(), s.data.clone()),
-                None => (String::new(), String::new(), Vec::new()),
-            };
-            ChannelSpec {
-                topic: ch.topic.clone(),
-                schema_name: name,
-                schema_text: data,
-                schema_encoding: encoding,
-                message_encoding: ch.message_encoding.clone(),
-                // Every message is played as recorded, once (a loop plays them again).
-                latched: false,
-            }
-        });
+/// A recorded channel as a server channel.
+fn channel_spec(ch: &ChannelInfo) -> ChannelSpec {
+    let (name, encoding, data) = match &ch.schema {
+        Some(s) => (s.name.clone(), s.encoding.clone(), s.data.clone()),
+        None => (String::new(), String::new(), Vec::new()),
+    };
+    ChannelSpec {
+        topic: ch.topic.clone(),
+        schema_name: name,
+        schema_text: data,
+        schema_encoding: encoding,
+        message_encoding: ch.message_encoding.clone(),
+        // Every message is played as recorded, once (a loop plays them again).
+        latched: false,
     }
-    specs.into_values().collect()
 }
 
-/// Serves `bag` until it has played (every loop, with `repeat`) or `stop`; `on_ready` gets the
-/// address once the server listens.
+/// Serves `recording` until it has played (every loop, with `repeat`) or `stop`; `on_ready`
+/// gets the address once the server listens.
 pub fn run(
-    bag: &Bag,
+    recording: &impl Recording,
     config: &ReplayConfig,
     stop: &AtomicBool,
     on_ready: impl FnOnce(SocketAddr),
 ) -> Result<ReplaySummary, FoxgloveError> {
-    let playback = playback::select(bag, &config.topics, config.start, config.duration)
-        .map_err(FoxgloveError::Recording)?;
-    let specs = channel_specs(&playback);
+    let selection = Selection {
+        topics: config.topics.clone(),
+        start: config.start,
+        duration: config.duration,
+        read: config.read,
+    };
+    let list = Playlist::new(recording, &selection).map_err(FoxgloveError::Recording)?;
+    let specs: Vec<ChannelSpec> = list.channels.values().map(channel_spec).collect();
     let mut server_config = config.server.clone();
-    if let Some(node) = bag
-        .metadata_record(RUN_METADATA)
-        .and_then(|m| m.get("node").cloned())
-    {
+    if let Some(node) = &list.recorded_node {
         server_config.name = format!("flapwing replay of {node}");
     }
     let server = FoxgloveServer::start(&server_config, &specs, Control::default(), None)?;
     on_ready(server.addr());
-    let channels: BTreeMap<u16, _> = playback
-        .messages
+    let channels: BTreeMap<u16, _> = list
+        .channels
         .iter()
-        .filter_map(|m| {
-            server
-                .channel(&m.channel.topic)
-                .map(|c| (m.channel.id, c.clone()))
-        })
+        .filter_map(|(id, ch)| server.channel(&ch.topic).map(|c| (*id, c.clone())))
         .collect();
 
     let started = Instant::now();
@@ -120,7 +121,9 @@ pub fn run(
     };
     let mut summary = ReplaySummary {
         addr: Some(server.addr()),
-        truncated: playback.truncated.clone(),
+        truncated: list.truncated.clone(),
+        skipped: list.skipped.clone(),
+        data_section: list.data_section,
         ..ReplaySummary::default()
     };
     let mut played: BTreeMap<u16, u64> = BTreeMap::new();
@@ -131,11 +134,20 @@ pub fn run(
     }
     go = go && sleep_until(Instant::now() + Duration::from_secs_f64(config.delay.max(0.0)));
     let (play_started, cpu0) = (Instant::now(), cpu_seconds(SERVER_THREAD));
+    // A read error on a later pass (the file changed under the replay) ends it after cleanup.
+    let mut failure = None;
     if go {
         'outer: loop {
             let t0 = Instant::now();
-            let first = playback.messages.first().map(|m| m.log_time).unwrap_or(0);
-            for m in &playback.messages {
+            let first = list.first.unwrap_or(0);
+            for m in list.read() {
+                let m = match m {
+                    Ok(m) => m,
+                    Err(e) => {
+                        failure = Some(e);
+                        break 'outer;
+                    }
+                };
                 let due = t0 + schedule::due(m.log_time, first, config.rate);
                 if !sleep_until(due) {
                     break 'outer;
@@ -149,7 +161,7 @@ pub fn run(
                 summary.played += 1;
             }
             summary.loops += 1;
-            if !config.repeat || playback.messages.is_empty() {
+            if !config.repeat || list.count == 0 {
                 break;
             }
         }
@@ -164,20 +176,19 @@ pub fn run(
     summary.late_p50_us = lateness.quantile_us(0.5);
     summary.late_p99_us = lateness.quantile_us(0.99);
     summary.late_max_us = lateness.quantile_us(1.0);
-    summary.topics = specs
+    summary.topics = list
+        .channels
         .iter()
-        .map(|s| {
-            let id = playback
-                .messages
-                .iter()
-                .find(|m| m.channel.topic == s.topic)
-                .map(|m| m.channel.id);
-            let n = id.and_then(|i| played.get(&i)).copied().unwrap_or(0);
-            let sent = server.channel(&s.topic).map(|c| c.counts().0).unwrap_or(0);
-            (s.topic.clone(), s.schema_name.clone(), n, sent)
+        .map(|(id, ch)| {
+            let n = played.get(id).copied().unwrap_or(0);
+            let sent = server.channel(&ch.topic).map(|c| c.counts().0).unwrap_or(0);
+            (ch.topic.clone(), ch.schema_name().to_owned(), n, sent)
         })
         .collect();
     summary.clients = server.stats();
     server.stop();
-    Ok(summary)
+    match failure {
+        Some(e) => Err(FoxgloveError::Recording(PlaylistError::File(e))),
+        None => Ok(summary),
+    }
 }

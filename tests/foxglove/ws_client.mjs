@@ -32,7 +32,9 @@ function readerFor(_schemaName, text) {
 
 async function check(url, file, subprotocol) {
   const rec = await recording(file);
-  const played = (topic) => topic !== "/parameter_events" && !topic.endsWith("/command");
+  // What the node received is not played (src/bag/playlist.rs).
+  const played = (topic) =>
+    topic !== "/parameter_events" && !topic.endsWith("/command") && !topic.endsWith("/drive");
   const c = connect(url, subprotocol);
   await c.advertised;
   if (c.ws.protocol !== subprotocol) die(`negotiated ${JSON.stringify(c.ws.protocol)}, offered ${subprotocol}`);
