@@ -571,7 +571,8 @@ fn the_node_sink_serves_the_hil_streams_at_the_simulated_time() {
     ] {
         assert!(!names.contains(&absent), "{absent} in {names:?}");
     }
-    // Lockstep: all three, and a message logged at the clock's time, not its wall-clock one.
+    // Lockstep: all three, and a message logged at its own stamp (or, without one, the clock's
+    // time), not at its wall-clock one.
     let hil: Vec<Stream> = Stream::of_node(true).collect();
     let sim_ns = 2_500_000_000i64;
     let clock: SimClock = Arc::new(move || sim_ns);
@@ -610,12 +611,19 @@ fn the_node_sink_serves_the_hil_streams_at_the_simulated_time() {
             data: payload.clone(),
         };
         assert!(sink.offer(&r));
-        let m = loop {
+        let short: Arc<[u8]> = Arc::from(&[0u8, 1, 0, 0][..]);
+        assert!(sink.offer(&Record {
+            data: short.clone(),
+            ..r
+        }));
+        let mut got = Vec::new();
+        while got.len() < 2 {
             if let Message::Binary(b) = next(&mut ws).await {
-                break b;
+                got.push(data(&b));
             }
-        };
-        assert_eq!(data(&m), (7, sim_ns as u64, payload.to_vec()));
+        }
+        assert_eq!(got[0], (7, 2_000_000_000, payload.to_vec()));
+        assert_eq!(got[1], (7, sim_ns as u64, short.to_vec()));
     });
     sink.stop();
 }

@@ -43,7 +43,8 @@ pub struct NodeSink {
     server: Mutex<Option<FoxgloveServer>>,
     addr: SocketAddr,
     channels: [Option<Arc<Channel>>; Stream::ALL.len()],
-    /// None: a message is logged when it was sent (wall clock).
+    /// None: a message is logged when it was sent (wall clock); else at its own stamp, or
+    /// this clock's time for a message without one.
     clock: Option<SimClock>,
     parameters: Option<Arc<dyn ParameterListener>>,
     /// Ids of the status messages raised from /diagnostics and not yet withdrawn.
@@ -70,7 +71,7 @@ pub struct LiveReport {
 impl NodeSink {
     /// Binds the server (a busy address is an error) and opens one channel per served stream of
     /// `streams`, those of the node at `private`; `control` takes the Parameters panel, client
-    /// publish and the services; `clock` (lockstep) gives the log time of every message.
+    /// publish and the services; `clock` (lockstep): messages are logged at simulated time.
     pub fn start(
         config: &ServerConfig,
         private: &str,
@@ -204,7 +205,12 @@ impl Sink for NodeSink {
 
     fn offer(&self, r: &Record) -> bool {
         if let Some(ch) = self.wanted(r.stream) {
-            let t = self.clock.as_ref().map_or(r.publish_ns, |c| c());
+            // In lockstep a message is logged at the simulated time it is about; the clock
+            // has moved on by the time the publisher thread hands it over.
+            let t = match &self.clock {
+                None => r.publish_ns,
+                Some(c) => r.stream.stamp_ns(&r.data).unwrap_or_else(|| c()),
+            };
             ch.publish_cdr(&r.data, t.max(0) as u64);
         }
         match r.stream {

@@ -199,4 +199,71 @@ impl Stream {
     pub fn from_topic(private: &str, topic: &str) -> Option<Stream> {
         Stream::ALL.into_iter().find(|s| s.topic(private) == topic)
     }
+
+    /// The time a message of this stream is about (ns), read from its little-endian CDR: the
+    /// stamp that leads it (its header's, a Clock's or a parameter event's), or the first
+    /// transform's for /tf; None for the scene (a stamp per entity) or bytes too short.
+    pub fn stamp_ns(self, cdr: &[u8]) -> Option<i64> {
+        // After the 4-byte encapsulation header; a /tf message starts with its sequence length.
+        let at = match self {
+            Stream::Scene => return None,
+            Stream::Tf => 8,
+            _ => 4,
+        };
+        if cdr.get(..2) != Some(&[0, 1]) {
+            return None;
+        }
+        let word = |i: usize| -> Option<[u8; 4]> { cdr.get(i..i + 4)?.try_into().ok() };
+        if self == Stream::Tf && u32::from_le_bytes(word(4)?) == 0 {
+            return None;
+        }
+        let sec = i32::from_le_bytes(word(at)?);
+        let nanosec = u32::from_le_bytes(word(at + 4)?);
+        Some(i64::from(sec) * 1_000_000_000 + i64::from(nanosec))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Stream;
+    use crate::msgs::{self as m, cdr};
+
+    #[test]
+    fn a_message_is_about_the_stamp_that_leads_it() {
+        let ns = 4_569_000_123_i64;
+        let header = m::Header {
+            stamp: m::Time::from_nanos(ns),
+            frame_id: "flapwing/body".into(),
+        };
+        let state = cdr::encode(&m::WingState {
+            header: header.clone(),
+            ..Default::default()
+        })
+        .expect("encodes");
+        assert_eq!(Stream::State.stamp_ns(&state), Some(ns));
+        let clock = cdr::encode(&m::Clock {
+            clock: m::Time::from_nanos(ns),
+        })
+        .expect("encodes");
+        assert_eq!(Stream::Clock.stamp_ns(&clock), Some(ns));
+        let tf = |n: usize| {
+            cdr::encode(&m::TFMessage {
+                transforms: vec![
+                    m::TransformStamped {
+                        header: header.clone(),
+                        ..Default::default()
+                    };
+                    n
+                ],
+            })
+            .expect("encodes")
+        };
+        assert_eq!(Stream::Tf.stamp_ns(&tf(2)), Some(ns));
+        assert_eq!(Stream::Tf.stamp_ns(&tf(0)), None);
+        assert_eq!(Stream::Scene.stamp_ns(&state), None);
+        assert_eq!(Stream::State.stamp_ns(&state[..7]), None);
+        let mut big_endian = state.clone();
+        big_endian[1] = 0;
+        assert_eq!(Stream::State.stamp_ns(&big_endian), None);
+    }
 }

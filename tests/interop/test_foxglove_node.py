@@ -19,7 +19,9 @@ private network namespace like every test here.
     wingbeat stream over DDS has no gap, a 21st client still receives;
   * a client that stops reading loses messages from its own queue only (counted in the exit
     summary) while a reading client beside it and rclpy get every wingbeat, and the loop
-    drops nothing.
+    drops nothing;
+  * with a board driving the wing in lockstep over UDP, its sensor frames are on the
+    WebSocket field for field, logged at the simulated time.
 
 Every wait is bounded and nothing is timed: the figures (CPU, latency, RTF) are
 scripts/foxglove-figures.py's.
@@ -444,3 +446,50 @@ def test_a_stalled_client_slows_nobody(node_ok, ros, start_node, tmp_path):
     idx = [b.wingbeat for b in beats.msgs()]
     assert idx == list(range(idx[0], idx[0] + len(idx))), "a gap in the wingbeats over DDS"
     assert "dropped samples 0 wingbeats 0 statuses 0" in out, out
+
+
+def test_hil_lockstep_sensor_frames_reach_foxglove_at_simulated_time(node_ok, start_node, tmp_path):
+    """`--hil udp --lockstep --foxglove` together: the sensor frames a board is answered with are
+    on the WebSocket too, field for field, logged at the simulated time, not the wall clock."""
+    from test_hil import PARAMS as DC_PARAMS, drive_board, free_udp_port, volts, wait_for_udp
+
+    port = free_udp_port()
+    n = FoxNode(start_node, "--name", "hilfox", "--params", DC_PARAMS, "--hil", f"udp://127.0.0.1:{port}",
+                "--lockstep")
+    board = wait_for_udp(port, n.proc)
+    steps = tmp_path / "steps.json"
+    steps.write_text(json.dumps([
+        {"op": "watch", "topics": ["/hilfox/sensors"]},
+        {"op": "until", "topic": "/hilfox/sensors", "count": 500, "s": 120},
+    ]))
+    # Its output to a file: a pipe nobody reads until the end would hold its exit.
+    events_file = tmp_path / "events.json"
+    with open(events_file, "w") as sink:
+        client = subprocess.Popen(["node", str(FOX / "node_client.mjs"), "session", n.url, str(steps)], cwd=REPO,
+                                  stdout=sink, stderr=subprocess.PIPE, text=True)
+    # The board paces the wing until the client has seen enough (bounded by the ticks sent).
+    answers = {}
+    board.exchange(0, 0.0, drive_board.FLAG_ENABLE | drive_board.FLAG_RESTART)
+    k = 0
+    while client.poll() is None and k < 200_000:
+        k += 1
+        answers[k] = board.exchange(k, volts(k))
+    _, err = client.communicate(timeout=60)
+    n.finish()
+    assert client.returncode == 0, err[-3000:]
+    got = [e for e in json.loads(events_file.read_text().strip().splitlines()[-1])["events"]
+           if e["kind"] == "message" and e["topic"] == "/hilfox/sensors"]
+    compared = 0
+    for e in got:
+        m, t_log = e["msg"], int(e["log_time"])
+        s = answers.get(int(m["tick"]))
+        if s is None:  # the restart probes before the run
+            continue
+        compared += 1
+        for f in ("seq", "time", "phi", "theta", "psi", "current", "lift", "torque", "status"):
+            assert m[f] == s[f], (f, m, s)
+        # Logged at the simulated time of its own tick (wall-clock log times are ~1.7e18 ns).
+        stamp = int(m["header"]["stamp"]["sec"]) * 10**9 + int(m["header"]["stamp"]["nanosec"])
+        assert t_log == stamp and abs(stamp - s["time"] * 1e9) < 1e3, (t_log, s["time"], m["header"])
+    print(f"[hil + foxglove] {k} ticks driven, {len(got)} sensor frames over the WebSocket, {compared} compared")
+    assert compared >= 400, (compared, len(got))
