@@ -25,16 +25,17 @@ use flapwing::hil::runtime::{HilLoop, HilLoopConfig, HilTelemetry};
 use flapwing::hil::serial::{SerialLink, open_pty};
 use flapwing::hil::{HilConfig, Link, Mode, Rig, UdpLink};
 use flapwing::model::{DriveValue, WingModel, WingParameters};
+use flapwing::realtime::control::Source;
 use flapwing::realtime::pacing::Rate;
 use flapwing::realtime::runtime::{Ports, Telemetry};
 use flapwing::realtime::{DriveConfig, Engine, EngineConfig};
 use std::io::{BufRead, BufReader, Write};
 use std::net::{SocketAddr, UdpSocket};
 use std::os::fd::{AsRawFd, OwnedFd};
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, ChildStdout, Command, Stdio};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::{Duration, Instant};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 fn hummingbird(rate: f64) -> (Engine, DriveConfig) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("params/hummingbird-dc.yaml");
@@ -88,8 +89,20 @@ fn wing(mode: Mode, rate: f64, link: Box<dyn Link + Send>) {
             while outputs.wingbeats.pop().is_some() {
                 any = true;
             }
-            while outputs.statuses.pop().is_ok() {
+            while let Ok(st) = outputs.statuses.pop() {
                 any = true;
+                // The instant the watchdog put the drive safe, for the board (`watchdog`).
+                if matches!(
+                    st.source,
+                    Source::Hil {
+                        event: "watchdog",
+                        ..
+                    }
+                ) {
+                    let mut out = std::io::stdout().lock();
+                    let _ = writeln!(out, "trip {}", st.stamp_ns);
+                    let _ = out.flush();
+                }
             }
             while events.pop().is_ok() {
                 any = true;
@@ -108,6 +121,12 @@ fn wing(mode: Mode, rate: f64, link: Box<dyn Link + Send>) {
 
 /// Starts this binary as the wing; returns it and the first line it prints.
 fn spawn_wing(args: &[&str]) -> (Child, String) {
+    let (child, line, _) = spawn_wing_reading(args);
+    (child, line)
+}
+
+/// [`spawn_wing`], with the rest of the wing's output (its watchdog trips).
+fn spawn_wing_reading(args: &[&str]) -> (Child, String, BufReader<ChildStdout>) {
     let exe = std::env::current_exe().expect("exe");
     let mut child = Command::new(exe)
         .arg("wing")
@@ -119,7 +138,14 @@ fn spawn_wing(args: &[&str]) -> (Child, String) {
     let mut out = BufReader::new(child.stdout.take().expect("stdout"));
     let mut line = String::new();
     out.read_line(&mut line).expect("the wing's first line");
-    (child, line.trim().to_string())
+    (child, line.trim().to_string(), out)
+}
+
+/// The wall clock in ns since the Unix epoch (the clock of the wing's stamps).
+fn wall_ns() -> i64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as i64)
 }
 
 fn stop_wing(mut child: Child) {
@@ -296,19 +322,25 @@ fn wall(rate: f64, seconds: f64) {
 }
 
 fn watchdog(trials: usize) {
-    let (child, port) = spawn_wing(&["wall", "1000"]);
+    let (child, port, mut trips) = spawn_wing_reading(&["wall", "1000"]);
     let wing: SocketAddr = port.parse().expect("address");
     let s = board_socket(wing, Duration::from_millis(100));
     let mut buf = [0u8; 128];
+    let mut line = String::new();
+    // Last frame sent -> the wing's trip (the drive safe), and -> the first sensor frame that
+    // says so; both from the board's send, both directions of the link in the second.
+    let mut applied = Vec::with_capacity(trials);
     let mut reactions = Vec::with_capacity(trials);
     let mut seq = 0u32;
     for _ in 0..trials {
         // Drive for 100 ms at 1 kHz, then go quiet and wait for the watchdog bit.
         let mut last = Instant::now();
+        let mut last_ns = wall_ns();
         for _ in 0..100 {
             seq += 1;
             s.send(&drive(seq, 0, 6.0, FLAG_ENABLE)).expect("send");
             last = Instant::now();
+            last_ns = wall_ns();
             std::thread::sleep(Duration::from_millis(1));
             while s.set_nonblocking(true).is_ok() && s.recv(&mut buf).is_ok() {}
             let _ = s.set_nonblocking(false);
@@ -320,15 +352,28 @@ fn watchdog(trials: usize) {
                 break;
             }
         }
+        // A trip before the last frame (the board itself late under load) is not this one.
+        let trip_ns = loop {
+            line.clear();
+            trips.read_line(&mut line).expect("the wing's trip");
+            let t: i64 = line
+                .trim()
+                .strip_prefix("trip ")
+                .and_then(|t| t.parse().ok())
+                .expect("a trip line");
+            if t >= last_ns {
+                break t;
+            }
+        };
+        applied.push((trip_ns - last_ns) as f64 * 1e-6);
     }
     stop_wing(child);
-    let (p50, p99, max) = (
-        percentile(&mut reactions, 0.5),
-        percentile(&mut reactions, 0.99),
-        percentile(&mut reactions, 1.0),
-    );
+    let figures = |xs: &mut [f64]| [0.5, 0.95, 0.99, 1.0].map(|q| percentile(xs, q));
+    let [a50, a95, a99, amax] = figures(&mut applied);
+    let [p50, p95, p99, max] = figures(&mut reactions);
     println!(
-        "watchdog 20 ms at 1 kHz, {trials} trials: last frame -> first sensor frame with the drive safe p50 {p50:.2} ms p99 {p99:.2} ms max {max:.2} ms"
+        "watchdog 20 ms at 1 kHz, {trials} trials: last frame -> drive safe in the wing p50 {a50:.2} ms p95 {a95:.2} ms p99 {a99:.2} ms max {amax:.2} ms; \
+         -> first sensor frame with the drive safe p50 {p50:.2} ms p95 {p95:.2} ms p99 {p99:.2} ms max {max:.2} ms"
     );
 }
 

@@ -2,7 +2,8 @@
 //! engine, the session's rules, the encoder) and the link, because the link is its clock: in
 //! lockstep a drive frame starts the tick it answers; in wall clock the loop waits on the link
 //! until the next control tick is due, so that a frame is taken the moment it arrives and
-//! holds from the next physics step. It takes the node's controls and hands out samples,
+//! holds from the next physics step (and a watchdog deadline before the tick ends the wait
+//! there, so the drive goes safe at the deadline). It takes the node's controls and hands out samples,
 //! wingbeats and statuses through the same [`Ports`] as the paced loop, and every drive frame
 //! received and sensor frame made through its own ring (the recorder, `~/sensors`). Rings and
 //! buffers are allocated before it starts; a frame allocates nothing.
@@ -348,21 +349,37 @@ impl HilLoop {
             .store(self.rig.session().stalled(), Ordering::Relaxed);
     }
 
+    /// The session's watchdog deadline on the loop's clock, if it is armed.
+    fn watchdog_deadline(&self) -> Option<Instant> {
+        let d = self.rig.session().deadline()?;
+        Some(self.origin + Duration::from_secs_f64(d.max(0.0)))
+    }
+
+    /// The watchdog looked at now (at its deadline: the trip or the stall is not left to the
+    /// next tick).
+    fn watchdog(&mut self) {
+        let step = self.rig.engine().step_index();
+        let n = self.rig.poll(self.now());
+        self.notices(n, step);
+    }
+
     /// Lockstep: the wing waits for each frame; between frames the controls are taken and the
     /// watchdog reports a stalled peer.
     fn run_lockstep(&mut self) -> std::io::Result<()> {
         let watchdog = self.rig.session().config().watchdog;
-        let wait = Duration::from_secs_f64((watchdog / 4.0).clamp(1e-4, 1e-3));
+        let poll = Duration::from_secs_f64((watchdog / 4.0).clamp(1e-4, 1e-3));
         let mut last_figures = Instant::now();
         // No jitter to measure: the board sets the pace.
         while !self.stop.load(Ordering::Relaxed) {
             self.controls();
+            let wait = match self.watchdog_deadline() {
+                Some(d) => poll.min(d.saturating_duration_since(Instant::now())),
+                None => poll,
+            };
             let got = self.receive(wait)?;
             let now = Instant::now();
             if !got {
-                let step = self.rig.engine().step_index();
-                let n = self.rig.poll(self.now());
-                self.notices(n, step);
+                self.watchdog();
             }
             self.ports.telemetry().ticks.fetch_add(1, Ordering::Relaxed);
             if now - last_figures >= Duration::from_millis(5) {
@@ -404,12 +421,21 @@ impl HilLoop {
         let mut late = false;
         while !self.stop.load(Ordering::Relaxed) {
             self.controls();
+            // Frames until the tick is due; a watchdog deadline before it wakes the loop at
+            // the deadline, so the drive goes safe then and not at the next tick.
             loop {
                 let now = Instant::now();
                 if now >= next {
                     break;
                 }
-                if !self.receive(next - now)? {
+                let deadline = self.watchdog_deadline().filter(|d| *d < next);
+                if let Some(d) = deadline
+                    && now >= d
+                {
+                    self.watchdog();
+                    continue;
+                }
+                if !self.receive(deadline.unwrap_or(next) - now)? && deadline.is_none() {
                     break;
                 }
             }
@@ -433,9 +459,7 @@ impl HilLoop {
             };
             for _ in 0..ticks {
                 if self.ports.paused() {
-                    let step = self.rig.engine().step_index();
-                    let n = self.rig.poll(self.now());
-                    self.notices(n, step);
+                    self.watchdog();
                 } else {
                     self.wall_tick();
                 }

@@ -482,6 +482,18 @@ impl Session {
         self.stalled
     }
 
+    /// When the watchdog acts if no valid frame comes first (s, the clock of [`Self::receive`]):
+    /// the instant a caller waiting on its link should wake at and [`Self::poll`]. None before
+    /// the first valid frame and once it has acted (tripped; lockstep: reported the stall).
+    pub fn deadline(&self) -> Option<f64> {
+        let since = self.last_valid?;
+        let acted = match self.config.mode {
+            Mode::WallClock => self.tripped,
+            Mode::Lockstep => self.stalled,
+        };
+        (!acted).then_some(since + self.config.watchdog)
+    }
+
     /// The watchdog at `now` (s): call at least once per control tick. Wall clock: a trip puts
     /// the drive safe (apply [`Session::drive`]); lockstep: a stall is reported once.
     pub fn poll(&mut self, now: f64) -> Notices {
@@ -490,7 +502,7 @@ impl Session {
         let Some(since) = self.last_valid else {
             return n;
         };
-        if now - since < self.config.watchdog {
+        if now < since + self.config.watchdog {
             return n;
         }
         match self.config.mode {
