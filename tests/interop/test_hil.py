@@ -9,6 +9,7 @@ interop.sh). Every wait is bounded by what arrives; nothing asserts on speed.
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import struct
@@ -195,6 +196,87 @@ def test_wall_clock_watchdog_trips_reports_and_resumes(ros, start_node, tmp_path
             ros.node.destroy_subscription(sub)
     assert 1 in {b & 1 for b in bits}
     assert_rerun_identical(record)
+
+
+@pytest.mark.parametrize("mode", ["wall", "lockstep"])
+def test_split_recording_of_a_hil_run_is_complete_and_reruns_bit_for_bit(start_node, tmp_path, mode):
+    """`--record` split by `--record-split-duration` while a board drives the node over UDP: a
+    folder whose files (as metadata.yaml lists them, each read alone) hold every drive and sensor
+    frame the node counted, spread over the parts; `inspect` reads the folder as one recording;
+    `replay --to-node` reruns it and compares every sensor frame byte for byte. On the wall clock
+    the board goes quiet in the middle, so a watchdog trip and its resume are in the run too."""
+    import yaml
+    from mcap.reader import make_reader
+
+    port = free_udp_port()
+    folder = tmp_path / f"split-{mode}"
+    lockstep = ["--lockstep"] if mode == "lockstep" else []
+    node = start_node("--name", NAME, "--params", PARAMS, "--hil", f"udp://127.0.0.1:{port}", *lockstep,
+                      "--record", folder, "--record-split-duration", "1", duration=120)
+    board = wait_for_udp(port, node)
+    if lockstep:
+        # Restarted by wait_for_udp: tick 0 is done. Ticks for 3.5 s of wall time (3+ parts).
+        k, t0 = 1, time.monotonic()
+        while time.monotonic() - t0 < 3.5:
+            assert board.exchange(k, volts(k))["tick"] == k
+            k += 1
+    else:
+        s = board.sock
+        s.setblocking(False)
+
+        def drive(seconds, seq):
+            t0 = time.monotonic()
+            while time.monotonic() - t0 < seconds:
+                seq += 1
+                s.sendto(drive_board.drive_frame(seq, 0, volts(seq)), board.wing)
+                time.sleep(0.001)
+                while True:
+                    try:
+                        s.recvfrom(128)
+                    except BlockingIOError:
+                        break
+            return seq
+
+        seq = drive(1.6, 1000)
+        time.sleep(0.2)  # ten watchdog times: a trip
+        drive(1.6, seq)
+    assert node.stop() == 0, node.log_tail()
+    log = node.log_path.read_text()
+    assert "complete: every message published or received is in the file" in log, log[-2000:]
+    # The node's own counts, from its summary line ("recorded ...: /hil/drive N ... ").
+    drives, sensors = (int(re.search(rf"{t} (\d+)\b", log)[1]) for t in ("/hil/drive", "/hil/sensors"))
+    assert drives > 1000 and sensors > 1000, log[-2000:]
+
+    info = yaml.safe_load((folder / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    files = info["relative_file_paths"]
+    assert len(files) >= 3, files
+    per_file = []
+    for name in files:
+        with open(folder / name, "rb") as f:
+            reader = make_reader(f, validate_crcs=True)
+            # Each part stands alone: the run's metadata record, with the HIL configuration.
+            assert any(md.name == "flapwing" and "hil" in md.metadata for md in reader.iter_metadata()), name
+            per_file.append([ch.topic for _, ch, _ in reader.iter_messages()])
+    count = lambda topic, msgs: sum(1 for t in msgs if t == topic)  # noqa: E731
+    assert sum(count("/hil/drive", p) for p in per_file) == drives
+    assert sum(count("/hil/sensors", p) for p in per_file) == sensors
+    assert sum(1 for p in per_file if count("/hil/sensors", p)) >= 3, "sensor frames in one part only"
+
+    doc = json.loads(subprocess.run([BIN, "inspect", "--json", "--verify", str(folder)], capture_output=True,
+                                    text=True, timeout=300, check=True).stdout)
+    assert doc["messages"] == info["message_count"] == doc["metadata_yaml_messages"]
+    assert [Path(f["file"]).name for f in doc["files"]] == files
+    assert all(f["verification"]["damaged_chunks"] == [] for f in doc["files"])
+    topics = {t["name"]: t["messages"] for t in doc["topics"]}
+    assert (topics["/hil/drive"], topics["/hil/sensors"]) == (drives, sensors), topics
+
+    p = rerun(folder)
+    print(p.stdout)
+    assert p.returncode == 0, p.stdout + p.stderr
+    m = re.search(r"flapwing_msgs/SensorFrame\s+(\d+) recorded\s+\1 compared\s+\1 identical", p.stdout)
+    assert m and int(m[1]) == sensors, p.stdout
+    assert "DIFFERS" not in p.stdout, p.stdout
+    print(f"[split {mode}] {len(files)} files, {drives} drive frames, {sensors} sensor frames rerun identical")
 
 
 def test_ros_link_from_rclpy_in_lockstep_with_clock(ros, start_node):
