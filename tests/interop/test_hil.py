@@ -79,7 +79,9 @@ def volts(k: int) -> float:
 
 
 def lockstep_run(board: drive_board.Board, ticks: int) -> list[bytes]:
-    """Restart, then `ticks` ticks of a 9 V sine; the sensor frames' bytes, in order."""
+    """Restart, then `ticks` ticks of a 9 V sine; the sensor frames' bytes, in order. The board's
+    seq starts again at 0: how many tries the node's start took must not change the frames."""
+    board.seq = 0
     out = [board.exchange(0, 0.0, drive_board.FLAG_ENABLE | drive_board.FLAG_RESTART)]
     out += [board.exchange(k, volts(k)) for k in range(1, ticks)]
     return [struct.pack("<IQdddddddI", *(s[n] for n in (
