@@ -8,6 +8,9 @@ WebSocket clients of tests/foxglove (Foxglove's own @foxglove/ws-protocol):
   latency  N parameter sets over the WebSocket (k_psi 9, 10, 9, ...): request -> the answer
            (the value in force, after the loop applied it) and request -> its CommandStatus on
            the /flapwing/command_status channel, p50/p99;
+  threads  the same runs as cpu, PAIRS times in turn: every thread of the node, by name, in %
+           of a core between 2 s after the start and 1 s before the end (/proc/PID/task/*/
+           schedstat, ns), with the client and without; medians over the pairs;
   rtf      the node free-running (--rate max) for SECONDS, with a client subscribed to every
            channel and without, PAIRS times in turn: its real-time factor.
 
@@ -91,6 +94,58 @@ def cpu(seconds):
               + (f" ({s['messages_received']} messages received)" if client else ""))
 
 
+def thread_times(pid):
+    """{tid: (name, seconds on a CPU)} for every thread of `pid` now."""
+    out = {}
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        try:
+            name = (task / "comm").read_text().strip()
+            ns = int((task / "schedstat").read_text().split()[0])
+        except (OSError, ValueError, IndexError):
+            continue
+        out[task.name] = (name, ns * 1e-9)
+    return out
+
+
+def thread_run(seconds, client):
+    """% of a core by thread name over the middle of one run (a thread that started or ended
+    inside the window counts from its first or to its last sight)."""
+    p, log, url = start("--duration", seconds)
+    c = count_client(url, seconds - 1.0) if client else None
+    time.sleep(2.0)
+    t0, a = time.monotonic(), thread_times(p.pid)
+    time.sleep(seconds - 3.0)
+    t1, b = time.monotonic(), thread_times(p.pid)
+    if c:
+        c.communicate(timeout=seconds + 60)
+    finish(p, log)
+    by_name = {}
+    for tid, (name, sec) in b.items():
+        by_name[name] = by_name.get(name, 0.0) + sec - a.get(tid, (name, 0.0))[1]
+    return {n: 100.0 * v / (t1 - t0) for n, v in by_name.items()}
+
+
+def threads(seconds, pairs):
+    print(f"== CPU by thread, --rate 1, publish rate 1000 Hz, {seconds} s runs, {pairs} pairs in turn "
+          f"(load {os.getloadavg()[0]:.1f})")
+    with_c, without = [], []
+    for _ in range(pairs):
+        with_c.append(thread_run(seconds, True))
+        without.append(thread_run(seconds, False))
+    names = sorted({n for r in with_c + without for n in r},
+                   key=lambda n: -statistics.median(r.get(n, 0.0) for r in with_c))
+    print(f"   {'thread':16} {'client':>8} {'none':>8}   (% of a core, median; runs with a client)")
+    for n in names:
+        a = [r.get(n, 0.0) for r in with_c]
+        b = [r.get(n, 0.0) for r in without]
+        if max(a + b) < 0.05:
+            continue
+        print(f"   {n:16} {statistics.median(a):8.2f} {statistics.median(b):8.2f}   "
+              f"({', '.join(f'{x:.2f}' for x in a)})")
+    tot = lambda rs: statistics.median(sum(r.values()) for r in rs)  # noqa: E731
+    print(f"   {'all threads':16} {tot(with_c):8.2f} {tot(without):8.2f}   (load now {os.getloadavg()[0]:.1f})")
+
+
 def percentile(xs, q):
     s = sorted(xs)
     return s[min(len(s) - 1, max(0, int(round(q / 100 * len(s) + 0.5)) - 1))]
@@ -145,10 +200,13 @@ def main():
     ap.add_argument("--seconds", type=float, default=20.0)
     ap.add_argument("--pairs", type=int, default=3)
     ap.add_argument("--sets", type=int, default=200)
-    ap.add_argument("which", nargs="*", default=["cpu", "latency", "rtf"])
+    ap.add_argument("which", nargs="*", default=["cpu", "latency", "rtf"],
+                    help="cpu, latency, rtf (the default: all three), threads")
     a = ap.parse_args()
     if "cpu" in a.which:
         cpu(a.seconds)
+    if "threads" in a.which:
+        threads(a.seconds, a.pairs)
     if "latency" in a.which:
         latency(a.sets)
     if "rtf" in a.which:
