@@ -13,6 +13,7 @@
 
 pub mod cdr;
 pub mod convert;
+pub mod inbound;
 pub mod run_info;
 pub mod sink;
 pub mod streams;
