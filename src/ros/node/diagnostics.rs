@@ -1,13 +1,15 @@
 //! `/diagnostics` at 1 Hz, as a task: the real-time loop (rates, RTF, jitter, overruns, what
 //! was dropped), each sink that reports (the recorder), and the solver (divergences, the
-//! coefficients in force).
+//! coefficients in force), and `~/command`'s refused samples by kind.
 
+use super::command_input::Refusals;
 use super::hil::HilDiagnostics;
 use super::publishing::send;
 use super::{PublishCounters, Stamper};
 use crate::model::Coefficients;
 use crate::msgs as m;
 use crate::msgs::convert;
+use crate::msgs::inbound::RefusalKind;
 use crate::msgs::sink::{Fanout, SinkStatus};
 use crate::msgs::streams::Stream;
 use crate::realtime::ceiling::WINGBEATS_PER_SECOND;
@@ -27,6 +29,7 @@ struct DiagWindow {
     divergences: u64,
     sim: f64,
     dropped: u64,
+    refused: u64,
 }
 
 /// What the diagnostics task reads and where it publishes.
@@ -37,6 +40,8 @@ pub(super) struct Diagnostics {
     pub controller: Arc<Controller>,
     pub counts: Arc<PublishCounters>,
     pub sinks: Arc<Fanout>,
+    /// `~/command` samples refused, by kind.
+    pub refusals: Arc<Refusals>,
     /// The board's link, with a board in the loop.
     pub hil: Option<HilDiagnostics>,
     /// Publishes at once when notified (the watchdog has tripped, the peer stalled or resumed).
@@ -53,6 +58,7 @@ impl Diagnostics {
         controller: Arc<Controller>,
         counts: Arc<PublishCounters>,
         sinks: Arc<Fanout>,
+        refusals: Arc<Refusals>,
     ) -> Self {
         Self {
             publisher,
@@ -61,6 +67,7 @@ impl Diagnostics {
             controller,
             counts,
             sinks,
+            refusals,
             hil: None,
             wake: Arc::new(tokio::sync::Notify::new()),
             stamper: Stamper::Wall,
@@ -72,6 +79,7 @@ impl Diagnostics {
                 divergences: 0,
                 sim: 0.0,
                 dropped: 0,
+                refused: 0,
             },
         }
     }
@@ -221,9 +229,12 @@ impl Diagnostics {
                 kv("m_max", c.m_max.to_string()),
             ],
         };
+        let refused = self.refusals.total();
+        let input_line = input_status(&self.node_name, &self.refusals, refused - window.refused);
         let mut status = vec![loop_line];
         status.extend(sink_lines);
         status.push(solver_line);
+        status.push(input_line);
         if let Some(h) = &mut self.hil {
             status.push(h.status(&self.node_name));
         }
@@ -246,7 +257,39 @@ impl Diagnostics {
             divergences,
             sim,
             dropped,
+            refused,
         };
+    }
+}
+
+/// `<node>: command input`: the `~/command` samples refused, by kind; WARN while they grow.
+fn input_status(node_name: &str, refusals: &Refusals, new: u64) -> m::DiagnosticStatus {
+    let (level, message) = match new {
+        0 => (m::DiagnosticStatus::OK, "OK".to_string()),
+        n => (
+            m::DiagnosticStatus::WARN,
+            format!(
+                "WARN: {n} malformed or foreign ~/command sample(s) refused since the last report"
+            ),
+        ),
+    };
+    let mut values: Vec<m::KeyValue> = RefusalKind::ALL
+        .iter()
+        .map(|k| m::KeyValue {
+            key: k.name().into(),
+            value: refusals.get(*k).to_string(),
+        })
+        .collect();
+    values.push(m::KeyValue {
+        key: "refused".into(),
+        value: refusals.total().to_string(),
+    });
+    m::DiagnosticStatus {
+        level,
+        name: format!("{node_name}: command input"),
+        message,
+        hardware_id: node_name.to_owned(),
+        values,
     }
 }
 

@@ -16,6 +16,7 @@
 //! sinks of [`NodeConfig::sinks`] (the recorder and the Foxglove server, when [`crate::app`]
 //! subscribes them); the wing's scene goes to them only, while one wants it.
 
+mod command_input;
 mod diagnostics;
 mod hil;
 mod parameters;
@@ -107,6 +108,8 @@ pub struct Summary {
     pub wingbeats_thinned: u64,
     pub statuses_dropped: u64,
     pub commands_dropped: u64,
+    /// `~/command` samples refused before decoding (malformed, oversized, of another type).
+    pub commands_refused: u64,
     /// Requests to ~/reset, ~/pause, ~/resume answered.
     pub service_calls: u64,
     pub rebases: u64,
@@ -434,7 +437,7 @@ pub fn run(
         )
         .map_err(dds("create topic"))?;
     let cmd_sub = node
-        .create_subscription::<m::WingCommand>(&cmd_topic, Some(cmd_qos))
+        .create_subscription::<command_input::Inbound>(&cmd_topic, Some(cmd_qos))
         .map_err(dds("create subscription"))?;
     let mut servers = Vec::new();
     for kind in Trigger::ALL {
@@ -539,6 +542,11 @@ pub fn run(
         .build()
         .map_err(|e| RosError::Thread(format!("flapwing-ros: {e}")))?;
     let commands_dropped = Arc::new(AtomicU64::new(0));
+    let refusals = Arc::new(command_input::Refusals::default());
+    let writer_types = command_input::WriterTypes::new(
+        context.domain_participant(),
+        types::type_name::<m::WingCommand>().dds_msg_type(),
+    );
     let services = Arc::new(Services {
         controller: controller.clone(),
         telemetry: telemetry.clone(),
@@ -556,6 +564,8 @@ pub fn run(
             controller.clone(),
             sinks.clone(),
             commands_dropped.clone(),
+            refusals.clone(),
+            writer_types,
         )),
         runtime.spawn(
             Diagnostics::new(
@@ -565,6 +575,7 @@ pub fn run(
                 controller.clone(),
                 counts.clone(),
                 sinks.clone(),
+                refusals.clone(),
             )
             .with_hil(
                 config.hil.as_ref().map(|setup| hil::HilDiagnostics {
@@ -652,6 +663,7 @@ pub fn run(
         wingbeats_thinned: Telemetry::get(&t.wingbeats_thinned),
         statuses_dropped: Telemetry::get(&t.statuses_dropped),
         commands_dropped: commands_dropped.load(Ordering::Relaxed),
+        commands_refused: refusals.total(),
         service_calls: services.served.load(Ordering::Relaxed),
         rebases: Telemetry::get(&t.rebases),
         backpressure: Telemetry::get(&t.backpressure),

@@ -2,6 +2,7 @@
 //! each a task that hands its change to the [`Controller`] and awaits the loop's answer, so
 //! that no request waits inside another's.
 
+use super::command_input::{self, CommandDecoder, Inbound, Refusals, WriterTypes};
 use super::wall_ns;
 use crate::msgs::sink::Fanout;
 use crate::msgs::streams::Stream;
@@ -9,6 +10,7 @@ use crate::msgs::{self as m};
 use crate::realtime::control::{Change, Controller};
 use crate::realtime::requests;
 use crate::realtime::runtime::Telemetry;
+use futures::StreamExt;
 use ros2_client::dds::rustdds::{DomainParticipant, GUID};
 use ros2_client::{Server, Subscription};
 use std::sync::Arc;
@@ -95,27 +97,42 @@ pub(super) async fn serve(
     }
 }
 
-/// `~/command`: every WingCommand to the controller (to the sinks first).
+/// `~/command`: every WingCommand that passes the checks of [`command_input`] to the
+/// controller (to the sinks first); the others counted in `refusals`.
 pub(super) async fn commands(
-    sub: Subscription<m::WingCommand>,
+    sub: Subscription<Inbound>,
     controller: Arc<Controller>,
     sinks: Arc<Fanout>,
     dropped: Arc<AtomicU64>,
+    refusals: Arc<Refusals>,
+    mut writers: WriterTypes,
 ) {
-    loop {
-        match sub.async_take().await {
-            Ok((cmd, info)) => {
-                let now = wall_ns();
-                let sent = info.source_timestamp().map(|t| t.to_nanos()).unwrap_or(now);
-                sinks.record(Stream::Command, &cmd, sent, now);
-                if !controller
-                    .submit(Change::Command(cmd.coefficients()))
-                    .queued
-                {
-                    dropped.fetch_add(1, Ordering::Relaxed);
+    let stream = sub.async_stream_with(CommandDecoder);
+    let mut stream = std::pin::pin!(stream);
+    while let Some(next) = stream.next().await {
+        match next {
+            Ok((Inbound(checked), info)) => {
+                let from = GUID::from(info.publisher_gid());
+                match writers.check(from).and(checked) {
+                    Ok(cmd) => {
+                        let now = wall_ns();
+                        let sent = info.source_timestamp().map(|t| t.to_nanos()).unwrap_or(now);
+                        sinks.record(Stream::Command, &cmd, sent, now);
+                        if !controller
+                            .submit(Change::Command(cmd.coefficients()))
+                            .queued
+                        {
+                            dropped.fetch_add(1, Ordering::Relaxed);
+                        }
+                    }
+                    Err(refusal) => command_input::refuse(&refusals, refusal.kind(), &refusal),
                 }
             }
-            Err(e) => log::warn!("bad WingCommand: {e}"),
+            Err(e) => match command_input::read_error_kind(&e) {
+                Some(kind) => command_input::refuse(&refusals, kind, &e),
+                None => log::warn!("~/command: {e}"),
+            },
         }
     }
+    log::error!("~/command: the subscription's stream ended");
 }
