@@ -112,18 +112,22 @@ fn args() -> Result<Args, String> {
     Ok(a)
 }
 
-/// A writer that has matched the node's reader (bounded wait).
-fn matched<D, SA>(w: &DataWriter<D, SA>, what: &str) -> Result<(), String>
-where
-    SA: SerializerAdapter<D>,
-{
+/// Waits (bounded) until `dp` has discovered a reader of `topic` (RustDDS's
+/// `get_matched_subscriptions` is a placeholder that panics), then a little longer for the
+/// local writers to match it.
+fn reader_found(dp: &DomainParticipant, topic: &str, what: &str) -> Result<(), String> {
     let t0 = Instant::now();
-    while w.get_matched_subscriptions().is_empty() {
+    while !dp
+        .discovered_readers()
+        .iter()
+        .any(|r| r.subscription_topic_data.topic_name() == topic)
+    {
         if t0.elapsed() > Duration::from_secs(30) {
-            return Err(format!("{what}: no reader matched in 30 s"));
+            return Err(format!("{what}: no reader of {topic} discovered in 30 s"));
         }
         std::thread::sleep(Duration::from_millis(20));
     }
+    std::thread::sleep(Duration::from_millis(500));
     Ok(())
 }
 
@@ -164,10 +168,8 @@ fn run() -> Result<(), String> {
         .map_err(err("publisher"))?
         .create_datawriter_no_key::<Vec<u8>, Raw<CdrLe>>(&string_topic, None)
         .map_err(err("writer"))?;
-    matched(&le, "CDR writer")?;
-    matched(&pl, "PL_CDR writer")?;
-    matched(&bogus, "bogus writer")?;
-    matched(&string_writer, "std_msgs/String writer")?;
+    reader_found(&ours, &a.topic, "WingCommand writers")?;
+    reader_found(&foreign, &a.topic, "std_msgs/String writer")?;
 
     let good = b3_body();
     let mut huge = good.clone();
