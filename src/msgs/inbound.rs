@@ -134,7 +134,7 @@ pub fn command(body: &[u8], encoding: [u8; 2]) -> Result<WingCommand, Refusal> {
 /// `rest`, after `used` bytes, is zeros that end the body on a 4-byte boundary (RTPS 2.5
 /// §10.5: a serialized payload is padded to a multiple of 4).
 fn is_padding(used: usize, rest: &[u8]) -> bool {
-    (used + rest.len()) % 4 == 0 && rest.len() < 4 && rest.iter().all(|b| *b == 0)
+    (used + rest.len()).is_multiple_of(4) && rest.len() < 4 && rest.iter().all(|b| *b == 0)
 }
 
 #[cfg(test)]
