@@ -193,12 +193,16 @@ impl Board {
         Some(SensorFrame::decode(&buf[..n]).expect("a sensor frame"))
     }
 
-    /// Sends `bytes` until a reply comes (at most 50 times).
-    fn ask(&self, bytes: &[u8]) -> SensorFrame {
+    /// Sends `bytes` until the reply `wanted` takes comes (at most 50 times). Other replies
+    /// are late answers to a frame sent again (a busy machine): read past, not taken for this
+    /// frame's.
+    fn ask(&self, bytes: &[u8], wanted: impl Fn(&SensorFrame) -> bool) -> SensorFrame {
         for _ in 0..50 {
             self.send(bytes);
-            if let Some(s) = self.recv() {
-                return s;
+            while let Some(s) = self.recv() {
+                if wanted(&s) {
+                    return s;
+                }
             }
         }
         panic!("no reply from the loop");
@@ -239,27 +243,35 @@ fn lockstep_over_udp_answers_every_rule_and_reruns_bit_for_bit() {
     let l = start(Mode::Lockstep);
     let board = Board::new(l.wing);
     let mut replies = Vec::new();
-    let first = board.ask(&volts(0, 0, 0.0, FLAG_ENABLE | FLAG_RESTART).encode());
+    let first = board.ask(
+        &volts(0, 0, 0.0, FLAG_ENABLE | FLAG_RESTART).encode(),
+        |s| s.tick == 0,
+    );
     assert_eq!(first.tick, 0);
     replies.push(first);
     for k in 1..1500u64 {
         let f = volts(k as u32, k, sine(k), FLAG_ENABLE).encode();
-        let s = board.ask(&f);
-        assert_eq!(s.tick, k);
+        let s = board.ask(&f, |s| s.tick == k);
         replies.push(s);
         match k {
             // The reply lost: the same frame again is answered with the same bytes.
-            300 => assert_eq!(board.ask(&f).encode(), s.encode()),
+            300 => assert_eq!(board.ask(&f, |s| s.tick == k).encode(), s.encode()),
             // A frame for a tick ahead: refused, the last reply with bit 4.
             400 => {
-                let r = board.ask(&volts(0, k + 5, 1.0, FLAG_ENABLE).encode());
+                let r = board.ask(&volts(0, k + 5, 1.0, FLAG_ENABLE).encode(), |s| {
+                    s.status == STATUS_WRONG_TICK
+                });
                 assert_eq!((r.tick, r.status), (k, STATUS_WRONG_TICK));
             }
             // Over max_drive (18 V) and NaN: refused with the last reply.
             500 => {
-                let r = board.ask(&volts(0, k + 1, 50.0, FLAG_ENABLE).encode());
+                let r = board.ask(&volts(0, k + 1, 50.0, FLAG_ENABLE).encode(), |s| {
+                    s.status == STATUS_LIMIT
+                });
                 assert_eq!((r.tick, r.status), (k, STATUS_LIMIT));
-                let r = board.ask(&volts(0, k + 1, f64::NAN, FLAG_ENABLE).encode());
+                let r = board.ask(&volts(0, k + 1, f64::NAN, FLAG_ENABLE).encode(), |s| {
+                    s.status == STATUS_MALFORMED
+                });
                 assert_eq!((r.tick, r.status), (k, STATUS_MALFORMED));
             }
             // Garbage is not answered; the next reply says it was seen.
@@ -362,10 +374,16 @@ fn wall_clock_trips_the_watchdog_resumes_and_reruns_bit_for_bit() {
 fn an_actuator_parameter_changes_the_limit_between_frames_and_reruns() {
     let mut l = start(Mode::Lockstep);
     let board = Board::new(l.wing);
-    board.ask(&volts(0, 0, 0.0, FLAG_ENABLE | FLAG_RESTART).encode());
+    board.ask(
+        &volts(0, 0, 0.0, FLAG_ENABLE | FLAG_RESTART).encode(),
+        |s| s.tick == 0,
+    );
     let mut k = 1u64;
     let mut tick = |board: &Board, u0: f64| {
-        let s = board.ask(&volts(k as u32, k, u0, FLAG_ENABLE).encode());
+        // Taken (tick k) or refused (the last reply, with a status bit).
+        let s = board.ask(&volts(k as u32, k, u0, FLAG_ENABLE).encode(), |s| {
+            s.tick == k || s.status != 0
+        });
         if s.tick == k {
             k += 1;
         }
