@@ -176,7 +176,8 @@ fn run() -> Result<(), String> {
     huge.resize(1 << 20, 0);
     let mut trailing = good.clone();
     trailing.extend_from_slice(&[0x55; 8]);
-    let sends: [(&str, &DataWriter<Vec<u8>, Raw<CdrLe>>, Vec<u8>); 5] = [
+    type LeWriter = DataWriter<Vec<u8>, Raw<CdrLe>>;
+    let sends: [(&str, &LeWriter, Vec<u8>); 5] = [
         ("undecodable", &le, not_utf8()),
         ("truncated", &le, good[..good.len() - 4].to_vec()),
         ("oversized", &le, huge),
