@@ -49,9 +49,12 @@ pub const LATCHED_EVENTS: OfferedQos = OfferedQos {
     depth: 100,
     transient_local: true,
 };
+/// Keep last 1000: a second of commands at 1 kHz waits in the reader while the node is not
+/// scheduled (the soak saw stalls of half a second on a loaded machine); past the depth the
+/// oldest would be lost unanswered, whereas a full control ring answers "queue full".
 pub const COMMAND: OfferedQos = OfferedQos {
     reliable: true,
-    depth: 100,
+    depth: 1000,
     transient_local: false,
 };
 pub const TF: OfferedQos = OfferedQos {

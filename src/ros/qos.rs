@@ -2,15 +2,15 @@
 //! depth-1 subscriptions, reliable depth-1 publishers) differ from rclpy's, so each endpoint
 //! sets its profile explicitly.
 //!
-//! | endpoint                         | reliability | history       | durability      |
-//! |----------------------------------|-------------|---------------|-----------------|
-//! | `~/state`, `~/aero`, `~/power`   | best effort | keep last 10  | volatile        |
-//! | `~/wingbeat`, `~/command_status` | reliable    | keep last 100 | transient local |
-//! | `~/command` (subscription)       | reliable    | keep last 100 | volatile        |
-//! | `/tf`                            | reliable    | keep last 100 | volatile        |
-//! | `~/marker`                       | reliable    | keep last 1   | transient local |
-//! | `/diagnostics`                   | reliable    | keep last 10  | volatile        |
-//! | `~/reset`, `~/pause`, `~/resume` | reliable    | keep last 10  | volatile        |
+//! | endpoint                         | reliability | history        | durability      |
+//! |----------------------------------|-------------|----------------|-----------------|
+//! | `~/state`, `~/aero`, `~/power`   | best effort | keep last 10   | volatile        |
+//! | `~/wingbeat`, `~/command_status` | reliable    | keep last 100  | transient local |
+//! | `~/command` (subscription)       | reliable    | keep last 1000 | volatile        |
+//! | `/tf`                            | reliable    | keep last 100  | volatile        |
+//! | `~/marker`                       | reliable    | keep last 1    | transient local |
+//! | `/diagnostics`                   | reliable    | keep last 10   | volatile        |
+//! | `~/reset`, `~/pause`, `~/resume` | reliable    | keep last 10   | volatile        |
 //!
 //! Matching rules to remember: a reliable reader never matches a best-effort writer, and a
 //! transient-local reader never matches a volatile writer (silently, on both sides).
