@@ -4,4 +4,5 @@
 mod alloc;
 mod cdr;
 mod msgdef;
+mod params_file;
 mod schemas;
