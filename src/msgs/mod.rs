@@ -53,6 +53,50 @@ macro_rules! ros_message {
     (@name $field:ident $ros:literal) => { $ros };
 }
 
+/// The one list of this module's message structs that travel on topics and in recordings
+/// (the services' request and reply apart; the scene's types are in [`scene`]):
+/// `for_each_message!(m)` expands to `m!(Time, Duration, ...)`, for code that needs an impl or
+/// a table entry per type (the DDS marker impls, the property tests' table of every type).
+#[macro_export]
+macro_rules! for_each_message {
+    ($m:ident) => {
+        $m! {
+            Time,
+            Duration,
+            Header,
+            ColorRGBA,
+            Vector3,
+            Point,
+            Quaternion,
+            Pose,
+            Transform,
+            TransformStamped,
+            TFMessage,
+            CompressedImage,
+            UVCoordinate,
+            MeshFile,
+            Marker,
+            KeyValue,
+            DiagnosticStatus,
+            DiagnosticArray,
+            Coefficients,
+            FourierSeries,
+            WingState,
+            WingAero,
+            WingPower,
+            WingbeatSummary,
+            WingCommand,
+            CommandStatus,
+            DriveSample,
+            SensorFrame,
+            Clock,
+            ParameterValue,
+            Parameter,
+            ParameterEvent,
+        }
+    };
+}
+
 // After the macro, which it uses.
 pub mod scene;
 

@@ -8,42 +8,8 @@ macro_rules! dds_messages {
     ($($t:ident),* $(,)?) => { $(impl Message for m::$t {})* };
 }
 
-dds_messages!(
-    Time,
-    Duration,
-    Header,
-    ColorRGBA,
-    Vector3,
-    Point,
-    Quaternion,
-    Pose,
-    Transform,
-    TransformStamped,
-    TFMessage,
-    CompressedImage,
-    UVCoordinate,
-    MeshFile,
-    Marker,
-    KeyValue,
-    DiagnosticStatus,
-    DiagnosticArray,
-    TriggerRequest,
-    TriggerResponse,
-    Coefficients,
-    FourierSeries,
-    WingState,
-    WingAero,
-    WingPower,
-    WingbeatSummary,
-    WingCommand,
-    CommandStatus,
-    DriveSample,
-    SensorFrame,
-    Clock,
-    ParameterValue,
-    Parameter,
-    ParameterEvent,
-);
+crate::for_each_message!(dds_messages);
+dds_messages!(TriggerRequest, TriggerResponse);
 
 /// The ROS type name of `M`.
 pub fn type_name<M: RosMessage>() -> MessageTypeName {

@@ -174,40 +174,7 @@ fn typed_table() -> HashMap<&'static str, Typed> {
             )*]
         };
     }
-    let mut t = table!(
-        Time,
-        Duration,
-        Header,
-        ColorRGBA,
-        Vector3,
-        Point,
-        Quaternion,
-        Pose,
-        Transform,
-        TransformStamped,
-        TFMessage,
-        CompressedImage,
-        UVCoordinate,
-        MeshFile,
-        Marker,
-        KeyValue,
-        DiagnosticStatus,
-        DiagnosticArray,
-        Coefficients,
-        FourierSeries,
-        WingState,
-        WingAero,
-        WingPower,
-        WingbeatSummary,
-        WingCommand,
-        CommandStatus,
-        ParameterValue,
-        Parameter,
-        ParameterEvent,
-        Clock,
-        DriveSample,
-        SensorFrame,
-    );
+    let mut t = flapwing::for_each_message!(table);
     t.extend(scene!(
         Color,
         KeyValuePair,
