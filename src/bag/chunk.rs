@@ -113,8 +113,7 @@ impl Unpacker {
             if opcode == op::CHUNK {
                 return Err(ChunkFault::Records("a chunk inside a chunk".into()));
             }
-            let r =
-                mcap::parse_record(opcode, body).map_err(|e| ChunkFault::Records(e.to_string()))?;
+            let r = super::reader::parse(opcode, body).map_err(ChunkFault::Records)?;
             f(r)?;
             pos += 9 + body.len();
         }

@@ -28,6 +28,7 @@ pub mod chunk;
 pub mod dynamic;
 pub mod export;
 pub mod folder;
+mod framing;
 pub mod inspect;
 pub mod integrity;
 pub mod messages;

@@ -235,32 +235,14 @@ pub(crate) fn frame(data: &[u8], pos: usize) -> Result<(u8, &[u8]), String> {
     Ok((opcode, &data[pos + 9..pos + 9 + len as usize]))
 }
 
-/// The mcap crate slices an attachment's body before checking its length; check it first.
-fn attachment_is_framed(body: &[u8]) -> bool {
-    let mut at = 16usize;
-    for _ in 0..2 {
-        let Some(n) = body.get(at..at + 4) else {
-            return false;
-        };
-        let n = u32::from_le_bytes([n[0], n[1], n[2], n[3]]) as usize;
-        at = match at.checked_add(4 + n) {
-            Some(a) => a,
-            None => return false,
-        };
-    }
-    let Some(n) = body.get(at..at + 8) else {
-        return false;
-    };
-    let mut b = [0u8; 8];
-    b.copy_from_slice(n);
-    u64::from_le_bytes(b)
-        .checked_add(at as u64 + 8 + 4)
-        .is_some_and(|total| total <= body.len() as u64)
-}
-
+/// One record parsed by the mcap crate, after its length fields are checked against its body
+/// (the crate slices and reserves by them first).
 pub(crate) fn parse(opcode: u8, body: &[u8]) -> Result<records::Record<'_>, String> {
-    if opcode == op::ATTACHMENT && !attachment_is_framed(body) {
-        return Err("attachment lengths exceed the record".into());
+    if !super::framing::lengths_fit(opcode, body) {
+        return Err(format!(
+            "{} record: a length exceeds the record",
+            op_name(opcode)
+        ));
     }
     mcap::parse_record(opcode, body).map_err(|e| e.to_string())
 }
