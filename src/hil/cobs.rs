@@ -17,6 +17,8 @@ pub enum CobsError {
     Overlong,
     #[error("empty COBS packet")]
     Empty,
+    #[error("decoded COBS packet longer than its buffer of {room} bytes")]
+    NoRoom { room: usize },
 }
 
 /// Encodes `data` into `out` followed by the 0 delimiter; returns the bytes written.
@@ -48,7 +50,8 @@ pub fn encode(data: &[u8], out: &mut [u8]) -> usize {
     n + 1
 }
 
-/// Decodes one packet (without its 0 delimiter) into `out`; returns the bytes written.
+/// Decodes one packet (without its 0 delimiter) into `out`; returns the bytes written, or
+/// [`CobsError::NoRoom`] if they do not fit in `out` (at most `packet.len() - 1` are written).
 pub fn decode(packet: &[u8], out: &mut [u8]) -> Result<usize, CobsError> {
     if packet.is_empty() {
         return Err(CobsError::Empty);
@@ -62,16 +65,17 @@ pub fn decode(packet: &[u8], out: &mut [u8]) -> Result<usize, CobsError> {
         if i + code > packet.len() {
             return Err(CobsError::Truncated);
         }
+        let room = CobsError::NoRoom { room: out.len() };
         for &b in &packet[i + 1..i + code] {
             if b == 0 {
                 return Err(CobsError::Zero);
             }
-            out[n] = b;
+            *out.get_mut(n).ok_or(room)? = b;
             n += 1;
         }
         i += code;
         if code < 0xFF && i < packet.len() {
-            out[n] = 0;
+            *out.get_mut(n).ok_or(room)? = 0;
             n += 1;
         }
     }
@@ -128,6 +132,24 @@ impl Decoder {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_packet_that_does_not_fit_its_buffer_is_refused() {
+        let mut enc = [0u8; 300];
+        let n = encode(&[7u8; 200], &mut enc);
+        let mut small = [0u8; MAX_ENCODED];
+        assert_eq!(
+            decode(&enc[..n - 1], &mut small),
+            Err(CobsError::NoRoom { room: MAX_ENCODED })
+        );
+        let mut none: [u8; 0] = [];
+        assert_eq!(
+            decode(&[2, 1, 1, 1], &mut none),
+            Err(CobsError::NoRoom { room: 0 })
+        );
+        let mut big = [0u8; 300];
+        assert_eq!(decode(&enc[..n - 1], &mut big), Ok(200));
+    }
 
     fn round_trip(data: &[u8]) {
         let mut enc = [0u8; 600];

@@ -3,6 +3,7 @@
 
 mod alloc;
 mod cdr;
+mod hil;
 mod mcap_files;
 mod msgdef;
 mod params_file;
