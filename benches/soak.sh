@@ -98,7 +98,8 @@ if on inject; then
   WAIT+=("injector:$!")
 fi
 if on churn; then
-  "$PY" "$CLIENTS" churn "$SECS" >"$OUT/churn.log" 2>&1 &
+  # shellcheck disable=SC2086 # SOAK_CHURN_TOPICS: topic names, split on spaces
+  "$PY" "$CLIENTS" churn "$SECS" ${SOAK_CHURN_TOPICS:-} >"$OUT/churn.log" 2>&1 &
   WAIT+=("churn:$!")
 fi
 # Participants that come and go: every 20 s one reads for 6 s; every other one is killed after 4 s.

@@ -7,8 +7,9 @@ network namespace. Each prints progress lines and, at the end, one line `RESULT 
     python soak_clients.py inject SECS HZ    publish well-formed WingCommands with bad values
                                              (NaN, inf, negative stiffness, out of range) at HZ
                                              and count the rejections on ~/command_status
-    python soak_clients.py churn SECS        create subscriptions to every topic, read for a
-                                             moment, destroy them; again and again
+    python soak_clients.py churn SECS [TOPIC...]  create subscriptions to every topic (or
+                                             those named), read for a moment, destroy them;
+                                             again and again
     python soak_clients.py observe SECS      a fresh participant reading /flapwing/state for
                                              SECS s (the soak starts these and kills some)
 """
@@ -272,7 +273,7 @@ TOPICS = [("/flapwing/state", WingState, BE), ("/flapwing/aero", WingAero, BE), 
           ("/tf", TFMessage, REL), ("/diagnostics", DiagnosticArray, REL)]
 
 
-def churn(secs):
+def churn(secs, only=None):
     """Subscribers of every topic made and destroyed in one participant, over and over (spun
     on this thread: destroying a subscription under another thread's wait set is not allowed);
     a cycle counts as served if the state stream reached the new subscriber."""
@@ -295,13 +296,18 @@ def churn(secs):
                 got[t] += 1
             return cb
 
-        subs = [node.create_subscription(ty, t, inc(t), q) for t, ty, q in TOPICS]
-        spin_for(10.0, lambda: got["/flapwing/state"] > 0)
+        # A name the node does not publish gets a WingState subscription: discovery alone.
+        chosen = TOPICS if only is None else [next((x for x in TOPICS if x[0] == t), (t, WingState, BE)) for t in only]
+        got.update({t: 0 for t, _, _ in chosen})
+        subs = [node.create_subscription(ty, t, inc(t), q) for t, ty, q in chosen]
+        watched = chosen[0][0] if only is not None else "/flapwing/state"
+        published = any(t == watched for t, _, _ in TOPICS)
+        spin_for(10.0 if published else 0.5, lambda: got[watched] > 0)
         spin_for(0.5)
         for sub in subs:
             node.destroy_subscription(sub)
         cycles += 1
-        served += got["/flapwing/state"] > 0
+        served += got[watched] > 0 or not published
         spin_for(0.5)
     say("RESULT " + json.dumps(dict(cycles=cycles, served=served)))
     executor.shutdown(timeout_sec=2.0)
@@ -320,7 +326,11 @@ def observe(secs):
 def main():
     rclpy.init()
     try:
-        mode, args = sys.argv[1], [float(a) for a in sys.argv[2:]]
+        mode = sys.argv[1]
+        if mode == "churn" and len(sys.argv) > 3:  # churn SECS TOPIC...: only these topics
+            churn(float(sys.argv[2]), sys.argv[3:])
+            return
+        args = [float(a) for a in sys.argv[2:]]
         {"tune": tune, "inject": inject, "churn": churn, "observe": observe}[mode](*args)
     finally:
         rclpy.try_shutdown()
