@@ -11,7 +11,7 @@ It fails if:
   - memory: the node's peak RSS after the first minute exceeds its RSS at one minute by more
     than GROWTH_BOUND_MB. Measured 2026-12-17 at load 20-27 (benches/soak.sh 3): 22 MB over
     minutes 1-3, nearly all of it with the subscriber churn (subscriptions created and
-    destroyed about 350 times a minute: the node grows about 10 MB a minute with it, flat
+    destroyed about 390 times a minute: the node grows 6-10 MB a minute with it, flat
     without it; README "Soak"). The bound is three times that: it fails a leak per message
     (5000 messages a second leaking 100 bytes each is 30 MB a minute) or a churn leak grown
     worse, never the noise of a shared machine. Memory, not time: nothing here is timed.

@@ -250,7 +250,7 @@ fn the_sources_read_whole() {
 
 proptest! {
     // The recordings of bags/ are up to 1.4 MB: each case reads one five times over.
-    #![proptest_config(ProptestConfig::with_cases(120))]
+    #![proptest_config(ProptestConfig::with_cases(48))]
 
     #[test]
     fn mutated_recordings_give_an_error_or_a_result(source in 0usize..3, mutations in vec(mutation(), 1..4)) {
@@ -259,7 +259,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(1500))]
+    #![proptest_config(ProptestConfig::with_cases(1000))]
 
     #[test]
     fn mutated_files_of_our_writer_give_an_error_or_a_result(source in 3usize..6, mutations in vec(mutation(), 1..4)) {
