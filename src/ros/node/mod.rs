@@ -16,6 +16,7 @@
 //! sinks of [`NodeConfig::sinks`] (the recorder and the Foxglove server, when [`crate::app`]
 //! subscribes them); the wing's scene goes to them only, while one wants it.
 
+mod command_input;
 mod diagnostics;
 mod hil;
 mod parameters;
@@ -56,6 +57,9 @@ pub struct NodeConfig {
     /// "/" or "/a/b".
     pub namespace: String,
     pub domain_id: u16,
+    /// The SROS2 enclave directory of a secure participant (checked by
+    /// [`crate::ros::security::resolve`]); None: a plain one.
+    pub enclave: Option<std::path::PathBuf>,
     pub params: WingParameters,
     pub engine: EngineConfig,
     pub rate: Rate,
@@ -107,6 +111,8 @@ pub struct Summary {
     pub wingbeats_thinned: u64,
     pub statuses_dropped: u64,
     pub commands_dropped: u64,
+    /// `~/command` samples refused before decoding (malformed, oversized, of another type).
+    pub commands_refused: u64,
     /// Requests to ~/reset, ~/pause, ~/resume answered.
     pub service_calls: u64,
     pub rebases: u64,
@@ -282,6 +288,30 @@ fn topic_name(full: &str) -> Result<Name, RosError> {
 /// `before_publishing` is called once the loop is built and before anything is published (a
 /// sink subscribed then sees every message; an error there stops the start, before DDS),
 /// `on_start` once everything is up.
+/// The node's participant: secure with the enclave in `enclave`, plain without one.
+fn participant(domain_id: u16, enclave: Option<&std::path::Path>) -> Result<Context, RosError> {
+    let options = ContextOptions::new().domain_id(domain_id);
+    let Some(dir) = enclave else {
+        return Context::with_options(options).map_err(dds("create participant"));
+    };
+    #[cfg(feature = "security")]
+    {
+        // sros2 writes unencrypted keys: no password.
+        Context::with_options(options.enable_security(dir, String::new())).map_err(|e| {
+            super::security::SecurityError::Refused {
+                dir: dir.to_path_buf(),
+                reason: e.to_string(),
+            }
+            .into()
+        })
+    }
+    #[cfg(not(feature = "security"))]
+    {
+        let _ = (dir, options);
+        Err(super::security::SecurityError::NotBuilt.into())
+    }
+}
+
 pub fn run(
     config: NodeConfig,
     stop: &AtomicBool,
@@ -388,8 +418,7 @@ pub fn run(
     before_publishing(&endpoints, &handles).map_err(RosError::Setup)?;
 
     // ---- the ROS node -----------------------------------------------------------------
-    let context = Context::with_options(ContextOptions::new().domain_id(config.domain_id))
-        .map_err(dds("create participant"))?;
+    let context = participant(config.domain_id, config.enclave.as_deref())?;
     let node_name_ros = NodeName::new(&ns, &node_name).map_err(|e| RosError::Name {
         name: format!("{ns}/{node_name}"),
         reason: e.to_string(),
@@ -434,7 +463,7 @@ pub fn run(
         )
         .map_err(dds("create topic"))?;
     let cmd_sub = node
-        .create_subscription::<m::WingCommand>(&cmd_topic, Some(cmd_qos))
+        .create_subscription::<command_input::Inbound>(&cmd_topic, Some(cmd_qos))
         .map_err(dds("create subscription"))?;
     let mut servers = Vec::new();
     for kind in Trigger::ALL {
@@ -539,6 +568,11 @@ pub fn run(
         .build()
         .map_err(|e| RosError::Thread(format!("flapwing-ros: {e}")))?;
     let commands_dropped = Arc::new(AtomicU64::new(0));
+    let refusals = Arc::new(command_input::Refusals::default());
+    let writer_types = command_input::WriterTypes::new(
+        context.domain_participant(),
+        types::type_name::<m::WingCommand>().dds_msg_type(),
+    );
     let services = Arc::new(Services {
         controller: controller.clone(),
         telemetry: telemetry.clone(),
@@ -556,6 +590,8 @@ pub fn run(
             controller.clone(),
             sinks.clone(),
             commands_dropped.clone(),
+            refusals.clone(),
+            writer_types,
         )),
         runtime.spawn(
             Diagnostics::new(
@@ -565,6 +601,7 @@ pub fn run(
                 controller.clone(),
                 counts.clone(),
                 sinks.clone(),
+                refusals.clone(),
             )
             .with_hil(
                 config.hil.as_ref().map(|setup| hil::HilDiagnostics {
@@ -652,6 +689,7 @@ pub fn run(
         wingbeats_thinned: Telemetry::get(&t.wingbeats_thinned),
         statuses_dropped: Telemetry::get(&t.statuses_dropped),
         commands_dropped: commands_dropped.load(Ordering::Relaxed),
+        commands_refused: refusals.total(),
         service_calls: services.served.load(Ordering::Relaxed),
         rebases: Telemetry::get(&t.rebases),
         backpressure: Telemetry::get(&t.backpressure),
