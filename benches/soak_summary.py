@@ -142,8 +142,9 @@ def main():
         rerun = json.loads(read(out / "rerun.json", "{}") or "{}")
     except json.JSONDecodeError:
         rerun = {}
-    vt = read(out / "verify.time").split()
-    rt = read(out / "rerun.time").split()
+    # /usr/bin/time writes "Command exited with non-zero status N" first when the command fails.
+    vt = read(out / "verify.time").splitlines()[-1:][0].split() if read(out / "verify.time") else []
+    rt = read(out / "rerun.time").splitlines()[-1:][0].split() if read(out / "rerun.time") else []
 
     sent = (tune or {}).get("commands_sent", 0) + (inject or {}).get("sent", 0)
     st = rec["statuses"]
