@@ -3,5 +3,8 @@
 
 mod alloc;
 mod cdr;
+mod hil;
+mod mcap_files;
 mod msgdef;
+mod params_file;
 mod schemas;
