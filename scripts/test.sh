@@ -22,6 +22,7 @@ echo "== cargo test --doc"
 cargo test --release --doc
 
 echo "== rclpy interop (flapwing_msgs + tf2_msgs built into .venv; node over DDS in a netns)"
+cargo build --release --example hostile_commands  # a raw RustDDS writer test_hostile.py runs
 scripts/setup-ros-venv.sh
 tests/foxglove/run.sh --install-only  # node + Foxglove's npm decoders, before the offline netns
 scripts/test-interop.sh

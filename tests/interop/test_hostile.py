@@ -1,7 +1,7 @@
 """Hostile and malformed DDS input on `/flapwing/command` (issue 15 section 2).
 
-A raw RustDDS client (examples/hostile_commands.rs, built by `cargo test --release
---all-targets` or `cargo build --release --example hostile_commands`) sends to
+A raw RustDDS client (examples/hostile_commands.rs, built by `cargo build --release
+--example hostile_commands`, as scripts/test.sh does) sends to
 `rt/flapwing/command` with the right type name: bytes that are not a WingCommand, a truncated
 one, a 1 MB one with a valid prefix, one with trailing bytes, two wrong encapsulation headers;
 and, from a writer of std_msgs/String on the same topic name, bytes that decode as a B3
