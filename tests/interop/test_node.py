@@ -387,8 +387,15 @@ class TestSharedR3Node:
             assert srv.get(s) == ["std_srvs/srv/Trigger"], f"{s}: {srv.get(s)} (all: {sorted(srv)})"
         for s in ["get_parameters", "set_parameters", "list_parameters", "describe_parameters"]:
             assert f"/flapwing/{s}" in srv, f"/flapwing/{s} missing: {sorted(srv)}"
-        pubs = [i.node_name for i in ros.node.get_publishers_info_by_topic("/flapwing/state")]
-        assert pubs == ["flapwing"], f"publishers of /flapwing/state: {pubs} (want exactly one, the node)"
+        def pubs():
+            return [i.node_name for i in ros.node.get_publishers_info_by_topic("/flapwing/state")]
+
+        # A writer of a participant killed earlier (no node name: its graph entry went first)
+        # stays until its lease expires; the node's own must be the one left.
+        if pubs() != ["flapwing"]:
+            print(f"[graph] publishers of /flapwing/state: {pubs()}; waiting for stale ones to expire")
+        wait_until(lambda: pubs() == ["flapwing"], 120.0,
+                   what=f"one publisher of /flapwing/state, the node (have {pubs()})")
 
     def test_state(self, r3):
         msgs = r3.state.wait(len(r3.state) + 200, 60.0, r3.proc)[-200:]
