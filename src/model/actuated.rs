@@ -241,8 +241,15 @@ impl ActuatedWing<'_> {
 
 impl OdeSystem<ACTUATED_STATE_LEN> for ActuatedWing<'_> {
     fn rhs(&self, t_hat: f64, y: &ActuatedState, dy: &mut ActuatedState) {
+        self.rhs_with(t_hat, y, &Trig::new(y[1], y[2]), dy);
+    }
+}
+
+impl ActuatedWing<'_> {
+    /// The right-hand side with the sines and cosines of θ and ψ given.
+    #[inline]
+    fn rhs_with(&self, t_hat: f64, y: &ActuatedState, trig: &Trig, dy: &mut ActuatedState) {
         let w = wing_state(y);
-        let trig = Trig::new(w[1], w[2]);
         let mut d = [0.0; STATE_LEN];
         let u = self.drive(t_hat);
         let s = self.actuation.rhs_observed(
@@ -250,7 +257,7 @@ impl OdeSystem<ACTUATED_STATE_LEN> for ActuatedWing<'_> {
             &u,
             &w,
             y[STATE_LEN],
-            &trig,
+            trig,
             &mut d,
             LiftSide::FromState,
         );
@@ -293,21 +300,8 @@ impl SwitchedSystem<ACTUATED_STATE_LEN> for ActuatedWing<'_> {
         y: &ActuatedState,
         dy: &mut ActuatedState,
     ) {
-        let w = wing_state(y);
-        let trig = a.trig.advanced(w[1] - a.theta, w[2] - a.psi, w[1], w[2]);
-        let mut d = [0.0; STATE_LEN];
-        let u = self.drive(t_hat);
-        let s = self.actuation.rhs_observed(
-            self.model,
-            &u,
-            &w,
-            y[STATE_LEN],
-            &trig,
-            &mut d,
-            LiftSide::FromState,
-        );
-        dy[..STATE_LEN].copy_from_slice(&d);
-        dy[STATE_LEN] = s.state_rate;
+        let trig = a.trig.advanced(y[1] - a.theta, y[2] - a.psi, y[1], y[2]);
+        self.rhs_with(t_hat, y, &trig, dy);
     }
 
     fn band(&self, _: &ActuatedState) -> f64 {
