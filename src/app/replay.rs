@@ -10,7 +10,7 @@ use crate::bag::integrity::{CrcCheck, DamagedChunk};
 use crate::bag::messages::ReadOptions;
 use crate::bag::parts::Recording;
 use crate::bag::playlist::{Playlist, PlaylistError, Selection};
-use crate::bag::schedule::{self, Lateness};
+use crate::bag::schedule::Lateness;
 use crate::config::parameters::ParameterError;
 use crate::ros::raw::{RawNode, RawPublisher};
 use std::collections::BTreeMap;
@@ -125,31 +125,21 @@ pub fn run(
     };
     let mut lateness = Lateness::default();
     // A read error on a later pass (the file changed under the replay) ends it after cleanup.
-    let mut failure = None;
+    let mut played = Ok(0);
     if wait_until(
         started + Duration::from_secs_f64(config.delay.max(0.0)),
         stop,
     ) {
-        'outer: loop {
-            let t0 = Instant::now();
-            let first = list.first.unwrap_or(0);
-            for m in list.read() {
-                let m = match m {
-                    Ok(m) => m,
-                    Err(e) => {
-                        failure = Some(e);
-                        break 'outer;
-                    }
-                };
-                let due = t0 + schedule::due(m.log_time, first, config.rate);
-                if !wait_until(due, stop) {
-                    break 'outer;
-                }
+        played = list.play(
+            config.rate,
+            config.repeat,
+            |due| wait_until(due, stop),
+            |m, due| {
                 let (Some(ch), Some((publisher, sent))) = (
                     channels.get(&m.channel.id),
                     publishers.get_mut(&m.channel.id),
                 ) else {
-                    continue;
+                    return;
                 };
                 lateness.record(Instant::now().saturating_duration_since(due));
                 match ch.cdr(&m.data) {
@@ -167,13 +157,10 @@ pub fn run(
                         }
                     }
                 }
-            }
-            summary.loops += 1;
-            if !config.repeat || list.count == 0 {
-                break;
-            }
-        }
+            },
+        );
     }
+    summary.loops = *played.as_ref().unwrap_or(&0);
     summary.wall_seconds = started.elapsed().as_secs_f64();
     summary.late_p50_us = lateness.quantile_us(0.5);
     summary.late_p99_us = lateness.quantile_us(0.99);
@@ -188,8 +175,8 @@ pub fn run(
     std::thread::sleep(LINGER);
     drop(publishers);
     drop(node);
-    match failure {
-        Some(e) => Err(PlaylistError::File(e).into()),
-        None => Ok(summary),
+    match played {
+        Err(e) => Err(PlaylistError::File(e).into()),
+        Ok(_) => Ok(summary),
     }
 }

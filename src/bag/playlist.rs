@@ -21,6 +21,7 @@ use crate::config::parameters::ParameterError;
 use crate::msgs::run_info::RUN_METADATA;
 use crate::msgs::streams::OfferedQos;
 use std::collections::BTreeMap;
+use std::time::Instant;
 
 /// Which messages to replay.
 #[derive(Debug, Clone, Default)]
@@ -191,6 +192,36 @@ impl<'a> Playlist<'a> {
             out.insert(*id, channel);
         }
         Ok(out)
+    }
+
+    /// Plays the messages at their due times, at `rate` times the recorded speed, pass after
+    /// pass with `repeat`: `wait` sleeps to a due time (false: stop now), `send` takes each
+    /// message with its due time. The passes completed, or the read error that ended one (the
+    /// file changed under the replay).
+    pub fn play(
+        &self,
+        rate: f64,
+        repeat: bool,
+        mut wait: impl FnMut(Instant) -> bool,
+        mut send: impl FnMut(&BagMessage<'_>, Instant),
+    ) -> Result<u64, BagError> {
+        let first = self.first.unwrap_or(0);
+        let mut passes = 0;
+        loop {
+            let t0 = Instant::now();
+            for m in self.read() {
+                let m = m?;
+                let due = t0 + schedule::due(m.log_time, first, rate);
+                if !wait(due) {
+                    return Ok(passes);
+                }
+                send(&m, due);
+            }
+            passes += 1;
+            if !repeat || self.count == 0 {
+                return Ok(passes);
+            }
+        }
     }
 
     /// The messages to replay, read again from the file, in log-time order.

@@ -15,7 +15,7 @@ use crate::bag::messages::ReadOptions;
 use crate::bag::parts::Recording;
 use crate::bag::playlist::{Playlist, PlaylistError, Selection};
 use crate::bag::reader::ChannelInfo;
-use crate::bag::schedule::{self, Lateness};
+use crate::bag::schedule::Lateness;
 use std::collections::BTreeMap;
 use std::net::SocketAddr;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -135,37 +135,19 @@ pub fn run(
     go = go && sleep_until(Instant::now() + Duration::from_secs_f64(config.delay.max(0.0)));
     let (play_started, cpu0) = (Instant::now(), cpu_seconds(SERVER_THREAD));
     // A read error on a later pass (the file changed under the replay) ends it after cleanup.
-    let mut failure = None;
+    let mut passes = Ok(0);
     if go {
-        'outer: loop {
-            let t0 = Instant::now();
-            let first = list.first.unwrap_or(0);
-            for m in list.read() {
-                let m = match m {
-                    Ok(m) => m,
-                    Err(e) => {
-                        failure = Some(e);
-                        break 'outer;
-                    }
-                };
-                let due = t0 + schedule::due(m.log_time, first, config.rate);
-                if !sleep_until(due) {
-                    break 'outer;
-                }
-                let Some(ch) = channels.get(&m.channel.id) else {
-                    continue;
-                };
-                lateness.record(Instant::now().saturating_duration_since(due));
-                ch.publish_cdr(&m.data, m.log_time);
-                *played.entry(m.channel.id).or_default() += 1;
-                summary.played += 1;
-            }
-            summary.loops += 1;
-            if !config.repeat || list.count == 0 {
-                break;
-            }
-        }
+        passes = list.play(config.rate, config.repeat, &sleep_until, |m, due| {
+            let Some(ch) = channels.get(&m.channel.id) else {
+                return;
+            };
+            lateness.record(Instant::now().saturating_duration_since(due));
+            ch.publish_cdr(&m.data, m.log_time);
+            *played.entry(m.channel.id).or_default() += 1;
+            summary.played += 1;
+        });
     }
+    summary.loops = *passes.as_ref().unwrap_or(&0);
     // Let the clients take the last messages before the connections close.
     server.flush(Duration::from_secs(2));
     summary.wall_seconds = started.elapsed().as_secs_f64();
@@ -187,8 +169,8 @@ pub fn run(
         .collect();
     summary.clients = server.stats();
     server.stop();
-    match failure {
-        Some(e) => Err(FoxgloveError::Recording(PlaylistError::File(e))),
-        None => Ok(summary),
+    match passes {
+        Err(e) => Err(FoxgloveError::Recording(PlaylistError::File(e))),
+        Ok(_) => Ok(summary),
     }
 }
