@@ -174,8 +174,11 @@ impl<'a> Memo<'a> {
             .collect();
         todo.sort_by(|a, b| Self::key(a).cmp(&Self::key(b)));
         todo.dedup_by(|a, b| Self::key(a) == Self::key(b));
-        let done: Vec<(Coefficients, RunSummary)> =
-            todo.par_iter().map(|&c| (c, self.simulate(c))).collect();
+        let done: Vec<(Coefficients, RunSummary)> = todo
+            .par_iter()
+            .with_max_len(1)
+            .map(|&c| (c, self.simulate(c)))
+            .collect();
         self.simulations += done.len();
         for (c, s) in done {
             self.cache.insert(Self::key(&c), s);

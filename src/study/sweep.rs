@@ -40,8 +40,11 @@ pub fn run(
     progress: &(dyn Fn() + Sync),
 ) -> Vec<SweepRow> {
     let indices: Vec<usize> = shard.indices(grid.len()).collect();
+    // One case per rayon job: with rayon's default splitting a worker ends up running a run of
+    // ~100 cases alone that the idle one cannot steal from (~1 s of the default sweep).
     indices
         .par_iter()
+        .with_max_len(1)
         .map(|&index| {
             let coefficients = grid.case(index);
             let result = run_case(base, opts, coefficients);
