@@ -2,7 +2,9 @@
 //! steps, rejections), where the work goes (the dearest cases, by k̂ψ, the erratic ones), how
 //! evenly the workers finish, and the periodic cases' L and PL against the converged answers of
 //! tests/data/sweep-reference.csv (as `tests/sweep_reference.rs` asks).
-//! `cargo run --release --example sweep_check -- [RTOL] [--locate-switch] [--dump FILE.csv]`
+//! `cargo run --release --example sweep_check -- [RTOL] [--locate-switch] [--transient RTOL]
+//! [--settle BEATS] [--dump FILE.csv]` (`--transient 1e-6`: one tolerance throughout, as before
+//! the tolerance schedule)
 
 use anyhow::{Context, Result, bail};
 use flapwing::analysis::{Pattern, RunOptions};
@@ -44,6 +46,14 @@ fn main() -> Result<()> {
     while let Some(a) = it.next() {
         match a.as_str() {
             "--locate-switch" => opts.locate_switch = true,
+            "--transient" => {
+                opts.transient_rtol = Some(
+                    it.next()
+                        .context("--transient needs a tolerance")?
+                        .parse()?,
+                )
+            }
+            "--settle" => opts.settle_beats = it.next().context("--settle needs beats")?.parse()?,
             "--dump" => dump = Some(it.next().context("--dump needs a file")?.clone()),
             r => {
                 opts.rtol = r.parse().with_context(|| format!("rtol {r:?}"))?;

@@ -96,6 +96,39 @@ fn results_stop_changing_when_rtol_goes_from_1e6_to_1e9() {
     }
 }
 
+/// The default protocol takes the transient at ten times the tolerance and the ten wingbeats
+/// before the window at the tolerance itself: a regular case has forgotten the looser steps by
+/// the window, so its answers are those of one tolerance throughout, for less work.
+#[test]
+fn a_looser_transient_is_forgotten_before_the_window() {
+    for p in [r3(), b3()] {
+        let scheduled = run(p, RunOptions::default());
+        let uniform = run(
+            p,
+            RunOptions {
+                transient_factor: 1.0,
+                ..Default::default()
+            },
+        );
+        let rel = |a: f64, b: f64| ((a - b) / b).abs();
+        let (l, pl) = (
+            rel(scheduled.lift_to_weight, uniform.lift_to_weight),
+            rel(
+                scheduled.power_loading_s_per_m,
+                uniform.power_loading_s_per_m,
+            ),
+        );
+        assert!(l < 1e-9 && pl < 1e-9, "L {l:e}, PL {pl:e}");
+        assert_eq!(scheduled.pattern, uniform.pattern);
+        assert!(
+            (scheduled.solver.evaluations as f64) < 0.95 * uniform.solver.evaluations as f64,
+            "{} evaluations against {}",
+            scheduled.solver.evaluations,
+            uniform.solver.evaluations
+        );
+    }
+}
+
 /// No air, no gravity, I_yz = 0: the deviation and rotation stay at rest and the stroke obeys
 /// I_zz φ̈ + k_φ φ = M_max cos 2πft, whose solution from rest is closed-form.
 fn linear_stroke_model(k_phi: f64) -> WingModel {

@@ -38,10 +38,20 @@ pub struct RunOptions {
     pub eval_beats: u32,
     pub rtol: f64,
     pub atol: f64,
-    /// Tolerances for the transient (before the evaluation window); None: `rtol`/`atol`
-    /// throughout (the thesis's protocol). A looser transient tolerance only changes the state
-    /// entering the window, whose memory a regular case loses within a few wingbeats.
+    /// The transient's relative tolerance (the wingbeats before the last `settle_beats` ahead
+    /// of the window), its atol scaled alike; None: `transient_factor` × `rtol`. A looser
+    /// transient only changes the state the settling wingbeats start from, whose memory a
+    /// regular case loses within a few wingbeats (docs/model.md §13).
     pub transient_rtol: Option<f64>,
+    /// The transient's tolerance as a multiple of `rtol` where `transient_rtol` is None (1: the
+    /// thesis's protocol, one tolerance throughout). Missing from an older recording's options:
+    /// 1, as it ran.
+    #[serde(default = "one")]
+    pub transient_factor: f64,
+    /// Wingbeats just before the window taken at `rtol` after the transient (0: the transient's
+    /// tolerance up to the window). Missing from an older recording's options: 0, as it ran.
+    #[serde(default)]
+    pub settle_beats: u32,
     /// Step budget for the whole run: a case that needs more is reported as stalled.
     pub max_steps: u64,
     /// Uniform samples per drive period kept for the analysis.
@@ -70,6 +80,8 @@ impl Default for RunOptions {
             rtol: 1e-6,
             atol: 1e-9,
             transient_rtol: None,
+            transient_factor: TRANSIENT_FACTOR,
+            settle_beats: SETTLE_BEATS,
             max_steps: 400_000,
             samples_per_beat: 512,
             averaging: Averaging::Time,
@@ -79,6 +91,16 @@ impl Default for RunOptions {
             locate_switch: false,
         }
     }
+}
+
+/// The default transient tolerance, in multiples of `rtol`, and the wingbeats at `rtol` that
+/// follow it before the window: over the default sweep the periodic cases' L and PL move by a
+/// median of 5e-12 (docs/model.md §13).
+pub const TRANSIENT_FACTOR: f64 = 10.0;
+pub const SETTLE_BEATS: u32 = 10;
+
+fn one() -> f64 {
+    1.0
 }
 
 /// How a run ended.
@@ -154,11 +176,21 @@ pub(crate) fn integrate<const N: usize, S: SwitchedSystem<N>>(
     const { assert!(N >= STATE_LEN) };
     let t_end = f64::from(opts.beats);
     let t_eval = f64::from(opts.beats.saturating_sub(opts.eval_beats));
+    // Where the loose transient tolerance (if any) gives way to the window's.
+    let t_tight = f64::from(
+        opts.beats
+            .saturating_sub(opts.eval_beats)
+            .saturating_sub(opts.settle_beats),
+    );
     let dt = 1.0 / f64::from(opts.samples_per_beat.max(1));
     // The transient's tolerance (scaled atol), switched to the window's at t_eval.
-    let (rtol0, atol0) = match opts.transient_rtol {
-        Some(r) if t_eval > 0.0 => (r, opts.atol * r / opts.rtol),
-        _ => (opts.rtol, opts.atol),
+    let r = opts
+        .transient_rtol
+        .unwrap_or(opts.rtol * opts.transient_factor);
+    let (rtol0, atol0) = if t_tight > 0.0 {
+        (r, opts.atol * r / opts.rtol)
+    } else {
+        (opts.rtol, opts.atol)
     };
     let mut switched = rtol0 == opts.rtol;
     let sopts = Dopri5Options {
@@ -194,11 +226,11 @@ pub(crate) fn integrate<const N: usize, S: SwitchedSystem<N>>(
     let mut rate_prev = WingModel::stroke_rate(&wing_part(&y0));
     let mut buf = [0.0; N];
     while solver.t() < t_end {
-        if !switched && solver.t() >= t_eval {
+        if !switched && solver.t() >= t_tight {
             solver.set_tolerances(opts.rtol, opts.atol);
             switched = true;
         }
-        let stop = if switched { t_end } else { t_eval };
+        let stop = if switched { t_end } else { t_tight };
         if let Err(e) = solver.step_switched(sys, stop) {
             traj.outcome = Outcome::Stalled {
                 t: model.seconds(solver.t()),

@@ -63,6 +63,7 @@ pub fn run(args: Args) -> Result<()> {
     let mut opts = RunOptions::default();
     if args.fast {
         opts.transient_rtol = Some(1e-4);
+        opts.settle_beats = 0;
     }
     let published = report::published();
     let t0 = Instant::now();
