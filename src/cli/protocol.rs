@@ -23,7 +23,8 @@ pub struct ProtocolArgs {
     /// Relative tolerance of the adaptive solver.
     #[arg(long)]
     pub rtol: Option<f64>,
-    /// Relative tolerance before the evaluation window (default: --rtol throughout).
+    /// Relative tolerance of the transient, up to ten wingbeats before the evaluation window
+    /// (default: 10 × --rtol; docs/model.md §13).
     #[arg(long)]
     pub transient_rtol: Option<f64>,
     /// Aerodynamic chord: inertia-implied (default) or printed-r1.
