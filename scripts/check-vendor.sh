@@ -85,7 +85,7 @@ check() {
   fi
 }
 
-check rustdds 0.15.1 @LICENSE.md keep-last-replace gap-for-lost-fragments modification-notices
+check rustdds 0.15.1 @LICENSE.md keep-last-replace gap-for-lost-fragments modification-notices poll-interrupted
 check ros2-client 0.12.1 "$work/rustdds-0.15.1/LICENSE.md" descriptors-and-integers decode-with
 
 # ---- foxglove: pinned SHA-256, trimmed, build.rs and no LICENSE.md ------------------------------

@@ -1108,3 +1108,46 @@ def test_survives_a_vanishing_client(client, rate_arg):
     assert errors <= limit, f"{errors} writes refused after a client vanished (limit {limit}):\n{c.proc.log_tail()}"
     # Free-running, the loop waits for the publisher rather than drop (backpressure).
     assert dropped == {"samples": 0, "wingbeats": 0, "statuses": 0}, c.proc.log_tail()
+
+
+def test_node_stopped_and_continued_still_answers(client):
+    """A node stopped and continued (Ctrl-Z and `fg`, a debugger, a suspended machine) keeps
+    its DDS participant: on Linux every thread blocked in epoll_wait gets EINTR at SIGCONT, on
+    which RustDDS 0.15.1's event loop and discovery thread returned for good (vendor/README.md,
+    `poll-interrupted`): the node went on stepping, deaf and mute."""
+    c = client("--rate", "1.0")
+    st, _ = c.command(**R3)
+    assert st.accepted, st
+    pid = c.proc.proc.pid
+    def dds_threads():
+        names = (Path(f"/proc/{pid}/task/{t}/comm").read_text().strip() for t in os.listdir(f"/proc/{pid}/task"))
+        return sorted(n for n in names if n.startswith("RustDDS"))
+
+    before = dds_threads()
+    print(f"[stop] RustDDS threads before: {before}")
+    assert before, "no RustDDS thread found by name"  # the check below must mean something
+    for _ in range(3):
+        os.kill(pid, signal.SIGSTOP)
+        time.sleep(0.5)
+        os.kill(pid, signal.SIGCONT)
+        time.sleep(0.2)
+    after = dds_threads()
+    print(f"[stop] threads after 3 stops: {after}")
+    assert c.proc.alive(), c.proc.log_tail()
+    assert after == before, f"threads lost to SIGSTOP/SIGCONT: {sorted(set(before) - set(after))}"
+    st, dt = c.command(**B3)
+    print(f"[stop] command after the stops answered in {dt * 1e3:.1f} ms")
+    assert st.accepted and same_coeffs(coeffs_of(st.coefficients), B3), st
+    got = wait_until_params(c, B3, 10.0)
+    assert all(math.isclose(got[k], B3[k]) for k in got), got
+    # Discovery still works: a participant started after the stops reads the state.
+    obs = spawn_client("observe", 3)
+    try:
+        observed = read_line(obs, "OBSERVED", 30.0)
+    finally:
+        if obs.poll() is None:
+            os.killpg(obs.pid, signal.SIGKILL)
+        obs.wait(timeout=5)
+    counts = [int(x) for x in observed.split("[", 1)[1].rstrip("]").split(",")]
+    print(f"[stop] fresh participant after the stops, state per second: {counts}")
+    assert all(x > 0 for x in counts), observed
