@@ -13,8 +13,11 @@ well-formed command.
 from __future__ import annotations
 
 import math
+import os
+import re
 import subprocess
 import time
+from pathlib import Path
 
 import pytest
 
@@ -76,8 +79,18 @@ def test_hostile_commands_are_refused_counted_and_the_node_goes_on(client):  # n
     try:
         after = wait_until(counted, 15.0, what="every refused sample counted on /diagnostics")
     except AssertionError:
+        # Which side lost them: this process's /diagnostics reader, or the node's ~/command
+        # reader (its exit summary counts what it refused)?
         s = input_status(c)
-        raise AssertionError(f"counted {counters(s) if s else None}, want {EXPECTED}") from None
+        n_new = len(c["/diagnostics"]) - n_diag
+        threads = sorted(Path(f"/proc/{c.proc.proc.pid}/task/{t}/comm").read_text().strip()
+                         for t in os.listdir(f"/proc/{c.proc.proc.pid}/task"))
+        c.proc.stop()
+        refused = re.search(r"refused commands (\d+)", c.proc.log_path.read_text(errors="replace"))
+        raise AssertionError(
+            f"counted {counters(s) if s else None}, want {EXPECTED}; {n_new} /diagnostics messages "
+            f"received since the barrage; node threads {threads}; the node's exit summary: refused commands "
+            f"{refused.group(1) if refused else '(no summary)'}\n{c.proc.log_tail()}") from None
     print(f"[hostile] /diagnostics {INPUT_STATUS!r}: level {level_of(after)} {after.message!r} {counters(after)}")
     assert counters(after)["refused"] == sum(EXPECTED.values())
     warned = [level_of(s) for arr in c["/diagnostics"].msgs(n_diag) for s in arr.status if s.name == INPUT_STATUS]
