@@ -5,6 +5,7 @@ mod bench;
 mod case_plots;
 mod damage;
 mod export;
+mod foxglove_args;
 mod inspect;
 mod logging;
 mod merge;

@@ -9,7 +9,7 @@ use flapwing::bag::node_recording::Recording;
 use flapwing::bag::recorder::{RecorderConfig, Split};
 use flapwing::bag::writer::{BagOptions, Compression};
 use flapwing::config::ParamsFile;
-use flapwing::foxglove::{LiveReport, ServerConfig};
+use flapwing::foxglove::LiveReport;
 use flapwing::hil::{EncoderConfig, HilConfig, LinkSpec, Mode};
 use flapwing::model::WingParameters;
 use flapwing::model::{ActuatorKind, ActuatorParams};
@@ -57,20 +57,8 @@ pub struct Args {
     duration: Option<f64>,
     #[command(flatten)]
     record: RecordArgs,
-    /// Serve Foxglove's WebSocket protocol too: every topic, the 3D scene, the Parameters panel,
-    /// client publish of WingCommand and the services (default address 127.0.0.1:8765, the one
-    /// Foxglove's "Open connection" proposes; another only when given).
-    #[arg(
-        long,
-        value_name = "ADDR:PORT",
-        num_args = 0..=1,
-        default_missing_value = flapwing::foxglove::DEFAULT_ADDR
-    )]
-    foxglove: Option<String>,
-    /// With --foxglove: each client's queue, in messages; a client that falls further behind
-    /// loses its oldest ones (its own, nobody else's).
-    #[arg(long, requires = "foxglove", value_name = "MESSAGES", default_value_t = flapwing::foxglove::server::DEFAULT_QUEUE)]
-    foxglove_queue: usize,
+    #[command(flatten)]
+    foxglove: super::foxglove_args::FoxgloveArgs,
     /// DDS Security: the SROS2 enclave directory (cert.pem, key.pem, the two CA certificates,
     /// governance.p7s, permissions.p7s; scripts/make-keystore.sh writes one), enforced: the node
     /// does not start without valid files. Without it, ROS_SECURITY_ENABLE=true,
@@ -571,19 +559,7 @@ pub fn run(args: Args) -> Result<()> {
             Readable(d)
         ),
     };
-    let foxglove = match &args.foxglove {
-        None => None,
-        Some(addr) => {
-            if args.foxglove_queue == 0 {
-                bail!("--foxglove-queue must be at least 1");
-            }
-            Some(ServerConfig {
-                addr: flapwing::foxglove::parse_addr(addr)?,
-                queue: args.foxglove_queue,
-                ..ServerConfig::default()
-            })
-        }
-    };
+    let foxglove = args.foxglove.server()?;
     let domain = domain_id()?;
     let enclave = security(args.enclave.as_deref())?;
     let config = NodeConfig {

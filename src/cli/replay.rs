@@ -63,22 +63,11 @@ pub struct Args {
     json: bool,
     #[arg(long, help = super::damage::SKIP_HELP)]
     skip_damaged: bool,
-    /// Serve the recording to Foxglove over its WebSocket protocol instead of DDS (default
-    /// address 127.0.0.1:8765, the one Foxglove's "Open connection" proposes).
-    #[arg(
-        long,
-        value_name = "ADDR:PORT",
-        num_args = 0..=1,
-        default_missing_value = flapwing::foxglove::DEFAULT_ADDR
-    )]
-    foxglove: Option<String>,
+    #[command(flatten)]
+    foxglove: super::foxglove_args::FoxgloveArgs,
     /// With --foxglove: start playing --delay seconds after a client first subscribes.
     #[arg(long, requires = "foxglove")]
     wait_subscriber: bool,
-    /// With --foxglove: each client's queue, in messages; a client that falls further behind
-    /// loses its oldest ones.
-    #[arg(long, requires = "foxglove", value_name = "MESSAGES", default_value_t = flapwing::foxglove::server::DEFAULT_QUEUE)]
-    foxglove_queue: usize,
 }
 
 fn print_rerun(r: &RerunReport, tolerance: f64) {
@@ -213,10 +202,7 @@ fn print_foxglove(s: &fox_replay::ReplaySummary) {
     }
 }
 
-fn foxglove(args: &Args, addr: &str) -> Result<()> {
-    if args.foxglove_queue == 0 {
-        bail!("--foxglove-queue must be at least 1");
-    }
+fn foxglove(args: &Args, server: ServerConfig) -> Result<()> {
     let set = BagSet::open(&args.file, args.skip_damaged)?;
     let config = fox_replay::ReplayConfig {
         rate: args.rate,
@@ -227,11 +213,7 @@ fn foxglove(args: &Args, addr: &str) -> Result<()> {
         delay: args.delay,
         wait_subscriber: args.wait_subscriber,
         read: ReadOptions::skipping(args.skip_damaged),
-        server: ServerConfig {
-            addr: flapwing::foxglove::parse_addr(addr)?,
-            queue: args.foxglove_queue,
-            ..ServerConfig::default()
-        },
+        server,
     };
     let stop = shutdown::install();
     super::damage::warn_set(&set);
@@ -247,7 +229,7 @@ fn foxglove(args: &Args, addr: &str) -> Result<()> {
 
 pub fn run(args: Args) -> Result<()> {
     if args.to_node {
-        if args.foxglove.is_some() {
+        if args.foxglove.foxglove.is_some() {
             bail!("--to-node and --foxglove exclude each other");
         }
         return to_node(&args);
@@ -275,8 +257,8 @@ pub fn run(args: Args) -> Result<()> {
             Readable(args.delay)
         );
     }
-    if let Some(addr) = &args.foxglove {
-        return foxglove(&args, addr);
+    if let Some(server) = args.foxglove.server()? {
+        return foxglove(&args, server);
     }
     let set = BagSet::open(&args.file, args.skip_damaged)?;
     let config = ReplayConfig {
