@@ -156,6 +156,9 @@ pub const CONTROL_RING: usize = 256;
 pub const SAMPLE_RING: usize = 8192;
 pub const WINGBEAT_RING: usize = 1024;
 pub const STATUS_RING: usize = 1024;
+/// Status slots no control may take: kept for the statuses the loop reports on its own
+/// (divergences, hardware-in-the-loop events).
+const STATUS_RESERVE: usize = MAX_BATCH;
 
 /// The publisher side of the loop's rings.
 pub struct LoopOutputs {
@@ -261,8 +264,14 @@ impl Ports {
         self.sim_stamp_ns = ns;
     }
 
-    /// The next control waiting, if any.
+    /// The next control waiting, if any and if its status has a slot: a change applied must
+    /// never lose its status (a recording's rerun applies what the statuses say), so while the
+    /// publisher is behind, controls wait in their ring and a full control ring refuses new
+    /// ones with an answer ("queue full") instead.
     pub fn pop_control(&mut self) -> Option<Control> {
+        if self.statuses.slots() <= STATUS_RESERVE {
+            return None;
+        }
         self.controls.pop().ok()
     }
 
@@ -761,6 +770,58 @@ mod tests {
         assert_eq!((s1.ticket, s2.ticket), (1, 2));
         assert!(out.samples.slots() > 10);
         assert!(out.wingbeats.len() > 5);
+    }
+
+    /// Commands flooding in while nobody drains the statuses (the publisher descheduled): no
+    /// status of an applied change is dropped; the controls wait, then their ring refuses more.
+    #[test]
+    fn a_full_status_ring_holds_controls_back_instead_of_dropping_statuses() {
+        let model = WingModel::new(WingParameters::default()).expect("model");
+        let mut engine = Engine::new(model, EngineConfig::default());
+        let telemetry = Arc::new(Telemetry::default());
+        let (mut ports, mut ctl, mut out) =
+            Ports::new(&engine, Rate::Factor(1.0), telemetry.clone());
+        let (mut ticket, mut applied) = (0u64, 0u64);
+        for _ in 0..3 * STATUS_RING / CONTROL_RING {
+            while ctl
+                .push(Control {
+                    ticket: ticket + 1,
+                    change: Change::Command(Coefficients::default()),
+                })
+                .is_ok()
+            {
+                ticket += 1;
+            }
+            while let Some(c) = ports.pop_control() {
+                ports.apply(&mut engine, c);
+                applied += 1;
+            }
+        }
+        assert_eq!(Telemetry::get(&telemetry.statuses_dropped), 0);
+        assert_eq!(applied as usize, STATUS_RING - STATUS_RESERVE);
+        assert_eq!(
+            ctl.slots(),
+            0,
+            "the controls not applied wait in their ring"
+        );
+        assert_eq!(ticket, applied + CONTROL_RING as u64);
+        // The reserve still takes a divergence's status.
+        ports.status(&engine, 0, Source::Divergence("phi"), None, 0);
+        assert_eq!(Telemetry::get(&telemetry.statuses_dropped), 0);
+        // Drained, the statuses are every applied one in order, and the waiting controls go on.
+        let tickets: Vec<u64> = std::iter::from_fn(|| out.statuses.pop().ok())
+            .map(|s| s.ticket)
+            .collect();
+        let mut expected: Vec<u64> = (1..=applied).collect();
+        expected.push(0);
+        assert_eq!(tickets, expected);
+        let mut more = 0;
+        while let Some(c) = ports.pop_control() {
+            assert_eq!(c.ticket, applied + 1 + more);
+            ports.apply(&mut engine, c);
+            more += 1;
+        }
+        assert_eq!(more, CONTROL_RING as u64);
     }
 
     /// Free-running with nobody draining the wingbeat ring: the loop waits instead of dropping
