@@ -85,7 +85,8 @@ check() {
   fi
 }
 
-check rustdds 0.15.1 @LICENSE.md keep-last-replace gap-for-lost-fragments modification-notices
+check rustdds 0.15.1 @LICENSE.md keep-last-replace gap-for-lost-fragments modification-notices \
+  rediscovery-and-topic-sources
 check ros2-client 0.12.1 "$work/rustdds-0.15.1/LICENSE.md" descriptors-and-integers decode-with
 
 # ---- foxglove: pinned SHA-256, trimmed, build.rs and no LICENSE.md ------------------------------
