@@ -143,7 +143,7 @@ def tune(secs, hz):
         return all(isinstance(g, float) and math.isclose(g, want[n]) for n, g in zip(names, got))
 
     r = dict(commands_sent=0, commands_answered=0, params_sent=0, params_answered=0, params_refused=0,
-             in_force_without_status=0, unanswered=[])
+             in_force_without_status=0, unanswered=[], last_answered_s=None)
     ms = []
     state = dict(R3)
     cycle = itertools.count()
@@ -201,6 +201,7 @@ def tune(secs, hz):
             r["params_answered"] += ok
         if ok:
             ms.append((time.monotonic() - t0) * 1e3)
+            r["last_answered_s"] = round(t0 - t_start, 1)
         elif len(r["unanswered"]) < 20:
             r["unanswered"].append(dict(kind=kind, at_s=round(t0 - t_start, 1), why=why, state=state))
         with lock:
