@@ -1,6 +1,7 @@
 //! `/diagnostics` at 1 Hz, as a task: the real-time loop (rates, RTF, jitter, overruns, what
 //! was dropped), each sink that reports (the recorder), and the solver (divergences, the
-//! coefficients in force), and `~/command`'s refused samples by kind.
+//! coefficients in force), `~/command`'s refused samples by kind, and what discovery holds of
+//! remote endpoints (so that a leak per endpoint shows as a count, not only as memory).
 
 use super::command_input::Refusals;
 use super::hil::HilDiagnostics;
@@ -16,6 +17,7 @@ use crate::realtime::ceiling::WINGBEATS_PER_SECOND;
 use crate::realtime::control::Controller;
 use crate::realtime::runtime::Telemetry;
 use ros2_client::Publisher;
+use ros2_client::dds::rustdds::DomainParticipant;
 use std::sync::Arc;
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
@@ -47,6 +49,8 @@ pub(super) struct Diagnostics {
     /// Publishes at once when notified (the watchdog has tripped, the peer stalled or resumed).
     pub wake: Arc<tokio::sync::Notify>,
     pub stamper: Stamper,
+    /// The node's participant, whose discovery database is counted.
+    pub participant: Option<DomainParticipant>,
     window: DiagWindow,
 }
 
@@ -71,6 +75,7 @@ impl Diagnostics {
             hil: None,
             wake: Arc::new(tokio::sync::Notify::new()),
             stamper: Stamper::Wall,
+            participant: None,
             window: DiagWindow {
                 at: Instant::now(),
                 ticks: 0,
@@ -94,6 +99,12 @@ impl Diagnostics {
         self.hil = hil;
         self.wake = wake;
         self.stamper = stamper;
+        self
+    }
+
+    /// Counts the remote endpoints `participant` has discovered, on its own line.
+    pub fn with_discovery(mut self, participant: DomainParticipant) -> Self {
+        self.participant = Some(participant);
         self
     }
 
@@ -238,6 +249,9 @@ impl Diagnostics {
         if let Some(h) = &mut self.hil {
             status.push(h.status(&self.node_name));
         }
+        if let Some(dp) = &self.participant {
+            status.push(discovery_status(&self.node_name, dp));
+        }
         let msg = m::DiagnosticArray {
             header: convert::header(self.stamper.now_ns(), ""),
             status,
@@ -308,5 +322,29 @@ fn sink_status(node_name: &str, sink: &str, st: SinkStatus) -> m::DiagnosticStat
                 value: v,
             })
             .collect(),
+    }
+}
+
+/// `<node>: discovery`: the remote readers and writers discovered, and the topic records (one
+/// per remote endpoint or topic announcement of each user topic), which must fall back as
+/// clients leave.
+fn discovery_status(node_name: &str, dp: &DomainParticipant) -> m::DiagnosticStatus {
+    let readers = dp.discovered_readers().len();
+    let writers = dp.discovered_writers().len();
+    let topic_records = dp.discovered_topics().len();
+    let kv = |k: &str, v: usize| m::KeyValue {
+        key: k.into(),
+        value: v.to_string(),
+    };
+    m::DiagnosticStatus {
+        level: m::DiagnosticStatus::OK,
+        name: format!("{node_name}: discovery"),
+        message: format!("{readers} remote readers, {writers} remote writers"),
+        hardware_id: node_name.to_owned(),
+        values: vec![
+            kv("remote_readers", readers),
+            kv("remote_writers", writers),
+            kv("topic_records", topic_records),
+        ],
     }
 }

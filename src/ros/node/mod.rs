@@ -613,6 +613,7 @@ pub fn run(
                 diag_wake.clone(),
                 stamper.clone(),
             )
+            .with_discovery(context.domain_participant())
             .run(),
         ),
     ];
