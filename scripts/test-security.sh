@@ -1,13 +1,15 @@
 #!/usr/bin/env bash
 # The DDS Security tests (tests/security.rs): the node built with `--features security`, a
 # keystore from scripts/make-keystore.sh, and RustDDS clients with the /tuner and /observer
-# enclaves, none, or another CA's, all inside ONE private loopback-only network namespace
+# enclaves, none, or another CA's, and a Fast DDS client (the foreign implementation,
+# scripts/build-fastdds-client.sh), all inside ONE private loopback-only network namespace
 # (scripts/netns-run.sh). Arguments pass to the test harness (a test name filters).
 #
 #   scripts/test-security.sh
 #   scripts/test-security.sh observer --nocapture
 #
-# Needs root (unshare); openssl, pkg-config and libssl-dev are apt-installed if missing.
+# Needs root (unshare); openssl, pkg-config, libssl-dev, g++ and libfastrtps-dev are
+# apt-installed if missing.
 # Bounded: killed after FLAPWING_SECURITY_TIMEOUT seconds (default 900).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -22,6 +24,7 @@ if [ ${#missing[@]} -gt 0 ]; then
   (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}") >&2
 fi
 # Built outside the namespace (it has no network; --offline inside only runs what is built).
+scripts/build-fastdds-client.sh >/dev/null
 cargo test --release --features security --test security --no-run
 echo "[test-security] in a private network namespace (scripts/netns-run.sh)"
 exec timeout --kill-after=10 "${FLAPWING_SECURITY_TIMEOUT:-900}" \

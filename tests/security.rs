@@ -52,10 +52,10 @@ fn enclave(ks: &str, name: &str) -> PathBuf {
     keystore(ks).join("enclaves").join(name)
 }
 
-/// A running `flapwing node`, killed when dropped.
-struct Node(Child);
+/// A running child process (the node, a client), killed when dropped.
+struct Running(Child);
 
-impl Drop for Node {
+impl Drop for Running {
     fn drop(&mut self) {
         let _ = self.0.kill();
         let _ = self.0.wait();
@@ -63,7 +63,7 @@ impl Drop for Node {
 }
 
 /// Starts the node on `domain` with the `/flapwing` enclave; returns once it is publishing.
-fn start_node(domain: u16, tag: &str) -> Node {
+fn start_node(domain: u16, tag: &str) -> Running {
     let log = common::tmp("security", &format!("node-{tag}.log"));
     let mut child = Command::new(env!("CARGO_BIN_EXE_flapwing"))
         .args([
@@ -83,7 +83,7 @@ fn start_node(domain: u16, tag: &str) -> Node {
         .spawn()
         .expect("start flapwing node");
     let stdout = child.stdout.take().expect("stdout");
-    let node = Node(child);
+    let node = Running(child);
     let mut lines = BufReader::new(stdout).lines();
     match lines.next() {
         Some(Ok(l)) if l.contains("(DDS Security, enclave") => {}
@@ -396,4 +396,133 @@ fn enforce_names_the_missing_file_and_starts_nothing() {
         .output()
         .expect("run node");
     common::assert_rejected(&out, &["enclave `/nobody`", "enclaves/nobody"]);
+}
+
+/// The Fast DDS client (tests/security/fastdds_client.cpp), built by
+/// scripts/build-fastdds-client.sh (a no-op once built; scripts/test-security.sh runs it
+/// outside the namespace, where apt can reach Debian).
+fn fastdds_client() -> PathBuf {
+    let out = Command::new("scripts/build-fastdds-client.sh")
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run scripts/build-fastdds-client.sh");
+    assert!(
+        out.status.success(),
+        "scripts/build-fastdds-client.sh: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let path = String::from_utf8_lossy(&out.stdout).trim().to_string();
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
+}
+
+/// The lines of the client's stdout that start with `word`, as key=value maps.
+fn events<'a>(stdout: &'a str, word: &str) -> Vec<std::collections::HashMap<&'a str, &'a str>> {
+    stdout
+        .lines()
+        .filter_map(|l| l.strip_prefix(word)?.strip_prefix(' '))
+        .map(|rest| {
+            rest.split(' ')
+                .filter_map(|kv| kv.split_once('='))
+                .collect()
+        })
+        .collect()
+}
+
+fn num(e: &std::collections::HashMap<&str, &str>, key: &str) -> f64 {
+    e.get(key)
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no number `{key}` in {e:?}"))
+}
+
+/// The k_psi the Fast DDS client sends (R3 but for it), found again in the node's status.
+const FASTDDS_K_PSI: f64 = 8.25;
+
+#[test]
+#[ignore = "starts DDS: scripts/test-security.sh runs it in the private netns"]
+fn a_fast_dds_tuner_commands_the_node_and_a_plain_one_sees_nothing() {
+    let client = fastdds_client();
+    let _node = start_node(75, "fastdds");
+    // The plain Fast DDS participant runs the whole time the secure one works, and 5 s more;
+    // it never times out by itself.
+    let plain_out = common::tmp("security", "fastdds-plain.out");
+    let plain = Running(
+        Command::new(&client)
+            .args(["--domain", "75", "--timeout", "600"])
+            .stdout(std::fs::File::create(&plain_out).expect("plain client out"))
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("start the plain Fast DDS client"),
+    );
+    let out = Command::new(&client)
+        .args(["--domain", "75", "--timeout", "90", "--commands", "3"])
+        .args(["--k-psi", &FASTDDS_K_PSI.to_string()])
+        .arg("--enclave")
+        .arg(enclave("main", "tuner"))
+        .output()
+        .expect("run the Fast DDS client");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success(),
+        "{}\nstdout:\n{stdout}\nstderr:\n{stderr}",
+        out.status
+    );
+    eprintln!("{stdout}");
+
+    // Ten state samples, decoded by the client: finite angles within a half turn, the phase
+    // in [0, 1), steps increasing and wingbeats never going back.
+    let states = events(&stdout, "state");
+    assert!(states.len() >= 10, "{stdout}");
+    for s in &states {
+        for k in ["stroke", "deviation", "rotation"] {
+            let v = num(s, k);
+            assert!(
+                v.is_finite() && v.abs() < std::f64::consts::PI,
+                "{k} {v}: {s:?}"
+            );
+        }
+        assert!(num(s, "stroke_rate").is_finite(), "{s:?}");
+        let tau = num(s, "stroke_cycle");
+        assert!((0.0..1.0).contains(&tau), "{s:?}");
+    }
+    for w in states.windows(2) {
+        assert!(num(&w[1], "step") > num(&w[0], "step"), "{w:?}");
+        assert!(num(&w[1], "wingbeat") >= num(&w[0], "wingbeat"), "{w:?}");
+    }
+    // Three commands, each accepted with exactly the coefficients sent.
+    let statuses = events(&stdout, "status");
+    assert_eq!(statuses.len(), 3, "{stdout}");
+    for (i, s) in statuses.iter().enumerate() {
+        assert_eq!(s.get("accepted"), Some(&"1"), "{s:?}");
+        let sent = [R3[0], R3[1], FASTDDS_K_PSI + i as f64 * 1e-3, R3[3]];
+        let got = ["k_phi", "k_theta", "k_psi", "m_max"].map(|k| num(s, k));
+        assert_eq!(got, sent, "{s:?}");
+    }
+    // The node's /diagnostics reported the last one in force.
+    let diag = events(&stdout, "diagnostics");
+    assert_eq!(diag.len(), 1, "{stdout}");
+    assert_eq!(num(&diag[0], "k_psi"), FASTDDS_K_PSI + 2e-3);
+
+    // The node's own status history, read by a RustDDS /tuner, holds the Fast DDS commands.
+    let dp = participant(75, Some(&enclave("main", "tuner"))).expect("tuner participant");
+    let mut history = reader::<CommandStatus>(&dp, Stream::CommandStatus);
+    let mut seen = Vec::new();
+    assert!(
+        within(|| {
+            seen.extend(drain(&mut history));
+            seen.iter()
+                .any(|s| s.source == "command" && s.coefficients.k_psi == FASTDDS_K_PSI + 2e-3)
+        }),
+        "the node's command_status history lacks the Fast DDS command: {seen:?}"
+    );
+
+    // Meanwhile the plain participant discovered nothing it could read.
+    std::thread::sleep(Duration::from_secs(5));
+    drop(plain);
+    let plain_stdout = std::fs::read_to_string(&plain_out).expect("plain client out");
+    assert!(
+        plain_stdout.contains("participant secure=0"),
+        "{plain_stdout}"
+    );
+    assert!(!plain_stdout.contains("first_state"), "{plain_stdout}");
 }
