@@ -4,11 +4,12 @@
 // decoded here by hand from msg/msg/*.msg.
 //
 //   flapwing-fastdds-client [--enclave DIR] [--domain N] [--commands N] [--k-psi X]
-//                           [--timeout S] [--namespace /flapwing]
+//                           [--listen S] [--timeout S] [--namespace /flapwing]
 //
 // With --enclave, the participant uses DDS Security's builtin plugins (PKI-DH, Permissions,
 // AES-GCM-GMAC) with the SROS2 enclave's files; without, it is a plain participant. It reads
-// ~/state until a sample arrives, sends N commands (R3 of Table 4.1, k_psi = X + i/1000) one
+// ~/state until ten samples arrived (and for S seconds more with --listen, counting them: the
+// benchmark reads the node's CPU meanwhile), sends N commands (R3 of Table 4.1, k_psi = X + i/1000) one
 // at a time, each once its predecessor's ~/command_status came back, then waits until
 // /diagnostics shows the last k_psi in force. One line per event on stdout (see `say`);
 // exit status 0 only if every step happened within --timeout seconds.
@@ -127,7 +128,7 @@ template <class... A> static void say(const char* fmt, A... a) {
 struct Args {
     std::string enclave, ns = "/flapwing";
     int domain = 0, commands = 1;
-    double k_psi = 8.0, timeout = 90.0;
+    double k_psi = 8.0, timeout = 90.0, listen = 0.0;
 };
 
 static bool parse(int argc, char** argv, Args& a) {
@@ -142,12 +143,13 @@ static bool parse(int argc, char** argv, Args& a) {
             else if (k == "--commands") a.commands = std::stoi(v);
             else if (k == "--k-psi") a.k_psi = std::stod(v);
             else if (k == "--timeout") a.timeout = std::stod(v);
+            else if (k == "--listen") a.listen = std::stod(v);
             else return false;
         } catch (const std::exception&) {
             return false;
         }
     }
-    return a.commands >= 1 && !a.ns.empty() && a.ns[0] == '/';
+    return a.commands >= 1 && a.listen >= 0 && !a.ns.empty() && a.ns[0] == '/';
 }
 
 // The builtin plugins' properties with the enclave's files (the names sros2 writes).
@@ -220,7 +222,7 @@ int main(int argc, char** argv) {
     Args a;
     if (!parse(argc, argv, a)) {
         std::fprintf(stderr, "usage: %s [--enclave DIR] [--domain N] [--commands N] [--k-psi X] "
-                             "[--timeout S] [--namespace /flapwing]\n", argv[0]);
+                             "[--listen S] [--timeout S] [--namespace /flapwing]\n", argv[0]);
         return 2;
     }
     DomainParticipantQos pq;
@@ -309,6 +311,21 @@ static int run(const Args& a, DomainParticipant* dp) {
                 (unsigned long long)step);
             decoded++;
         }
+    }
+
+    if (a.listen > 0) {
+        say("listen_start seconds=%.4f", since_start());
+        const auto t0 = Clock::now();
+        const auto until = t0 + std::chrono::duration_cast<Clock::duration>(
+                                    std::chrono::duration<double>(a.listen));
+        long samples = 0;
+        while (Clock::now() < until) {
+            if (!state_r->wait_for_unread_message({0, 10000000})) continue;
+            while (state_r->take_next_sample(&raw, &info) == ReturnCode_t::RETCODE_OK)
+                samples += info.valid_data ? 1 : 0;
+        }
+        say("listen_end samples=%ld seconds=%.4f", samples,
+            std::chrono::duration<double>(Clock::now() - t0).count());
     }
 
     // 2. Commands, one at a time. The first is resent every 0.5 s: ~/command is volatile and
