@@ -64,19 +64,22 @@ impl Drop for Running {
 
 /// Starts the node on `domain` with the `/flapwing` enclave; returns once it is publishing.
 fn start_node(domain: u16, tag: &str) -> Running {
+    start_secure_node(domain, tag, |cmd| {
+        cmd.arg("--enclave")
+            .arg(enclave("main", "flapwing"))
+            .env_remove("ROS_SECURITY_ENABLE");
+    })
+}
+
+/// Starts `flapwing node` on `domain`, with the security options or variables `secure` adds;
+/// returns once it says it publishes securely.
+fn start_secure_node(domain: u16, tag: &str, secure: impl FnOnce(&mut Command)) -> Running {
     let log = common::tmp("security", &format!("node-{tag}.log"));
-    let mut child = Command::new(env!("CARGO_BIN_EXE_flapwing"))
-        .args([
-            "node",
-            "--publish-rate",
-            "50",
-            "--duration",
-            "300",
-            "--enclave",
-        ])
-        .arg(enclave("main", "flapwing"))
-        .env("ROS_DOMAIN_ID", domain.to_string())
-        .env_remove("ROS_SECURITY_ENABLE")
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_flapwing"));
+    cmd.args(["node", "--publish-rate", "50", "--duration", "300"])
+        .env("ROS_DOMAIN_ID", domain.to_string());
+    secure(&mut cmd);
+    let mut child = cmd
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .stdout(Stdio::piped())
         .stderr(std::fs::File::create(&log).expect("node log"))
@@ -525,4 +528,88 @@ fn a_fast_dds_tuner_commands_the_node_and_a_plain_one_sees_nothing() {
         "{plain_stdout}"
     );
     assert!(!plain_stdout.contains("first_state"), "{plain_stdout}");
+}
+
+/// The keystore sros2 wrote (tests/data/sros2-keystore/README.md), for domain 76.
+fn sros2_keystore() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/sros2-keystore")
+}
+
+/// Relative paths of the files and symlinks under `dir`, each with "l" (a link) or "f".
+fn tree(dir: &Path) -> std::collections::BTreeMap<String, &'static str> {
+    fn walk(root: &Path, d: &Path, out: &mut std::collections::BTreeMap<String, &'static str>) {
+        for e in std::fs::read_dir(d).expect("read_dir") {
+            let p = e.expect("entry").path();
+            let t = std::fs::symlink_metadata(&p).expect("metadata").file_type();
+            let rel = p.strip_prefix(root).unwrap().to_string_lossy().into_owned();
+            if t.is_dir() {
+                walk(root, &p, out);
+            } else {
+                out.insert(rel, if t.is_symlink() { "l" } else { "f" });
+            }
+        }
+    }
+    let mut out = std::collections::BTreeMap::new();
+    walk(dir, dir, &mut out);
+    out
+}
+
+#[test]
+fn make_keystore_writes_the_names_sros2_writes() {
+    // No DDS: the file names and links only. sros2 has one CA (public/ca.cert.pem,
+    // private/ca.key.pem) that the identity and permissions names link to; make-keystore.sh
+    // has two, the same names as files. Everything else is the same, link for link.
+    let ours = tree(&keystore("main"));
+    let mut theirs = tree(&sros2_keystore());
+    theirs.remove("README.md");
+    for (path, kind) in &theirs {
+        if path == "public/ca.cert.pem" || path == "private/ca.key.pem" {
+            continue;
+        }
+        let top_level_ca = path.starts_with("public/") || path.starts_with("private/");
+        let want = if top_level_ca { "f" } else { kind };
+        assert_eq!(
+            ours.get(path.as_str()),
+            Some(&want),
+            "{path}: ours {ours:?}"
+        );
+    }
+    // And each enclave holds the files the node reads, under sros2's names.
+    for (f, _) in flapwing::ros::security::ENCLAVE_FILES {
+        assert!(
+            theirs.contains_key(&format!("enclaves/flapwing/{f}")),
+            "{f}"
+        );
+    }
+}
+
+#[test]
+#[ignore = "starts DDS: scripts/test-security.sh runs it in the private netns"]
+fn an_sros2_keystore_secures_the_node_through_the_ros_variables() {
+    let client = fastdds_client();
+    let ks = sros2_keystore();
+    let _node = start_secure_node(76, "sros2", |cmd| {
+        cmd.env("ROS_SECURITY_ENABLE", "true")
+            .env("ROS_SECURITY_STRATEGY", "Enforce")
+            .env("ROS_SECURITY_KEYSTORE", &ks)
+            .env_remove("ROS_SECURITY_ENCLAVE_OVERRIDE");
+    });
+    let out = Command::new(&client)
+        .args(["--domain", "76", "--timeout", "90", "--k-psi", "8.5"])
+        .arg("--enclave")
+        .arg(ks.join("enclaves/tuner"))
+        .output()
+        .expect("run the Fast DDS client");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}\nstdout:\n{stdout}\nstderr:\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let statuses = events(&stdout, "status");
+    assert_eq!(statuses.len(), 1, "{stdout}");
+    assert_eq!(statuses[0].get("accepted"), Some(&"1"), "{stdout}");
+    assert_eq!(num(&statuses[0], "k_psi"), 8.5, "{stdout}");
+    assert_eq!(num(&events(&stdout, "diagnostics")[0], "k_psi"), 8.5);
 }
