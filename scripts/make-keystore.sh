@@ -15,7 +15,10 @@
 # writes). Enclaves, with permissions in DDS topic names (rt/ topics, rq/ rr/ services):
 #   /flapwing  publishes its topics, serves its services, subscribes ~/command (and ~/drive);
 #   /tuner     publishes ~/command, calls the services, subscribes to everything;
-#   /observer  subscribes only (and publishes the ROS graph's ros_discovery_info).
+#   /observer  subscribes, and publishes only what every ROS node publishes about itself
+#              (ros_discovery_info, /rosout, /parameter_events: rcl refuses to create a node
+#              that cannot); none of them reaches the wing, which takes parameters only
+#              through its services (rq/<ns>/*), not granted here.
 # As in sros2 the enclave's CA certificates and governance are relative symlinks, the keys are
 # ECDSA P-256, certificates and permissions valid for ten years from now.
 set -euo pipefail
@@ -150,5 +153,5 @@ node_out="rt/$p/state rt/$p/aero rt/$p/power rt/$p/wingbeat rt/$p/command_status
 node_in="rt/$p/command rt/$p/drive rt/parameter_events rt/clock rq/$p/* $graph"  # rt/clock: the spinner's sim time
 enclave "$ns" "$node_out" "$node_in"
 enclave /tuner "rt/$p/command rq/$p/* rt/rosout rt/parameter_events $graph" "rt/* rr/$p/*"
-enclave /observer "$graph" "rt/*"
+enclave /observer "rt/rosout rt/parameter_events $graph" "rt/*"
 echo "make-keystore: $dir (enclaves $ns /tuner /observer)"

@@ -255,6 +255,22 @@ fn observer_reads_the_state_but_cannot_command() {
     // check_create_datawriter), so nothing is ever sent.
     let w = writer::<WingCommand>(&dp, Stream::Command);
     assert!(w.is_err(), "the observer got a ~/command writer");
+    // But it may log to /rosout, as every ROS node does (rcl will not create a node that
+    // cannot). Only the permission is checked: nothing is written.
+    let qos: QosPolicies = flapwing::ros::qos::of(flapwing::msgs::streams::TF).into();
+    let rosout = dp
+        .create_topic(
+            "rt/rosout".into(),
+            "rcl_interfaces::msg::dds_::Log_".into(),
+            &qos,
+            TopicKind::NoKey,
+        )
+        .expect("rosout topic");
+    let log = dp
+        .create_publisher(&qos)
+        .expect("publisher")
+        .create_datawriter_no_key::<WingCommand, CDRSerializerAdapter<WingCommand>>(&rosout, None);
+    assert!(log.is_ok(), "the observer may not write /rosout");
     // The node answers a tuner's command, and the observer sees that status and no other.
     let st = tuner_commands(72, R3);
     assert!(st.accepted, "{st:?}");
