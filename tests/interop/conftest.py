@@ -107,6 +107,11 @@ def require_netns():
 # ---- small helpers -----------------------------------------------------------------------
 
 
+def thread_names(pid: int) -> list[str]:
+    """The names of a process's threads (/proc/PID/task/*/comm), sorted."""
+    return sorted(Path(f"/proc/{pid}/task/{t}/comm").read_text().strip() for t in os.listdir(f"/proc/{pid}/task"))
+
+
 def wait_until(pred, timeout, period=0.01, what="condition"):
     """Polls pred() until truthy (returned) or timeout seconds (AssertionError naming `what`)."""
     deadline = time.monotonic() + timeout

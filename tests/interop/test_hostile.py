@@ -13,15 +13,13 @@ well-formed command.
 from __future__ import annotations
 
 import math
-import os
 import re
 import subprocess
 import time
-from pathlib import Path
 
 import pytest
 
-from conftest import R3, REPO, coeffs_of, same_coeffs, wait_until
+from conftest import R3, REPO, coeffs_of, same_coeffs, thread_names, wait_until
 from test_node import Client, client  # noqa: F401  (the fixture)
 
 pytestmark = pytest.mark.dds
@@ -83,8 +81,7 @@ def test_hostile_commands_are_refused_counted_and_the_node_goes_on(client):  # n
         # reader (its exit summary counts what it refused)?
         s = input_status(c)
         n_new = len(c["/diagnostics"]) - n_diag
-        threads = sorted(Path(f"/proc/{c.proc.proc.pid}/task/{t}/comm").read_text().strip()
-                         for t in os.listdir(f"/proc/{c.proc.proc.pid}/task"))
+        threads = thread_names(c.proc.proc.pid)
         c.proc.stop()
         refused = re.search(r"refused commands (\d+)", c.proc.log_path.read_text(errors="replace"))
         raise AssertionError(

@@ -42,7 +42,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import B3, R3, ask, coeffs_of, percentile, same_coeffs, stamp_s, wait_future, wait_until
+from conftest import B3, R3, ask, coeffs_of, percentile, same_coeffs, stamp_s, thread_names, wait_future, wait_until
 
 from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -850,6 +850,18 @@ def spawn_client(*args):
                             stderr=subprocess.STDOUT, text=True, env=os.environ.copy(), start_new_session=True)
 
 
+def observed_by(obs):
+    """The OBSERVED line of an `observe` client (its state samples per second) and those
+    counts; the client is killed if it is still running."""
+    try:
+        line = read_line(obs, "OBSERVED", 30.0)
+    finally:
+        if obs.poll() is None:
+            os.killpg(obs.pid, signal.SIGKILL)
+        obs.wait(timeout=5)
+    return line, [int(x) for x in line.split("[", 1)[1].rstrip("]").split(",") if x.strip()]
+
+
 def read_line(p, prefix, timeout):
     """Next stdout line of p that starts with prefix (bounded)."""
     out = []
@@ -919,12 +931,7 @@ def test_survives_a_command_flood(client):
     got = len(c.status) - n_status
     print(f"[flood] per second from 3 s after the flood (state, statuses): {timeline}; state stalled ~{stalled} s; "
           f"{got} statuses in all")
-    try:
-        observed = read_line(obs, "OBSERVED", 30.0)
-    finally:
-        if obs.poll() is None:
-            os.killpg(obs.pid, signal.SIGKILL)
-        obs.wait(timeout=5)
+    observed, _ = observed_by(obs)
     print(f"[flood] fresh observer process, state per second over 8 s from 3 s after the flood: {observed}")
     assert stalled <= 1, f"no state for ~{stalled} s after a command flood (fresh observer: {observed})"
     # The answer to one more command, read by a fresh reader. The flooded reader fell far more
@@ -967,18 +974,12 @@ def test_slow_reliable_reader_does_not_stall_the_node(client):
         read_line(slow, "LAGGING", 30.0)
         time.sleep(2.0)
         obs = spawn_client("observe", 6)
-        try:
-            observed = read_line(obs, "OBSERVED", 30.0)
-        finally:
-            if obs.poll() is None:
-                os.killpg(obs.pid, signal.SIGKILL)
-            obs.wait(timeout=5)
+        observed, counts = observed_by(obs)
         st, dt = c.command(timeout=10.0, **R3)
     finally:
         if slow.poll() is None:
             os.killpg(slow.pid, signal.SIGKILL)
         slow.wait(timeout=5)
-    counts = [int(x) for x in observed.split("[", 1)[1].rstrip("]").split(",") if x.strip()]
     print(f"[slow reader] fresh observer's state per second while a slow reliable wingbeat reader is "
           f"subscribed: {counts}; a command took {dt * 1e3:.1f} ms")
     # The seconds before the observer's first sample are its own discovery (slow on a loaded
@@ -1073,18 +1074,12 @@ def test_survives_a_vanishing_client(client, rate_arg):
     print(f"[vanish] state {before:.0f}/s before; per second after the SIGKILLs (state, wingbeats): {timeline}")
     stalled = next((i for i, (_, w) in enumerate(timeline) if w > 0), len(timeline))
     print(f"[vanish] wingbeat stream stalled for ~{stalled} s after the clients vanished")
-    try:
-        observed = read_line(obs, "OBSERVED", 30.0)
-    finally:
-        if obs.poll() is None:
-            os.killpg(obs.pid, signal.SIGKILL)
-        obs.wait(timeout=5)
+    observed, counts = observed_by(obs)
     print(f"[vanish] fresh observer process, state per second over 8 s after the SIGKILLs: {observed}")
     # The fresh observer (its own process) tells whether the node kept publishing; this process's
     # executor can stall for a second under the --rate max wingbeat stream (seen once: 0 states
     # here in one second while the observer counted 197-199/s throughout).
-    counts = [int(x) for x in observed.split("[", 1)[1].rstrip("]").split(",")]
-    assert all(x > 0 for x in counts), f"state stopped after a client vanished (fresh observer: {observed})"
+    assert counts and all(x > 0 for x in counts), f"state stopped after a client vanished (fresh observer: {observed})"
     assert sum(st for st, _ in timeline[:3]) > 0, "no state at all in this process after the clients vanished"
     # The reliable streams do not wait for the dead readers' leases (Fast DDS: 20 s): with the
     # vendored rustdds fix (vendor/README.md) a KEEP_LAST writer replaces its oldest sent sample
@@ -1120,8 +1115,7 @@ def test_node_stopped_and_continued_still_answers(client):
     assert st.accepted, st
     pid = c.proc.proc.pid
     def dds_threads():
-        names = (Path(f"/proc/{pid}/task/{t}/comm").read_text().strip() for t in os.listdir(f"/proc/{pid}/task"))
-        return sorted(n for n in names if n.startswith("RustDDS"))
+        return [n for n in thread_names(pid) if n.startswith("RustDDS")]
 
     before = dds_threads()
     print(f"[stop] RustDDS threads before: {before}")
@@ -1142,12 +1136,6 @@ def test_node_stopped_and_continued_still_answers(client):
     assert all(math.isclose(got[k], B3[k]) for k in got), got
     # Discovery still works: a participant started after the stops reads the state.
     obs = spawn_client("observe", 3)
-    try:
-        observed = read_line(obs, "OBSERVED", 30.0)
-    finally:
-        if obs.poll() is None:
-            os.killpg(obs.pid, signal.SIGKILL)
-        obs.wait(timeout=5)
-    counts = [int(x) for x in observed.split("[", 1)[1].rstrip("]").split(",")]
+    observed, counts = observed_by(obs)
     print(f"[stop] fresh participant after the stops, state per second: {counts}")
-    assert all(x > 0 for x in counts), observed
+    assert counts and all(x > 0 for x in counts), observed
