@@ -4,7 +4,8 @@
 mod bag_common;
 mod common;
 
-use bag_common::{COMMANDS, DIAGNOSTICS, STATES, fixture, tmp_dir};
+use bag_common::{COMMANDS, DIAGNOSTICS, STATES, fixture};
+use common::scratch::Scratch;
 use common::{assert_rejected, flapwing};
 use std::path::{Path, PathBuf};
 use std::process::Output;
@@ -31,9 +32,9 @@ fn s(p: &Path) -> &str {
 
 /// A finished recording and the same file cut inside its third chunk, with the messages of the
 /// two closed chunks.
-fn recordings(tag: &str) -> (PathBuf, PathBuf, usize) {
+fn recordings(tag: &str) -> (Scratch, PathBuf, PathBuf, usize) {
     let fx = fixture(60);
-    let dir = tmp_dir(tag);
+    let dir = Scratch::new(&format!("bag-{tag}"));
     let whole = dir.join("whole.mcap");
     std::fs::write(&whole, &fx.bytes).expect("write");
     let summary = mcap::Summary::read(&fx.bytes)
@@ -48,12 +49,12 @@ fn recordings(tag: &str) -> (PathBuf, PathBuf, usize) {
     let cut = starts[2] as usize + 40;
     let crashed = dir.join("crashed.mcap");
     std::fs::write(&crashed, &fx.bytes[..cut]).expect("write");
-    (whole, crashed, 120)
+    (dir, whole, crashed, 120)
 }
 
 #[test]
 fn inspect_prints_the_recording_and_its_json() {
-    let (whole, _, _) = recordings("cli-inspect");
+    let (_dir, whole, _, _) = recordings("cli-inspect");
     let text = ok(&flapwing(&["inspect", s(&whole)]));
     for needle in [
         "State:             finished",
@@ -106,7 +107,7 @@ fn inspect_prints_the_recording_and_its_json() {
 
 #[test]
 fn inspect_of_a_crashed_file_tells_what_is_readable_and_to_repair() {
-    let (_, crashed, readable) = recordings("cli-crashed");
+    let (_dir, _, crashed, readable) = recordings("cli-crashed");
     let text = ok(&flapwing(&["inspect", s(&crashed)]));
     assert!(text.contains("UNFINISHED"), "{text}");
     assert!(
@@ -123,7 +124,7 @@ fn inspect_of_a_crashed_file_tells_what_is_readable_and_to_repair() {
 
 #[test]
 fn export_writes_one_csv_per_topic() {
-    let (whole, _, _) = recordings("cli-export");
+    let (_dir, whole, _, _) = recordings("cli-export");
     let dir = whole.with_file_name("csv");
     let text = ok(&flapwing(&["export", s(&whole), "--csv", s(&dir)]));
     assert!(
@@ -181,7 +182,7 @@ fn export_writes_one_csv_per_topic() {
 
 #[test]
 fn repair_writes_a_finished_copy_of_the_closed_chunks() {
-    let (_, crashed, readable) = recordings("cli-repair");
+    let (_dir, _, crashed, readable) = recordings("cli-repair");
     let out = crashed.with_file_name("repaired.mcap");
     let text = ok(&flapwing(&["repair", s(&crashed), s(&out)]));
     assert!(
@@ -206,7 +207,7 @@ fn repair_writes_a_finished_copy_of_the_closed_chunks() {
 
 #[test]
 fn bad_input_is_one_line_and_exit_code_2() {
-    let (whole, crashed, _) = recordings("cli-bad");
+    let (_dir, whole, crashed, _) = recordings("cli-bad");
     let dir = whole.parent().expect("dir").to_path_buf();
     rejected_in_one_line(
         &flapwing(&["inspect", "no/such/rec.mcap"]),
@@ -280,7 +281,7 @@ fn damaged(out: &Output, offset: u64) -> String {
 #[test]
 fn a_damaged_chunk_is_named_and_only_skipped_when_asked() {
     // The case: 64 random bytes over the middle of the sample recording.
-    let dir = tmp_dir("cli-damage");
+    let dir = Scratch::new("bag-cli-damage");
     let src = std::fs::read(Path::new(env!("CARGO_MANIFEST_DIR")).join("bags/hover-b3.mcap"))
         .expect("bag");
     let summary = mcap::Summary::read(&src).expect("read").expect("summary");

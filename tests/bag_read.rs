@@ -3,8 +3,10 @@
 //! `repair` makes them a finished file), and bad files as clear errors, never panics.
 
 mod bag_common;
+mod common;
 
-use bag_common::{COMMANDS, DIAGNOSTICS, Fixture, STATES, T0, fixture, parse_csv, tmp_dir};
+use bag_common::{COMMANDS, DIAGNOSTICS, Fixture, STATES, T0, fixture, parse_csv};
+use common::scratch::Scratch;
 use flapwing::bag::BagError;
 use flapwing::bag::dynamic::Value;
 use flapwing::bag::messages::ReadOptions;
@@ -188,7 +190,7 @@ fn decoded_values_equal_the_typed_values() {
 #[test]
 fn inspect_reports_counts_rates_and_duration() {
     let fx = fixture(50);
-    let dir = tmp_dir("inspect");
+    let dir = Scratch::new("bag-inspect");
     let path = dir.join("rec.mcap");
     std::fs::write(&path, &fx.bytes).expect("write");
     let info = inspect::inspect(&path, false).expect("inspect");
@@ -254,7 +256,8 @@ fn table(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
 fn export_writes_exact_values_and_the_column_union() {
     let fx = fixture(70);
     let bag = open(&fx.bytes).expect("open");
-    let dir = tmp_dir("export").join("out");
+    let scratch = Scratch::new("bag-export");
+    let dir = scratch.join("out");
     let report = export::export_csv(&bag, &dir, None, ReadOptions::default()).expect("export");
     assert!(report.skipped.is_empty());
     let counts: BTreeMap<&str, u64> = report
@@ -371,7 +374,7 @@ fn export_writes_exact_values_and_the_column_union() {
     );
 
     // --topics, an unknown topic, a file in the way.
-    let only = tmp_dir("export-only");
+    let only = Scratch::new("bag-export-only");
     let r = export::export_csv(
         &bag,
         &only,
@@ -498,7 +501,7 @@ fn truncated_files_keep_exactly_their_closed_chunks() {
     cuts.retain(|&c| c >= start && c < bytes.len());
     cuts.sort();
     cuts.dedup();
-    let dir = tmp_dir("truncated");
+    let dir = Scratch::new("bag-truncated");
     let mut repaired = 0;
     for (k, &cut) in cuts.iter().enumerate() {
         let bag = open(&bytes[..cut]).unwrap_or_else(|e| panic!("cut {cut}: {e}"));
@@ -578,7 +581,8 @@ fn a_finished_file_with_a_corrupt_chunk_repairs_without_that_chunk() {
         other => panic!("reading meets the bad chunk: {other:?}"),
     }
     let before: usize = chunks[..3].iter().map(|c| c.2).sum();
-    let out = tmp_dir("corrupt").join("repaired.mcap");
+    let scratch = Scratch::new("bag-corrupt");
+    let out = scratch.join("repaired.mcap");
     let r = repair::repair_bag(&bag, &out).expect("repair");
     assert_eq!(r.messages, (fx.written.len() - held) as u64);
     assert!(r.input_finished && !r.whole());
@@ -663,7 +667,8 @@ fn a_writer_killed_with_a_chunk_open_loses_only_that_chunk() {
     );
     let got: Vec<Vec<u8>> = bag.messages().map(|m| m.expect("message").data).collect();
     assert_eq!(got, payloads[..1000]);
-    let out = tmp_dir("killed").join("repaired.mcap");
+    let scratch = Scratch::new("bag-killed");
+    let out = scratch.join("repaired.mcap");
     let r = repair::repair_bag(&bag, &out).expect("repair");
     assert_eq!(r.messages, 1000);
     assert_eq!((r.start_ns, r.end_ns), (Some(T0), Some(T0 + 999)));
@@ -782,7 +787,7 @@ fn chunks_out_of_time_order_come_in_log_time_and_the_section_crc_still_holds() {
     }
     w.finish().expect("finish");
     let bytes = w.into_inner().into_inner();
-    let dir = tmp_dir("out-of-order");
+    let dir = Scratch::new("bag-out-of-order");
     let path = dir.join("o.mcap");
     std::fs::write(&path, &bytes).expect("write");
     let bag = Bag::open(&path).expect("open");

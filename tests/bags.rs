@@ -5,7 +5,8 @@
 
 mod common;
 
-use common::{flapwing, tmp};
+use common::flapwing;
+use common::scratch::Scratch;
 use flapwing::bag::messages::ReadOptions;
 use flapwing::bag::reader::Bag;
 use flapwing::bag::rerun::{self, RecordedRun};
@@ -59,7 +60,8 @@ fn live_tuning_reruns_bit_for_bit() {
 
 #[test]
 fn simulate_b3_is_remade_byte_for_byte() {
-    let out = tmp("bags", "simulate-b3.mcap");
+    let scratch = Scratch::new("bags");
+    let out = scratch.join("simulate-b3.mcap");
     let o = flapwing(&[
         "simulate",
         "--params",

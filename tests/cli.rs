@@ -3,13 +3,10 @@
 
 mod common;
 
+use common::scratch::Scratch;
 use common::{assert_rejected, flapwing};
 use std::path::PathBuf;
 use std::process::Output;
-
-fn tmp(name: &str) -> PathBuf {
-    common::tmp("cli", name)
-}
 
 fn json(out: &Output) -> serde_json::Value {
     assert!(
@@ -134,7 +131,8 @@ fn table_output_is_readable() {
 
 #[test]
 fn csv_time_series_is_written_in_si_units() {
-    let path = tmp("r3.csv");
+    let scratch = Scratch::new("cli");
+    let path = scratch.join("r3.csv");
     let p = path.to_str().unwrap();
     let out = flapwing(&["simulate", "--beats", "4", "--eval-beats", "2", "--csv", p]);
     assert!(out.status.success());
@@ -160,6 +158,7 @@ fn csv_time_series_is_written_in_si_units() {
 
 #[test]
 fn bad_input_is_rejected_with_one_line() {
+    let scratch = Scratch::new("cli");
     assert_rejected(
         &flapwing(&["simulate", "--k-psi", "-1"]),
         &["k_psi", "negative"],
@@ -180,14 +179,14 @@ fn bad_input_is_rejected_with_one_line() {
         &["eval_beats"],
     );
 
-    let unknown = tmp("unknown.yaml");
+    let unknown = scratch.join("unknown.yaml");
     std::fs::write(&unknown, "flapwing:\n  ros__parameters:\n    k_phy: 30.0\n").unwrap();
     assert_rejected(
         &flapwing(&["simulate", "--params", unknown.to_str().unwrap()]),
         &["k_phy"],
     );
 
-    let negative = tmp("negative.yaml");
+    let negative = scratch.join("negative.yaml");
     std::fs::write(
         &negative,
         "flapwing:\n  ros__parameters:\n    wing_length: -3.0e-3\n",
@@ -198,21 +197,21 @@ fn bad_input_is_rejected_with_one_line() {
         &["wing_length"],
     );
 
-    let layout = tmp("layout.yaml");
+    let layout = scratch.join("layout.yaml");
     std::fs::write(&layout, "k_phi: 30.0\n").unwrap();
     assert_rejected(
         &flapwing(&["simulate", "--params", layout.to_str().unwrap()]),
         &["ros__parameters"],
     );
 
-    let broken = tmp("broken.yaml");
+    let broken = scratch.join("broken.yaml");
     std::fs::write(&broken, "flapwing: [unclosed\n").unwrap();
     assert_rejected(
         &flapwing(&["simulate", "--params", broken.to_str().unwrap()]),
         &["YAML"],
     );
 
-    let wrong_type = tmp("wrong-type.yaml");
+    let wrong_type = scratch.join("wrong-type.yaml");
     std::fs::write(
         &wrong_type,
         "flapwing:\n  ros__parameters:\n    k_phi: \"stiff\"\n",

@@ -3,17 +3,23 @@
 
 mod common;
 
+use common::scratch::Scratch;
 use common::{assert_rejected, flapwing};
 
-fn file(name: &str, body: &str) -> String {
-    let path = common::tmp("params-cli", name);
+fn file(scratch: &Scratch, name: &str, body: &str) -> String {
+    let path = scratch.join(name);
     std::fs::write(&path, format!("flapwing:\n  ros__parameters:\n{body}")).expect("write");
     path.to_string_lossy().into_owned()
 }
 
 #[test]
 fn integers_in_a_parameter_file_are_doubles() {
-    let f = file("integers.yaml", "    k_psi: 9\n    flap_frequency: 240\n");
+    let scratch = Scratch::new("params-cli");
+    let f = file(
+        &scratch,
+        "integers.yaml",
+        "    k_psi: 9\n    flap_frequency: 240\n",
+    );
     let out = flapwing(&[
         "simulate",
         "--params",
@@ -35,37 +41,38 @@ fn integers_in_a_parameter_file_are_doubles() {
 
 #[test]
 fn out_of_range_values_name_their_range_readably() {
-    let giga = file("giga.yaml", "    flap_frequency: 1.0e9\n");
+    let scratch = Scratch::new("params-cli");
+    let giga = file(&scratch, "giga.yaml", "    flap_frequency: 1.0e9\n");
     assert_rejected(
         &flapwing(&["simulate", "--params", &giga]),
         &["flap_frequency = 1e9 Hz is outside its valid range [10, 1000] Hz ("],
     );
-    let dense = file("dense.yaml", "    air_density: 1000\n");
+    let dense = file(&scratch, "dense.yaml", "    air_density: 1000\n");
     assert_rejected(
         &flapwing(&["simulate", "--params", &dense]),
         &["air_density = 1000 kg/m³ is outside its valid range [0.3, 1.6] kg/m³"],
     );
-    let nan = file("nan.yaml", "    inertia_zz: .nan\n");
+    let nan = file(&scratch, "nan.yaml", "    inertia_zz: .nan\n");
     assert_rejected(
         &flapwing(&["simulate", "--params", &nan]),
         &["inertia_zz = NaN is not a number in its valid range"],
     );
-    let huge = file("huge.yaml", "    k_theta: -1.0e308\n");
+    let huge = file(&scratch, "huge.yaml", "    k_theta: -1.0e308\n");
     let out = flapwing(&["simulate", "--params", &huge]);
     assert_rejected(&out, &["k_theta = -1e308 is negative"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!err.contains("0000000"), "{err}");
-    let slender = file("slender.yaml", "    mean_chord: 1.0e-4\n");
+    let slender = file(&scratch, "slender.yaml", "    mean_chord: 1.0e-4\n");
     assert_rejected(
         &flapwing(&["simulate", "--params", &slender]),
         &["aspect ratio 2R/c̄ = 2 × 0.003 m / 0.0001 m = 60 is outside its valid range [2, 20]"],
     );
-    let tensor = file("tensor.yaml", "    inertia_xx: 1.0e-14\n");
+    let tensor = file(&scratch, "tensor.yaml", "    inertia_xx: 1.0e-14\n");
     assert_rejected(
         &flapwing(&["simulate", "--params", &tensor]),
         &["I_xx = 1e-14 kg m² is not I_yy + I_zz = 6.473e-15 kg m² within 5 %"],
     );
-    let samples = file("samples.yaml", "    samples_per_beat: 8\n");
+    let samples = file(&scratch, "samples.yaml", "    samples_per_beat: 8\n");
     assert_rejected(
         &flapwing(&["simulate", "--params", &samples]),
         &["samples_per_beat = 8 is outside its valid range [16, 65536]"],

@@ -3,7 +3,8 @@
 
 mod common;
 
-use common::{assert_rejected, flapwing, tmp};
+use common::scratch::Scratch;
+use common::{assert_rejected, flapwing};
 use flapwing::bag::recorder::{Recorder, RecorderConfig};
 use flapwing::bag::rerun::{self, RecordedRun};
 use flapwing::bag::writer::{BagOptions, cdr_bytes, from_cdr};
@@ -30,8 +31,9 @@ fn metadata(bytes: &[u8], name: &str) -> std::collections::BTreeMap<String, Stri
 
 #[test]
 fn simulate_mcap_is_deterministic_and_matches_simulate() {
-    let a = tmp("record", "b3-a.mcap");
-    let b = tmp("record", "b3-b.mcap");
+    let scratch = Scratch::new("record");
+    let a = scratch.join("b3-a.mcap");
+    let b = scratch.join("b3-b.mcap");
     let out = flapwing(&[
         "simulate",
         "--params",
@@ -121,11 +123,12 @@ fn simulate_mcap_to_an_unwritable_path_fails_cleanly() {
 
 #[test]
 fn a_crash_loses_at_most_about_one_flush_interval() {
+    let scratch = Scratch::new("record");
     // The file is read while the recorder is still writing, as after a SIGKILL: only closed
     // chunks count. Chunks of 64 MiB would never close by size here, so without the 20 ms flush
     // timer nothing would be readable. The bound allows 200 ms of scheduling slack on a shared
     // machine (measured: about 20 ms).
-    let path = tmp("record", "crash.mcap");
+    let path = scratch.join("crash.mcap");
     let config = RecorderConfig {
         path: path.clone(),
         options: BagOptions {
@@ -327,16 +330,17 @@ fn rerun_finds_a_changed_value_and_a_missing_parameter_event() {
 
 #[test]
 fn replay_rejects_bad_input() {
+    let scratch = Scratch::new("record");
     let out = flapwing(&["replay", "/nonexistent.mcap", "--to-node"]);
     assert_rejected(&out, &["/nonexistent.mcap"]);
-    let not_mcap = tmp("record", "not.mcap");
+    let not_mcap = scratch.join("not.mcap");
     std::fs::write(&not_mcap, b"hello, not an mcap file").expect("write");
     let out = flapwing(&["replay", not_mcap.to_str().expect("path"), "--to-node"]);
     assert_rejected(&out, &["not.mcap"]);
     let out = flapwing(&["replay", not_mcap.to_str().expect("path"), "--rate", "-1"]);
     assert_rejected(&out, &["--rate"]);
     // A recording of simulate is not a node run.
-    let sim = tmp("record", "sim-r3.mcap");
+    let sim = scratch.join("sim-r3.mcap");
     let out = flapwing(&[
         "simulate",
         "--beats",

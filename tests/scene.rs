@@ -4,7 +4,8 @@
 
 mod common;
 
-use common::{flapwing, tmp};
+use common::flapwing;
+use common::scratch::Scratch;
 use flapwing::bag::reader::Bag;
 use flapwing::bag::writer::from_cdr;
 use flapwing::bag::{msgdef, schema};
@@ -45,7 +46,8 @@ fn scene_types_match_their_embedded_definitions() {
 
 #[test]
 fn simulate_records_the_scene() {
-    let out = tmp("scene", "b3.mcap");
+    let scratch = Scratch::new("scene");
+    let out = scratch.join("b3.mcap");
     let o = flapwing(&[
         "simulate",
         "--params",

@@ -29,12 +29,24 @@ const PATIENCE: Duration = Duration::from_secs(90);
 /// R3 of Table 4.1, as tests/interop sends it.
 const R3: [f64; 4] = [33.92, 1410.0, 8.0, 21.0];
 
+/// This test binary's files (keystores, node logs): one directory under target/, emptied when
+/// the binary starts and left for reading afterwards (the logs explain a failure).
+fn files(name: &str) -> PathBuf {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("security");
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).expect("test files directory");
+        d
+    })
+    .join(name)
+}
+
 /// The keystores, made once: `main` (the node's) and `rogue` (another CA, same layout).
 fn keystore(which: &str) -> PathBuf {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
     let dir = DIR.get_or_init(|| {
-        let d = std::env::temp_dir().join(format!("flapwing-keystores-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
+        let d = files("keystores");
         for ks in ["main", "rogue"] {
             let st = Command::new("scripts/make-keystore.sh")
                 .arg(d.join(ks))
@@ -74,7 +86,7 @@ fn start_node(domain: u16, tag: &str) -> Running {
 /// Starts `flapwing node` on `domain`, with the security options or variables `secure` adds;
 /// returns once it says it publishes securely.
 fn start_secure_node(domain: u16, tag: &str, secure: impl FnOnce(&mut Command)) -> Running {
-    let log = common::tmp("security", &format!("node-{tag}.log"));
+    let log = files(&format!("node-{tag}.log"));
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_flapwing"));
     cmd.args(["node", "--publish-rate", "50", "--duration", "300"])
         .env("ROS_DOMAIN_ID", domain.to_string());
@@ -357,7 +369,7 @@ fn a_certificate_of_another_ca_is_refused() {
 #[ignore = "creates a secure participant: scripts/test-security.sh runs it in the private netns"]
 fn the_node_refuses_permissions_signed_by_another_ca() {
     // Every file well formed, but permissions.p7s signed by the rogue permissions CA.
-    let dir = common::tmp("security", "mixed-enclave");
+    let dir = files("mixed-enclave");
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     for (f, _) in flapwing::ros::security::ENCLAVE_FILES {
@@ -384,7 +396,7 @@ fn the_node_refuses_permissions_signed_by_another_ca() {
 fn enforce_names_the_missing_file_and_starts_nothing() {
     // No DDS here: the files are checked before any participant exists.
     let ks = keystore("main");
-    let dir = common::tmp("security", "incomplete-enclave");
+    let dir = files("incomplete-enclave");
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     for f in [
@@ -463,7 +475,7 @@ fn a_fast_dds_tuner_commands_the_node_and_a_plain_one_sees_nothing() {
     let _node = start_node(75, "fastdds");
     // The plain Fast DDS participant runs the whole time the secure one works, and 5 s more;
     // it never times out by itself.
-    let plain_out = common::tmp("security", "fastdds-plain.out");
+    let plain_out = files("fastdds-plain.out");
     let plain = Running(
         Command::new(&client)
             .args(["--domain", "75", "--timeout", "600"])

@@ -6,12 +6,9 @@ use flapwing::study::optimize::{self, Category, OptimizeOptions};
 mod common;
 
 use common::flapwing;
+use common::scratch::Scratch;
 use std::path::PathBuf;
 use std::process::Output;
-
-fn tmp(name: &str) -> PathBuf {
-    common::tmp("study", name)
-}
 
 fn ok(out: &Output) -> String {
     assert!(
@@ -62,7 +59,8 @@ fn rows(path: &PathBuf) -> Vec<Vec<String>> {
 
 #[test]
 fn sweep_writes_one_row_per_case_in_case_order() {
-    let path = tmp("small.csv");
+    let scratch = Scratch::new("study");
+    let path = scratch.join("small.csv");
     let report = ok(&sweep(path.to_str().unwrap(), &[]));
     assert!(report.contains("6 cases"), "{report}");
     let t = rows(&path);
@@ -102,7 +100,8 @@ fn sweep_writes_one_row_per_case_in_case_order() {
 
 #[test]
 fn same_grid_same_file_and_shards_merge_back() {
-    let (a, b) = (tmp("a.csv"), tmp("b.csv"));
+    let scratch = Scratch::new("study");
+    let (a, b) = (scratch.join("a.csv"), scratch.join("b.csv"));
     ok(&sweep(a.to_str().unwrap(), &["--threads", "2"]));
     ok(&sweep(b.to_str().unwrap(), &["--threads", "1"]));
     let full = std::fs::read(&a).unwrap();
@@ -112,13 +111,15 @@ fn same_grid_same_file_and_shards_merge_back() {
         "identical bytes whatever the threads"
     );
 
-    let shards: Vec<PathBuf> = (1..=3).map(|k| tmp(&format!("shard{k}.csv"))).collect();
+    let shards: Vec<PathBuf> = (1..=3)
+        .map(|k| scratch.join(format!("shard{k}.csv")))
+        .collect();
     for (k, p) in shards.iter().enumerate() {
         let spec = format!("{}/3", k + 1);
         ok(&sweep(p.to_str().unwrap(), &["--shard", &spec]));
         assert_eq!(rows(p).len(), 3, "2 cases per shard + header");
     }
-    let merged = tmp("merged.csv");
+    let merged = scratch.join("merged.csv");
     let mut args = vec!["merge", "--out", merged.to_str().unwrap(), "--expect", "6"];
     let names: Vec<String> = shards.iter().map(|p| p.display().to_string()).collect();
     args.extend(names.iter().map(String::as_str));
@@ -148,7 +149,7 @@ fn same_grid_same_file_and_shards_merge_back() {
         &names[0],
     ]);
     rejected(&twice, "appears in both");
-    let foreign = tmp("foreign.csv");
+    let foreign = scratch.join("foreign.csv");
     std::fs::write(&foreign, "a,b\n1,2\n").unwrap();
     rejected(
         &flapwing(&[
@@ -159,7 +160,7 @@ fn same_grid_same_file_and_shards_merge_back() {
         ]),
         "index",
     );
-    let truncated = tmp("truncated.csv");
+    let truncated = scratch.join("truncated.csv");
     let text = String::from_utf8(full.clone()).unwrap();
     std::fs::write(&truncated, &text[..text.len() - 40]).unwrap();
     rejected(
@@ -175,7 +176,8 @@ fn same_grid_same_file_and_shards_merge_back() {
 
 #[test]
 fn sweep_rejects_bad_input() {
-    let out = tmp("bad.csv");
+    let scratch = Scratch::new("study");
+    let out = scratch.join("bad.csv");
     let o = out.to_str().unwrap();
     rejected(
         &flapwing(&["sweep", "--out", o, "--k-psi", "2:20"]),
@@ -286,7 +288,8 @@ fn optimize_cli_reports_json_and_rejects_bad_input() {
 /// `reproduce --skip-optimize`: Table 3.1 and the sweep with its maps, from nothing.
 #[test]
 fn reproduce_writes_the_report_and_figures() {
-    let dir = tmp("reproduce");
+    let scratch = Scratch::new("study");
+    let dir = scratch.join("reproduce");
     let _ = std::fs::remove_dir_all(&dir);
     let out = ok(&flapwing(&[
         "reproduce",
@@ -335,7 +338,8 @@ fn reproduce_writes_the_report_and_figures() {
 
 #[test]
 fn simulate_plot_writes_both_formats() {
-    let dir = tmp("simulate-plot");
+    let scratch = Scratch::new("study");
+    let dir = scratch.join("simulate-plot");
     ok(&flapwing(&[
         "simulate",
         "--params",

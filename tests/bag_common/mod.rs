@@ -256,14 +256,6 @@ pub fn fixture(flush_every: usize) -> Fixture {
     }
 }
 
-/// A per-process temporary directory for `tag`.
-pub fn tmp_dir(tag: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("flapwing-bag-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
-}
-
 /// RFC 4180 rows (quoted cells may hold commas, quotes and line breaks).
 pub fn parse_csv(text: &str) -> Vec<Vec<String>> {
     let mut rows = Vec::new();

@@ -1,7 +1,8 @@
 //! Helpers shared by the integration tests: running the `flapwing` binary, and the thesis cases.
 #![allow(dead_code)]
 
-use std::path::PathBuf;
+pub mod scratch;
+
 use std::process::{Command, Output};
 
 /// Runs `flapwing ARGS` from the repository root.
@@ -11,13 +12,6 @@ pub fn flapwing(args: &[&str]) -> Output {
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
         .expect("run flapwing")
-}
-
-/// A path in a per-process temporary directory (`tag` keeps test files apart).
-pub fn tmp(tag: &str, name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("flapwing-{tag}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir.join(name)
 }
 
 /// Exit code 2, nothing on stdout, and a message on stderr that contains every `needle`.
