@@ -84,7 +84,7 @@ fn short_value(v: &str) -> String {
 }
 
 fn render_verification(out: &mut String, v: &Verification) {
-    let mut line = |k: &str, v: String| out.push_str(&format!("{k:<19}{v}\n"));
+    let mut put = |k: &str, v: String| line(out, k, v);
     let crcs = format!(
         "summary {}, data section {}, {} chunk(s) whole{}",
         v.summary_crc,
@@ -99,15 +99,15 @@ fn render_verification(out: &mut String, v: &Verification) {
             String::new()
         }
     );
-    line("CRCs:", crcs);
+    put("CRCs:", crcs);
     for c in &v.damaged_chunks {
-        line("Damaged:", c.to_string());
+        put("Damaged:", c.to_string());
     }
     for a in &v.damaged_attachments {
-        line("Damaged:", a.clone());
+        put("Damaged:", a.clone());
     }
     if let Some(e) = &v.read_error {
-        line("Unreadable:", e.clone());
+        put("Unreadable:", e.clone());
     }
     let verdict = if v.whole() {
         format!("whole: every chunk read, {} messages", v.messages)
@@ -140,7 +140,7 @@ fn render_verification(out: &mut String, v: &Verification) {
             v.messages
         )
     };
-    line("Verified:", verdict);
+    put("Verified:", verdict);
 }
 
 /// The topic table of a file or a folder; a folder's topics may come from files of several
@@ -171,9 +171,37 @@ fn render_topics(out: &mut String, topics: &[TopicInfo], with_format: bool) {
     }
 }
 
+/// One `Key:  value` line of the report, values in one column.
+fn line(out: &mut String, key: &str, value: String) {
+    out.push_str(&format!("{key:<19}{value}\n"));
+}
+
+/// Duration, start and end (UTC and nanoseconds), or "-" where a recording has no messages.
+fn render_span(
+    out: &mut String,
+    duration_ns: u64,
+    start: Option<(&str, u64)>,
+    end: Option<(&str, u64)>,
+) {
+    line(
+        out,
+        "Duration:",
+        format!("{:.9} s", duration_ns as f64 * 1e-9),
+    );
+    match (start, end) {
+        (Some((s, sn)), Some((e, en))) => {
+            line(out, "Start:", format!("{s} ({sn} ns)"));
+            line(out, "End:", format!("{e} ({en} ns)"));
+        }
+        _ => {
+            line(out, "Start:", "-".into());
+            line(out, "End:", "-".into());
+        }
+    }
+}
+
 fn render(info: &BagInfo) -> String {
     let mut out = String::new();
-    let line = |out: &mut String, k: &str, v: String| out.push_str(&format!("{k:<19}{v}\n"));
     line(&mut out, "File:", info.file.clone());
     line(&mut out, "Size:", size(info.size_bytes));
     line(
@@ -239,21 +267,12 @@ fn render(info: &BagInfo) -> String {
             }
         ),
     );
-    line(
+    render_span(
         &mut out,
-        "Duration:",
-        format!("{:.9} s", info.duration_ns as f64 * 1e-9),
+        info.duration_ns,
+        info.start_utc.as_deref().zip(info.start_ns),
+        info.end_utc.as_deref().zip(info.end_ns),
     );
-    match (&info.start_utc, info.start_ns, &info.end_utc, info.end_ns) {
-        (Some(s), Some(sn), Some(e), Some(en)) => {
-            line(&mut out, "Start:", format!("{s} ({sn} ns)"));
-            line(&mut out, "End:", format!("{e} ({en} ns)"));
-        }
-        _ => {
-            line(&mut out, "Start:", "-".into());
-            line(&mut out, "End:", "-".into());
-        }
-    }
     line(&mut out, "Messages:", info.messages.to_string());
     render_topics(&mut out, &info.topics, true);
     out.push_str(&format!("Metadata records:  {}\n", info.metadata.len()));
@@ -289,7 +308,6 @@ fn file_state(info: &BagInfo) -> String {
 
 fn render_folder(info: &FolderInfo) -> String {
     let mut out = String::new();
-    let line = |out: &mut String, k: &str, v: String| out.push_str(&format!("{k:<19}{v}\n"));
     line(&mut out, "Folder:", info.folder.clone());
     line(
         &mut out,
@@ -303,21 +321,12 @@ fn render_folder(info: &FolderInfo) -> String {
     for l in &info.left_out {
         line(&mut out, "Left out:", format!("{}: {}", l.file, l.reason));
     }
-    line(
+    render_span(
         &mut out,
-        "Duration:",
-        format!("{:.9} s", info.duration_ns as f64 * 1e-9),
+        info.duration_ns,
+        info.start_utc.as_deref().zip(info.start_ns),
+        info.end_utc.as_deref().zip(info.end_ns),
     );
-    match (&info.start_utc, info.start_ns, &info.end_utc, info.end_ns) {
-        (Some(s), Some(sn), Some(e), Some(en)) => {
-            line(&mut out, "Start:", format!("{s} ({sn} ns)"));
-            line(&mut out, "End:", format!("{e} ({en} ns)"));
-        }
-        _ => {
-            line(&mut out, "Start:", "-".into());
-            line(&mut out, "End:", "-".into());
-        }
-    }
     let yaml = match info.metadata_yaml_messages {
         Some(n) if n == info.messages => " (as metadata.yaml says)".to_owned(),
         Some(n) => format!(" (metadata.yaml says {n})"),
