@@ -754,3 +754,26 @@ fn simulate_runs_the_shipped_actuated_files_and_refuses_bad_drives() {
         &["split_cycle"],
     );
 }
+
+#[test]
+fn another_kind_keeps_the_constants_and_takes_its_own_limits() {
+    let mut file = ActuatorParams::for_kind(ActuatorKind::DcMotor);
+    file.dc.resistance = 7.5;
+    file.piezo.coupling *= 2.0;
+    file.link_inertia = 1e-12;
+    file.max_drive = 12.0;
+    assert_eq!(
+        file.as_kind(ActuatorKind::DcMotor),
+        file,
+        "same kind: unchanged"
+    );
+    let piezo = file.as_kind(ActuatorKind::Piezo);
+    let limits = ActuatorParams::for_kind(ActuatorKind::Piezo);
+    assert_eq!(piezo.kind, ActuatorKind::Piezo);
+    assert_eq!((piezo.dc, piezo.piezo), (file.dc, file.piezo));
+    assert_eq!(piezo.link_inertia, file.link_inertia);
+    assert_eq!(
+        (piezo.max_drive, piezo.max_current),
+        (limits.max_drive, limits.max_current)
+    );
+}

@@ -135,13 +135,7 @@ impl HilArgs {
             let kind = ActuatorKind::from_name(name).with_context(|| {
                 format!("--actuator `{name}` is not one of torque, dc_motor, piezo")
             })?;
-            if kind != actuator.kind {
-                // The file's constants stay; the limits follow the new kind.
-                let defaults = ActuatorParams::for_kind(kind);
-                actuator.kind = kind;
-                actuator.max_drive = defaults.max_drive;
-                actuator.max_current = defaults.max_current;
-            }
+            actuator = actuator.as_kind(kind);
         }
         let Some(link) = &self.hil else {
             if self.actuator.is_some() || self.lockstep {

@@ -196,13 +196,7 @@ fn resolve_drive(
         let kind = ActuatorKind::from_name(name).with_context(|| {
             format!("--actuator `{name}` is not one of internal, torque, dc_motor, piezo")
         })?;
-        if kind != actuator.kind {
-            // The file's constants stay; the limits follow the new kind.
-            let defaults = ActuatorParams::for_kind(kind);
-            actuator.kind = kind;
-            actuator.max_drive = defaults.max_drive;
-            actuator.max_current = defaults.max_current;
-        }
+        actuator = actuator.as_kind(kind);
     }
     let wave_flags = d.drive_amplitude.is_some()
         || d.drive_offset.is_some()

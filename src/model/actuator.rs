@@ -173,6 +173,21 @@ impl ActuatorParams {
         }
     }
 
+    /// The same constants driven as `kind` (a `--actuator` flag over a file's choice): the
+    /// limits are `kind`'s own, since a torque limit means nothing to a voltage drive.
+    pub fn as_kind(self, kind: ActuatorKind) -> Self {
+        if kind == self.kind {
+            return self;
+        }
+        let defaults = Self::for_kind(kind);
+        Self {
+            kind,
+            max_drive: defaults.max_drive,
+            max_current: defaults.max_current,
+            ..self
+        }
+    }
+
     /// Is the thesis's internal sinusoid in force?
     pub fn is_internal(&self) -> bool {
         self.kind == ActuatorKind::Internal
