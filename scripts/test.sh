@@ -21,6 +21,9 @@ cargo test --release --all-targets
 echo "== cargo test --doc"
 cargo test --release --doc
 
+echo "== vendored rustdds and ros2-client: their unit tests, with our patches' (in a netns)"
+scripts/test-vendor.sh
+
 echo "== rclpy interop (flapwing_msgs + tf2_msgs built into .venv; node over DDS in a netns)"
 cargo build --release --example hostile_commands  # a raw RustDDS writer test_hostile.py runs
 scripts/setup-ros-venv.sh
