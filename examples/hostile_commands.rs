@@ -11,7 +11,8 @@
 
 use flapwing::msgs::{self as m, cdr};
 use ros2_client::dds::rustdds::{
-    self, DomainParticipant, QosPolicies, QosPolicyBuilder, RepresentationIdentifier, TopicKind,
+    self, DataWriterStatus, DomainParticipant, QosPolicies, QosPolicyBuilder,
+    RepresentationIdentifier, StatusEvented, TopicKind,
     no_key::{DataWriter, SerializerAdapter},
     policy::{Durability, History, Reliability},
 };
@@ -112,23 +113,25 @@ fn args() -> Result<Args, String> {
     Ok(a)
 }
 
-/// Waits (bounded) until `dp` has discovered a reader of `topic` (RustDDS's
-/// `get_matched_subscriptions` is a placeholder that panics), then a little longer for the
-/// local writers to match it.
-fn reader_found(dp: &DomainParticipant, topic: &str, what: &str) -> Result<(), String> {
+/// Waits (bounded) until `w` has matched a reader. A volatile writer never sends what it wrote
+/// before a reader matched (it sends that reader a GAP), so writing before the match would
+/// lose samples that are acknowledged all the same: the test would count nothing. A fixed
+/// sleep after discovery was not enough on a loaded machine.
+fn matched<D, SA: SerializerAdapter<D>>(w: &DataWriter<D, SA>, what: &str) -> Result<(), String> {
     let t0 = Instant::now();
-    while !dp
-        .discovered_readers()
-        .iter()
-        .any(|r| r.subscription_topic_data.topic_name() == topic)
-    {
+    loop {
+        while let Some(status) = w.try_recv_status() {
+            if let DataWriterStatus::PublicationMatched { current, .. } = status
+                && current.count() > 0
+            {
+                return Ok(());
+            }
+        }
         if t0.elapsed() > Duration::from_secs(30) {
-            return Err(format!("{what}: no reader of {topic} discovered in 30 s"));
+            return Err(format!("{what}: no reader matched in 30 s"));
         }
         std::thread::sleep(Duration::from_millis(20));
     }
-    std::thread::sleep(Duration::from_millis(500));
-    Ok(())
 }
 
 fn run() -> Result<(), String> {
@@ -168,8 +171,10 @@ fn run() -> Result<(), String> {
         .map_err(err("publisher"))?
         .create_datawriter_no_key::<Vec<u8>, Raw<CdrLe>>(&string_topic, None)
         .map_err(err("writer"))?;
-    reader_found(&ours, &a.topic, "WingCommand writers")?;
-    reader_found(&foreign, &a.topic, "std_msgs/String writer")?;
+    matched(&le, "WingCommand writer")?;
+    matched(&pl, "WingCommand writer (PL_CDR)")?;
+    matched(&bogus, "WingCommand writer (bogus encapsulation)")?;
+    matched(&string_writer, "std_msgs/String writer")?;
 
     let good = b3_body();
     let mut huge = good.clone();
