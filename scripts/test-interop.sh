@@ -7,7 +7,8 @@
 #   scripts/test-interop.sh -k latency -s       # pytest arguments pass through
 #
 # Needs root (unshare) and the venv of scripts/setup-ros-venv.sh. Bounded: the whole run is
-# killed after FLAPWING_INTEROP_TIMEOUT seconds (default 900).
+# killed after FLAPWING_INTEROP_TIMEOUT seconds (default 2400: a quiet 2-core machine takes
+# about 680 s, a loaded one twice that or more).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 VENV="${FLAPWING_VENV:-.venv}"
@@ -16,5 +17,5 @@ export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( 50 + RANDOM % 50 ))}"
 export ROS_PYTHON_CHECK_FIELDS=1
 export PYTHONUNBUFFERED=1
 echo "[test-interop] ROS_DOMAIN_ID=$ROS_DOMAIN_ID, in a private network namespace (scripts/netns-run.sh)"
-exec timeout --kill-after=10 "${FLAPWING_INTEROP_TIMEOUT:-900}" \
+exec timeout --kill-after=10 "${FLAPWING_INTEROP_TIMEOUT:-2400}" \
   scripts/netns-run.sh "$VENV/bin/python" -m pytest tests/interop -q -p no:cacheprovider "$@"
