@@ -679,8 +679,11 @@ def test_pause_resume_reset(client):
     r = c.trigger("/flapwing/pause")
     print(f"[pause] {r.success} {r.message!r}")
     assert r.success
-    time.sleep(0.3)
-    s0 = max(m.step for m in c.state.msgs())
+    # The answer names the step the pause took effect at: no state may go past it, however
+    # late a state published before the pause is delivered.
+    m = re.search(r"at step (\d+)", r.message)
+    assert m, r.message
+    s0 = int(m.group(1))
     n0 = len(c.state)
     time.sleep(1.0)
     later = c.state.msgs(n0)
