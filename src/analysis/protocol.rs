@@ -103,6 +103,14 @@ fn one() -> f64 {
     1.0
 }
 
+impl RunOptions {
+    /// The transient's relative tolerance: `transient_rtol`, else `transient_factor` × `rtol`.
+    pub fn transient_tolerance(&self) -> f64 {
+        self.transient_rtol
+            .unwrap_or(self.rtol * self.transient_factor)
+    }
+}
+
 /// How a run ended.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
@@ -183,10 +191,8 @@ pub(crate) fn integrate<const N: usize, S: SwitchedSystem<N>>(
             .saturating_sub(opts.settle_beats),
     );
     let dt = 1.0 / f64::from(opts.samples_per_beat.max(1));
-    // The transient's tolerance (scaled atol), switched to the window's at t_eval.
-    let r = opts
-        .transient_rtol
-        .unwrap_or(opts.rtol * opts.transient_factor);
+    // The transient's tolerance (scaled atol), switched to the window's at t_tight.
+    let r = opts.transient_tolerance();
     let (rtol0, atol0) = if t_tight > 0.0 {
         (r, opts.atol * r / opts.rtol)
     } else {

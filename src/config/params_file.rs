@@ -410,11 +410,7 @@ pub fn validate_run(run: &RunOptions) -> Result<(), String> {
     for (name, v) in [
         ("rtol", run.rtol),
         ("atol", run.atol),
-        (
-            "transient_rtol",
-            run.transient_rtol
-                .unwrap_or(run.rtol * run.transient_factor),
-        ),
+        ("transient_rtol", run.transient_tolerance()),
     ] {
         if !(v.is_finite() && v > 0.0) {
             return Err(format!(
