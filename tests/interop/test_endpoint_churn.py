@@ -4,7 +4,9 @@ An rclpy participant creates and destroys subscriptions in rounds, on a topic th
 and on one it does not; the node's `<node>: discovery` line on /diagnostics must count them while
 they live (so that the counts are seen to move) and come back to the baseline after: remote
 readers, remote writers and topic records (RustDDS kept one record of topic data per remote
-endpoint it had ever discovered: vendor/README.md, fix 3). Entries are counted, nothing is timed.
+endpoint it had ever discovered: vendor/README.md, fix 4), the discovery readers' instances (one
+per remote endpoint that ever existed: fix 7) and the endpoints kept for participants lost to
+their lease (none here). Entries are counted, nothing is timed.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ pytestmark = pytest.mark.dds
 REL = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=10)
 BE = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST, depth=10)
 ROUNDS, PER_ROUND = 3, 20
-KEYS = ("remote_readers", "remote_writers", "topic_records")
+KEYS = ("remote_readers", "remote_writers", "topic_records", "discovery_instances", "attic_endpoints")
 
 
 def test_subscriptions_that_come_and_go_leave_no_discovery_state(ros, start_node):
@@ -68,6 +70,7 @@ def test_subscriptions_that_come_and_go_leave_no_discovery_state(ros, start_node
             grown = counts()
             print(f"[churn] round {r}: {grown}")
             assert grown["topic_records"] > base["topic_records"], (base, grown)
+            assert grown["discovery_instances"] >= base["discovery_instances"] + PER_ROUND, (base, grown)
             for s in subs:
                 ros.node.destroy_subscription(s)
             wait_until(lambda: (counts() or {}).get("remote_readers") == base["remote_readers"], 60.0, 0.05,

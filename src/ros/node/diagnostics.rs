@@ -325,13 +325,26 @@ fn sink_status(node_name: &str, sink: &str, st: SinkStatus) -> m::DiagnosticStat
     }
 }
 
-/// `<node>: discovery`: the remote readers and writers discovered, and the topic records (one
-/// per remote endpoint or topic announcement of each user topic), which must fall back as
-/// clients leave.
+/// The built-in topics of endpoint discovery, whose caches RustDDS fills as clients come and go.
+const SEDP_TOPICS: [&str; 3] = ["DCPSSubscription", "DCPSPublication", "DCPSTopic"];
+
+/// `<node>: discovery`: the remote readers and writers discovered, the topic records (one per
+/// remote endpoint or topic announcement of each user topic), the discovery readers' instances
+/// and the endpoints kept for participants lost to their lease, which must fall back as
+/// clients leave; and the samples the DDS caches of received data hold (all topics, and the
+/// SEDP topics alone).
 fn discovery_status(node_name: &str, dp: &DomainParticipant) -> m::DiagnosticStatus {
     let readers = dp.discovered_readers().len();
     let writers = dp.discovered_writers().len();
     let topic_records = dp.discovered_topics().len();
+    let held = dp.cache_counts();
+    let cached_samples: usize = held.cached_samples.iter().map(|(_, n)| n).sum();
+    let sedp_samples: usize = held
+        .cached_samples
+        .iter()
+        .filter(|(t, _)| SEDP_TOPICS.contains(&t.as_str()))
+        .map(|(_, n)| n)
+        .sum();
     let kv = |k: &str, v: usize| m::KeyValue {
         key: k.into(),
         value: v.to_string(),
@@ -345,6 +358,10 @@ fn discovery_status(node_name: &str, dp: &DomainParticipant) -> m::DiagnosticSta
             kv("remote_readers", readers),
             kv("remote_writers", writers),
             kv("topic_records", topic_records),
+            kv("discovery_instances", held.builtin_reader_instances),
+            kv("attic_endpoints", held.attic_endpoints),
+            kv("cached_samples", cached_samples),
+            kv("sedp_samples", sedp_samples),
         ],
     }
 }
