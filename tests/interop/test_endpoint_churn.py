@@ -5,8 +5,9 @@ and on one it does not; the node's `<node>: discovery` line on /diagnostics must
 they live (so that the counts are seen to move) and come back to the baseline after: remote
 readers, remote writers and topic records (RustDDS kept one record of topic data per remote
 endpoint it had ever discovered: vendor/README.md, fix 4), the discovery readers' instances (one
-per remote endpoint that ever existed: fix 7) and the endpoints kept for participants lost to
-their lease (none here). Entries are counted, nothing is timed.
+per remote endpoint that ever existed: fix 7), the endpoints kept for participants lost to
+their lease (none here) and the samples in the SEDP topics' caches (every announcement and
+dispose, read or not, up to 4096 a topic: fix 9). Entries are counted, nothing is timed.
 """
 
 from __future__ import annotations
@@ -26,7 +27,8 @@ pytestmark = pytest.mark.dds
 REL = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=10)
 BE = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST, depth=10)
 ROUNDS, PER_ROUND = 3, 20
-KEYS = ("remote_readers", "remote_writers", "topic_records", "discovery_instances", "attic_endpoints")
+KEYS = ("remote_readers", "remote_writers", "topic_records", "discovery_instances", "attic_endpoints",
+        "sedp_samples")
 
 
 def test_subscriptions_that_come_and_go_leave_no_discovery_state(ros, start_node):
