@@ -3,6 +3,8 @@
 //! `FIELDS` table, and the CDR that ros2-client's serializer produces for a WingState must have
 //! the layout rclpy produces (documented in tests/interop/test_msgs_roundtrip.py).
 
+mod common;
+
 use byteorder::LittleEndian;
 use flapwing::msgs::{self as m, FLAPWING_MESSAGES, RosMessage};
 use ros2_client::dds::rustdds::serialization::{from_bytes, to_vec};
@@ -223,22 +225,8 @@ fn messages_round_trip_through_cdr() {
 /// (data/ros2msg), parsed by the same parser as the schemas.
 #[test]
 fn standard_types_match_their_embedded_definitions() {
-    use flapwing::bag::{msgdef, schema};
-    use flapwing::msgs::RosMessage;
-    fn check<M: RosMessage>() {
-        let name = format!("{}/{}", M::PACKAGE, M::TYPE);
-        let text = schema::definition(&name).unwrap_or_else(|| panic!("no definition of {name}"));
-        let want = msgdef::parse(&name, text).expect("parses").fields;
-        let ours: String = M::FIELDS
-            .iter()
-            .map(|(n, t)| format!("{t} {n}\n"))
-            .collect();
-        let got = msgdef::parse(&name, &ours).expect("parses").fields;
-        let strip = |fs: Vec<msgdef::Field>| -> Vec<_> {
-            fs.into_iter().map(|f| (f.name, f.base, f.arity)).collect()
-        };
-        assert_eq!(strip(got), strip(want), "{name}");
-    }
+    use common::definitions::assert_matches_embedded_definition as check;
+    use flapwing::bag::schema;
     check::<m::Time>();
     check::<m::Duration>();
     check::<m::Header>();

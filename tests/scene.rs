@@ -7,27 +7,13 @@ mod common;
 use common::flapwing;
 use common::scratch::Scratch;
 use flapwing::bag::reader::Bag;
+use flapwing::bag::schema;
 use flapwing::bag::writer::from_cdr;
-use flapwing::bag::{msgdef, schema};
-use flapwing::msgs::RosMessage;
 use flapwing::msgs::scene as fm;
 
 #[test]
 fn scene_types_match_their_embedded_definitions() {
-    fn check<M: RosMessage>() {
-        let name = format!("{}/{}", M::PACKAGE, M::TYPE);
-        let text = schema::definition(&name).unwrap_or_else(|| panic!("no definition of {name}"));
-        let want = msgdef::parse(&name, text).expect("parses").fields;
-        let ours: String = M::FIELDS
-            .iter()
-            .map(|(n, t)| format!("{t} {n}\n"))
-            .collect();
-        let got = msgdef::parse(&name, &ours).expect("parses").fields;
-        let strip = |fs: Vec<msgdef::Field>| -> Vec<_> {
-            fs.into_iter().map(|f| (f.name, f.base, f.arity)).collect()
-        };
-        assert_eq!(strip(got), strip(want), "{name}");
-    }
+    use common::definitions::assert_matches_embedded_definition as check;
     check::<fm::Color>();
     check::<fm::KeyValuePair>();
     check::<fm::ArrowPrimitive>();

@@ -1,6 +1,7 @@
 //! Helpers shared by the integration tests: running the `flapwing` binary, and the thesis cases.
 #![allow(dead_code)]
 
+pub mod definitions;
 pub mod scratch;
 
 use std::process::{Command, Output};
