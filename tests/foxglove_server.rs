@@ -391,6 +391,7 @@ fn listeners_take_parameters_commands_and_services() {
         let stats = server.stats();
         assert_eq!((stats.connected, stats.connections, stats.dropped), (1, 1, 0));
         assert_eq!((stats.commands_taken, stats.commands_refused), (2, 2));
+        assert_eq!((stats.services_succeeded, stats.services_failed), (2, 1));
         assert_eq!(stats.clients.len(), 1);
         assert_eq!(stats.clients[0].subscriptions, 1);
         ws.close(None).await.expect("close");

@@ -371,13 +371,15 @@ fn print_foxglove(r: &LiveReport) {
     let s = &r.stats;
     println!(
         "flapwing node: Foxglove on ws://{}: {} connection(s), {} messages sent, {} dropped for slow clients; \
-         {} commands taken, {} refused; CPU over {:.1} s: process {}, server thread {} of a core",
+         {} commands taken, {} refused; {} service calls succeeded, {} failed; CPU over {:.1} s: process {}, server thread {} of a core",
         r.addr,
         s.connections,
         r.sent,
         s.dropped,
         s.commands_taken,
         s.commands_refused,
+        s.services_succeeded,
+        s.services_failed,
         r.seconds,
         pct(r.cpu_process_s),
         pct(r.cpu_server_thread_s)

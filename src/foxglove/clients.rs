@@ -36,6 +36,9 @@ pub struct ServerStats {
     /// Commands published by clients and taken / refused.
     pub commands_taken: u64,
     pub commands_refused: u64,
+    /// Service calls answered with success / with failure.
+    pub services_succeeded: u64,
+    pub services_failed: u64,
 }
 
 struct Record {
@@ -154,6 +157,8 @@ pub(super) struct Listener {
     command_topic: String,
     taken: AtomicU64,
     refused: AtomicU64,
+    services_succeeded: AtomicU64,
+    services_failed: AtomicU64,
 }
 
 impl Listener {
@@ -171,6 +176,8 @@ impl Listener {
             command_topic,
             taken: AtomicU64::new(0),
             refused: AtomicU64::new(0),
+            services_succeeded: AtomicU64::new(0),
+            services_failed: AtomicU64::new(0),
         }
     }
 
@@ -212,7 +219,19 @@ impl Listener {
             clients,
             commands_taken: self.taken.load(Ordering::Relaxed),
             commands_refused: self.refused.load(Ordering::Relaxed),
+            services_succeeded: self.services_succeeded.load(Ordering::Relaxed),
+            services_failed: self.services_failed.load(Ordering::Relaxed),
         }
+    }
+
+    /// Counts a service call's answer.
+    pub(super) fn count_service_answer(&self, success: bool) {
+        let n = if success {
+            &self.services_succeeded
+        } else {
+            &self.services_failed
+        };
+        n.fetch_add(1, Ordering::Relaxed);
     }
 
     /// Data messages waiting in the queues of every client.

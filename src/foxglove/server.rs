@@ -100,19 +100,26 @@ fn trigger_reply(encoding: &str, success: bool, message: String) -> Result<Vec<u
     }
 }
 
-fn services(listener: &Arc<dyn ServiceListener>, prefix: &str) -> Vec<Service> {
+fn services(
+    listener: &Arc<dyn ServiceListener>,
+    prefix: &str,
+    counts: &Arc<Listener>,
+) -> Vec<Service> {
     ServiceCall::ALL
         .into_iter()
         .map(|call| {
-            let l = listener.clone();
+            let (l, counts) = (listener.clone(), counts.clone());
             Service::builder(
                 format!("{prefix}/{}", call.name()),
                 ServiceSchema::new("std_srvs/srv/Trigger"),
             )
             .async_handler_fn(move |req: Request| {
                 let (answer, encoding) = (l.call(call), req.encoding().to_owned());
+                let counts = counts.clone();
                 async move {
-                    match answer.await {
+                    let answer = answer.await;
+                    counts.count_service_answer(answer.is_ok());
+                    match answer {
                         Ok(message) => trigger_reply(&encoding, true, message),
                         Err(refusal) => trigger_reply(&encoding, false, refusal.to_string()),
                     }
@@ -186,7 +193,7 @@ impl FoxgloveServer {
             }));
         }
         if let Some(s) = &control.services {
-            ws = ws.services(services(s, &control.service_prefix));
+            ws = ws.services(services(s, &control.service_prefix, &listener));
         }
         if let Some((a, b)) = config.time_range {
             ws = ws.playback_time_range(a, b.max(a));

@@ -365,12 +365,13 @@ def test_services_over_the_websocket(node_ok, start_node, tmp_path):
         {"op": "call", "service": "/flapwing/reset"},
         {"op": "until", "topic": "/flapwing/wingbeat", "count": 30, "s": 30},
     ])
-    n.finish()
+    out = n.finish()
     answers = [e["response"] for e in events if e["kind"] == "serviceResponse"]
     print(answers)
     assert [(a["success"], a["message"].split(" at ")[0]) for a in answers] == [
         (False, "not paused"), (True, "paused"), (False, "already paused"), (True, "resumed"), (True, "reset to rest")], \
         answers
+    assert "3 service calls succeeded, 2 failed" in out, out
     assert [s["source"] for s in messages(events, "/flapwing/command_status")] == ["pause", "resume", "reset"]
     # After the reset the wing starts from rest: the wingbeat count starts again from 0 (after
     # any summary still on its way from before).
