@@ -166,6 +166,15 @@ def percentile(xs, q):
     return s[k]
 
 
+def qos(reliable: bool, depth: int, latched: bool = False):
+    """A keep-last QoS profile: reliable or best effort, volatile or transient-local."""
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                      history=HistoryPolicy.KEEP_LAST, depth=depth,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+
+
 # ---- rclpy: one context per session, one executor thread ---------------------------------
 
 

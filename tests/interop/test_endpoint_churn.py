@@ -12,17 +12,16 @@ from __future__ import annotations
 import threading
 
 import pytest
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from diagnostic_msgs.msg import DiagnosticArray
 from flapwing_msgs.msg import WingState
 
-from conftest import wait_until
+from conftest import qos, wait_until
 
 pytestmark = pytest.mark.dds
 
-REL = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=10)
-BE = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST, depth=10)
+REL = qos(True, 10)
+BE = qos(False, 10)
 ROUNDS, PER_ROUND = 3, 20
 KEYS = ("remote_readers", "remote_writers", "topic_records")
 

@@ -39,9 +39,8 @@ import time
 
 import pytest
 
-from conftest import B3, R3, REPO, wait_until
+from conftest import B3, R3, REPO, qos, wait_until
 
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from flapwing_msgs.msg import WingAero, WingbeatSummary, WingPower, WingState
 
@@ -49,10 +48,8 @@ pytestmark = pytest.mark.dds
 
 FOX = REPO / "tests" / "foxglove"
 BIN = REPO / "target" / "release" / "flapwing"
-BE = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST, depth=5000,
-                durability=DurabilityPolicy.VOLATILE)
-REL = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=5000,
-                 durability=DurabilityPolicy.VOLATILE)
+BE = qos(False, 5000)
+REL = qos(True, 5000)
 # Wingbeats skipped after a change before the lift-to-weight is within 1e-3 of its periodic value.
 SETTLE = 150
 WINDOW = 10

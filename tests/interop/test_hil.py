@@ -24,9 +24,8 @@ from pathlib import Path
 
 import pytest
 
-from conftest import DEFAULT_BIN, REPO, wait_until
+from conftest import DEFAULT_BIN, REPO, qos, wait_until
 
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from flapwing_msgs.msg import CommandStatus, DriveSample, SensorFrame
@@ -43,14 +42,10 @@ NAME = "hil"
 
 PARAMS = REPO / "params" / "hummingbird-dc.yaml"
 BIN = os.environ.get("FLAPWING_BIN", str(DEFAULT_BIN))
-BE1 = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST, depth=1,
-                 durability=DurabilityPolicy.VOLATILE)
-BE = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST, depth=1000,
-                durability=DurabilityPolicy.VOLATILE)
-REL_TL = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=1000,
-                    durability=DurabilityPolicy.TRANSIENT_LOCAL)
-REL = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=1000,
-                 durability=DurabilityPolicy.VOLATILE)
+BE1 = qos(False, 1)
+BE = qos(False, 1000)
+REL_TL = qos(True, 1000, latched=True)
+REL = qos(True, 1000)
 
 
 @pytest.fixture(scope="module", autouse=True)

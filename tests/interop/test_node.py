@@ -42,10 +42,9 @@ from pathlib import Path
 
 import pytest
 
-from conftest import B3, R3, ask, coeffs_of, percentile, same_coeffs, stamp_s, thread_names, wait_future, wait_until
+from conftest import B3, R3, ask, coeffs_of, percentile, qos, same_coeffs, stamp_s, thread_names, wait_future, wait_until
 
 from rclpy.parameter import Parameter, parameter_value_to_python
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from diagnostic_msgs.msg import DiagnosticArray
 from flapwing_msgs.msg import CommandStatus, WingAero, WingbeatSummary, WingCommand, WingPower, WingState
@@ -70,14 +69,10 @@ MASS, GRAVITY = 2.0e-6, 9.81  # params/defaults.yaml
 # per second at --rate max stays within what one single-threaded rclpy executor takes.
 PUBLISH_RATE = 200
 
-BE = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST, depth=1000,
-                durability=DurabilityPolicy.VOLATILE)
-REL = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=1000,
-                 durability=DurabilityPolicy.VOLATILE)
-REL_TL = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=1000,
-                    durability=DurabilityPolicy.TRANSIENT_LOCAL)
-CMD_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=100,
-                     durability=DurabilityPolicy.VOLATILE)
+BE = qos(False, 1000)
+REL = qos(True, 1000)
+REL_TL = qos(True, 1000, latched=True)
+CMD_QOS = qos(True, 100)
 
 TOPICS = {  # name: (type, reader QoS, DDS-level type name as rclpy's graph reports it)
     "/flapwing/state": (WingState, BE, "flapwing_msgs/msg/WingState"),

@@ -17,21 +17,18 @@ from pathlib import Path
 
 import pytest
 
-from conftest import NodeProcess, ask, check_node_binary, node_command_prefix, require_netns, stamp_s, wait_future, wait_until
+from conftest import NodeProcess, ask, check_node_binary, node_command_prefix, qos, require_netns, stamp_s, wait_future, wait_until
 
 from rcl_interfaces.msg import ParameterType
 from rclpy.parameter import Parameter, parameter_value_to_python
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from diagnostic_msgs.msg import DiagnosticArray
 from flapwing_msgs.msg import CommandStatus, WingbeatSummary
 
 pytestmark = pytest.mark.dds
 
-RELIABLE = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=1000,
-                      durability=DurabilityPolicy.VOLATILE)
-LATCHED = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=1000,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+RELIABLE = qos(True, 1000)
+LATCHED = qos(True, 1000, latched=True)
 WINGBEAT_CEILING = 2000  # summaries in any second (src/realtime/ceiling.rs)
 R3_STEP_RATE = 240.0 * 120  # steps per second at real time, 240 Hz, 120 steps per wingbeat
 
