@@ -87,7 +87,7 @@ check() {
 
 check rustdds 0.15.1 @LICENSE.md keep-last-replace gap-for-lost-fragments modification-notices poll-interrupted \
   rediscovery-and-topic-sources late-reader-gap spdp-liveness-room forget-finished-instances \
-  cache-counts sedp-read-samples-released
+  cache-counts sedp-read-samples-released lost-participants-forgotten
 check ros2-client 0.12.1 "$work/rustdds-0.15.1/LICENSE.md" descriptors-and-integers decode-with
 
 # ---- foxglove: pinned SHA-256, trimmed, build.rs and no LICENSE.md ------------------------------
