@@ -7,7 +7,9 @@ readers, remote writers and topic records (RustDDS kept one record of topic data
 endpoint it had ever discovered: vendor/README.md, fix 4), the discovery readers' instances (one
 per remote endpoint that ever existed: fix 7), the endpoints kept for participants lost to
 their lease (none here) and the samples in the SEDP topics' caches (every announcement and
-dispose, read or not, up to 4096 a topic: fix 9). Entries are counted, nothing is timed.
+dispose, read or not, up to 4096 a topic: fix 9). The line's `cached_samples` (all topics)
+is not compared: the caches of other topics fill up to their limits and stay there. Entries
+are counted, nothing is timed.
 """
 
 from __future__ import annotations
@@ -47,7 +49,7 @@ def test_subscriptions_that_come_and_go_leave_no_discovery_state(ros, start_node
 
     def counts():
         with lock:
-            return dict(latest) if all(k in latest for k in KEYS) else None
+            return {k: latest[k] for k in KEYS} if all(k in latest for k in KEYS) else None
 
     def after(n):
         """The counts of a report at least n reports after now."""
