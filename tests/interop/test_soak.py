@@ -9,12 +9,14 @@ It fails if:
   - the recording is unfinished, damaged (`inspect --verify`), incomplete by the node's own
     count, or does not rerun to identical bytes (`replay --to-node`);
   - memory: the node's peak RSS after the first minute exceeds its RSS at one minute by more
-    than GROWTH_BOUND_MB. Measured 2026-12-17 at load 20-27 (benches/soak.sh 3): 22 MB over
-    minutes 1-3, nearly all of it with the subscriber churn (subscriptions created and
-    destroyed about 390 times a minute: the node grows 6-10 MB a minute with it, flat
-    without it; README "Soak"). The bound is three times that: it fails a leak per message
-    (5000 messages a second leaking 100 bytes each is 30 MB a minute) or a churn leak grown
-    worse, never the noise of a shared machine. Memory, not time: nothing here is timed.
+    than GROWTH_BOUND_MB. Measured over minutes 1-3 on 2026-12-18, with RustDDS's caches of
+    remote endpoints bounded (vendor/README.md, fixes 5, 7, 9, 10; docs/soak.md): 0.6 MB in this
+    test (load 10), 1.4 MB in a 22-minute soak (load 14-20), 1.9 MB in the hour before fixes 7-10
+    (22 MB on 2026-12-17, before fix 5, when the churn grew the node 6-10 MB a minute). The
+    bound is four times the largest of those and holds a recorder split's step (about 4 MB at
+    most seen) with room: it fails a leak per message (5000 messages a second leaking 100 bytes
+    each is 30 MB a minute) or a churn leak of 20 kB per subscription (the soak makes about 300
+    a minute), never the noise of a shared machine. Memory, not time: nothing here is timed.
 
 Runs benches/soak.sh in its own nested network namespace (no other test's participants).
 """
@@ -32,7 +34,7 @@ from conftest import REPO, require_netns
 pytestmark = pytest.mark.dds
 
 MINUTES = 3
-GROWTH_BOUND_MB = 64.0
+GROWTH_BOUND_MB = 8.0
 
 
 def test_three_minute_soak(tmp_path):
