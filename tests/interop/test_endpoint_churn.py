@@ -4,7 +4,12 @@ An rclpy participant creates and destroys subscriptions in rounds, on a topic th
 and on one it does not; the node's `<node>: discovery` line on /diagnostics must count them while
 they live (so that the counts are seen to move) and come back to the baseline after: remote
 readers, remote writers and topic records (RustDDS kept one record of topic data per remote
-endpoint it had ever discovered: vendor/README.md, fix 3). Entries are counted, nothing is timed.
+endpoint it had ever discovered: vendor/README.md, fix 4), the discovery readers' instances (one
+per remote endpoint that ever existed: fix 7), the endpoints kept for participants lost to
+their lease (none here) and the samples in the SEDP topics' caches (every announcement and
+dispose, read or not, up to 4096 a topic: fix 9). The line's `cached_samples` (all topics)
+is not compared: the caches of other topics fill up to their limits and stay there. Entries
+are counted, nothing is timed.
 """
 
 from __future__ import annotations
@@ -23,7 +28,8 @@ pytestmark = pytest.mark.dds
 REL = qos(True, 10)
 BE = qos(False, 10)
 ROUNDS, PER_ROUND = 3, 20
-KEYS = ("remote_readers", "remote_writers", "topic_records")
+KEYS = ("remote_readers", "remote_writers", "topic_records", "discovery_instances", "attic_endpoints",
+        "sedp_samples")
 
 
 def test_subscriptions_that_come_and_go_leave_no_discovery_state(ros, start_node):
@@ -43,7 +49,7 @@ def test_subscriptions_that_come_and_go_leave_no_discovery_state(ros, start_node
 
     def counts():
         with lock:
-            return dict(latest) if all(k in latest for k in KEYS) else None
+            return {k: latest[k] for k in KEYS} if all(k in latest for k in KEYS) else None
 
     def after(n):
         """The counts of a report at least n reports after now."""
@@ -67,6 +73,7 @@ def test_subscriptions_that_come_and_go_leave_no_discovery_state(ros, start_node
             grown = counts()
             print(f"[churn] round {r}: {grown}")
             assert grown["topic_records"] > base["topic_records"], (base, grown)
+            assert grown["discovery_instances"] >= base["discovery_instances"] + PER_ROUND, (base, grown)
             for s in subs:
                 ros.node.destroy_subscription(s)
             wait_until(lambda: (counts() or {}).get("remote_readers") == base["remote_readers"], 60.0, 0.05,
