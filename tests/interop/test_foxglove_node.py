@@ -39,9 +39,8 @@ import time
 
 import pytest
 
-from conftest import B3, R3, REPO, wait_until
+from conftest import B3, R3, REPO, qos, wait_until
 
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from flapwing_msgs.msg import WingAero, WingbeatSummary, WingPower, WingState
 
@@ -49,10 +48,8 @@ pytestmark = pytest.mark.dds
 
 FOX = REPO / "tests" / "foxglove"
 BIN = REPO / "target" / "release" / "flapwing"
-BE = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST, depth=5000,
-                durability=DurabilityPolicy.VOLATILE)
-REL = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=5000,
-                 durability=DurabilityPolicy.VOLATILE)
+BE = qos(False, 5000)
+REL = qos(True, 5000)
 # Wingbeats skipped after a change before the lift-to-weight is within 1e-3 of its periodic value.
 SETTLE = 150
 WINDOW = 10
@@ -365,12 +362,13 @@ def test_services_over_the_websocket(node_ok, start_node, tmp_path):
         {"op": "call", "service": "/flapwing/reset"},
         {"op": "until", "topic": "/flapwing/wingbeat", "count": 30, "s": 30},
     ])
-    n.finish()
+    out = n.finish()
     answers = [e["response"] for e in events if e["kind"] == "serviceResponse"]
     print(answers)
     assert [(a["success"], a["message"].split(" at ")[0]) for a in answers] == [
         (False, "not paused"), (True, "paused"), (False, "already paused"), (True, "resumed"), (True, "reset to rest")], \
         answers
+    assert "3 service calls succeeded, 2 failed" in out, out
     assert [s["source"] for s in messages(events, "/flapwing/command_status")] == ["pause", "resume", "reset"]
     # After the reset the wing starts from rest: the wingbeat count starts again from 0 (after
     # any summary still on its way from before).
