@@ -21,6 +21,17 @@
 //! - `WingbeatSummary` by (reset epoch, wingbeat index): summaries dropped from a full ring at
 //!   `--rate max` leave gaps, and the index restarts at 0 after each reset;
 //! - header stamps are wall-clock and are taken from the recording; every other byte must match.
+//!
+//! The recorded outputs come to the comparison in the order it meets them ([`outputs`]): from a
+//! [`RecordedRun`]'s lists, or read from the file as the engine goes ([`StreamedRun`], what the
+//! command does: memory bounded by what is in flight, not by the recording's length).
+
+mod observer;
+mod outputs;
+mod stream;
+mod wingbeats;
+
+pub use stream::StreamedRun;
 
 use super::integrity::{CrcCheck, DamagedChunk};
 use super::messages::ReadOptions;
@@ -33,10 +44,10 @@ use crate::hil::runtime::DriveRecord;
 use crate::hil::{HilConfig, Mode, Rig};
 use crate::model::{WingModel, WingParameters};
 use crate::msgs as m;
-use crate::msgs::convert::{self, Frames};
-use crate::realtime::wingbeat::CompletedWingbeat;
-use crate::realtime::{DriveConfig, Engine, EngineConfig, StepEvent, WingbeatSummary};
-use std::collections::{BTreeMap, HashMap};
+use crate::msgs::convert;
+use crate::realtime::{DriveConfig, Engine, EngineConfig};
+use observer::Observer;
+use outputs::Outputs;
 
 /// A recording's hardware-in-the-loop configuration (metadata `hil`).
 #[derive(Debug, Clone, PartialEq, serde::Deserialize)]
@@ -112,6 +123,74 @@ fn held_controls(bag: &Parts, chunk: &DamagedChunk) -> bool {
         })
 }
 
+/// After a read of the whole recording: why it ended early, if it did (`run.truncated`), and the
+/// log time the comparison stops at (None: it covers everything read). A skipped chunk that
+/// held controls ends it at its start, a part left out where the parts after it begin.
+fn end_of_comparison(bag: &Parts, run: &mut RecordedRun) -> Option<u64> {
+    run.truncated = bag
+        .damage()
+        .map(|d| bag.damage_reason(d))
+        .or(run.lost.as_ref().map(|d| d.reason.clone()));
+    let chunk_cutoff = run
+        .skipped
+        .iter()
+        .filter(|c| held_controls(bag, c))
+        .map(|c| c.start_ns.unwrap_or(0))
+        .min();
+    let gap = bag.first_gap_end();
+    let cutoff = match (chunk_cutoff, gap) {
+        (Some(a), Some(b)) => Some(a.min(b)),
+        (a, b) => a.or(b),
+    };
+    if let Some(c) = cutoff {
+        run.truncated = Some(format!(
+            "compared up to log time {} ({c} ns): {}",
+            crate::bag::inspect::utc_iso8601(c),
+            if chunk_cutoff == cutoff {
+                "a damaged chunk skipped there may have held commands or parameter changes"
+            } else {
+                "a part of the recording left out before it may have held commands or parameter changes"
+            }
+        ));
+    }
+    cutoff
+}
+
+/// The parameters, engine configuration and HIL configuration from the `flapwing` metadata
+/// record of a recording of the node.
+fn read_metadata(bag: &Parts, run: &mut RecordedRun) -> Result<(), BagError> {
+    let meta = bag.metadata_record(RUN_METADATA).ok_or_else(|| {
+        BagError::Format(format!(
+            "no `{RUN_METADATA}` metadata record: not a recording of `flapwing node`"
+        ))
+    })?;
+    let field = |k: &str| {
+        meta.get(k)
+            .ok_or_else(|| BagError::Format(format!("metadata record lacks `{k}`")))
+    };
+    if field("source")? != "node" {
+        return Err(BagError::Format(format!(
+            "--to-node needs a recording of `flapwing node`, this one is from `{}`",
+            field("source")?
+        )));
+    }
+    run.params =
+        serde_json::from_str(field("wing_parameters")?).map_err(|source| BagError::Metadata {
+            key: "wing_parameters",
+            source,
+        })?;
+    run.engine = serde_json::from_str(field("engine")?).map_err(|source| BagError::Metadata {
+        key: "engine",
+        source,
+    })?;
+    if let Some(h) = meta.get("hil") {
+        run.hil = Some(
+            serde_json::from_str(h).map_err(|source| BagError::Metadata { key: "hil", source })?,
+        );
+    }
+    Ok(())
+}
+
 impl RecordedRun {
     /// Reads a recording made by `flapwing node --record` (finished or crashed: a crashed file
     /// gives what its closed chunks hold, and `truncated` says where it ends). A damaged chunk,
@@ -119,6 +198,7 @@ impl RecordedRun {
     /// that CRC covers), is an error unless `options` skip damage; a skipped chunk that held
     /// controls ends the comparison at its start. The parts of a bag folder are one run; a
     /// part left out (it would not open) ends the comparison where the parts after it begin.
+    /// Every output is held in memory: [`StreamedRun`] reads them as the rerun goes instead.
     pub fn from_bag(recording: &impl Recording, options: ReadOptions) -> Result<Self, BagError> {
         let parts = recording.parts();
         let bag = &parts;
@@ -152,32 +232,7 @@ impl RecordedRun {
         run.skipped = read.skipped();
         run.lost = read.lost().cloned();
         drop(read);
-        run.truncated = bag
-            .damage()
-            .map(|d| bag.damage_reason(d))
-            .or(run.lost.as_ref().map(|d| d.reason.clone()));
-        let chunk_cutoff = run
-            .skipped
-            .iter()
-            .filter(|c| held_controls(bag, c))
-            .map(|c| c.start_ns.unwrap_or(0))
-            .min();
-        let gap = bag.first_gap_end();
-        let cutoff = match (chunk_cutoff, gap) {
-            (Some(a), Some(b)) => Some(a.min(b)),
-            (a, b) => a.or(b),
-        };
-        if let Some(c) = cutoff {
-            run.truncated = Some(format!(
-                "compared up to log time {} ({c} ns): {}",
-                crate::bag::inspect::utc_iso8601(c),
-                if chunk_cutoff == cutoff {
-                    "a damaged chunk skipped there may have held commands or parameter changes"
-                } else {
-                    "a part of the recording left out before it may have held commands or parameter changes"
-                }
-            ));
-        }
+        let cutoff = end_of_comparison(bag, &mut run);
         run.statuses = before(statuses, cutoff);
         run.parameter_events = before(events, cutoff);
         run.states = before(states, cutoff);
@@ -198,40 +253,49 @@ impl RecordedRun {
         run.wingbeats = before(beats, cutoff);
         run.drives = before(drives, cutoff);
         run.sensors = before(sensors, cutoff);
-
-        let meta = bag.metadata_record(RUN_METADATA).ok_or_else(|| {
-            BagError::Format(format!(
-                "no `{RUN_METADATA}` metadata record: not a recording of `flapwing node`"
-            ))
-        })?;
-        let field = |k: &str| {
-            meta.get(k)
-                .ok_or_else(|| BagError::Format(format!("metadata record lacks `{k}`")))
-        };
-        if field("source")? != "node" {
-            return Err(BagError::Format(format!(
-                "--to-node needs a recording of `flapwing node`, this one is from `{}`",
-                field("source")?
-            )));
-        }
-        run.params = serde_json::from_str(field("wing_parameters")?).map_err(|source| {
-            BagError::Metadata {
-                key: "wing_parameters",
-                source,
-            }
-        })?;
-        run.engine =
-            serde_json::from_str(field("engine")?).map_err(|source| BagError::Metadata {
-                key: "engine",
-                source,
-            })?;
-        if let Some(h) = meta.get("hil") {
-            run.hil = Some(
-                serde_json::from_str(h)
-                    .map_err(|source| BagError::Metadata { key: "hil", source })?,
-            );
-        }
+        read_metadata(bag, &mut run)?;
         Ok(run)
+    }
+}
+
+/// What the rerun must know of the recording before it starts, to know when it is done.
+#[derive(Debug, Clone, Copy, Default)]
+struct Facts {
+    /// The largest step of a recorded state, and of a recorded status (0 if none).
+    last_state_step: u64,
+    last_status_step: u64,
+    /// Recorded statuses of source `divergence`.
+    divergences: usize,
+    /// The index of the last recorded wingbeat summary.
+    last_wingbeat: Option<u64>,
+    /// Recorded sensor frames.
+    sensors: usize,
+}
+
+impl Facts {
+    fn of(run: &RecordedRun) -> Self {
+        Self {
+            last_state_step: run.states.iter().map(|s| s.step).max().unwrap_or(0),
+            last_status_step: run
+                .statuses
+                .iter()
+                .map(|s| s.applied_at_step)
+                .max()
+                .unwrap_or(0),
+            divergences: run
+                .statuses
+                .iter()
+                .filter(|s| s.source == "divergence")
+                .count(),
+            last_wingbeat: run.wingbeats.last().map(|w| w.wingbeat),
+            sensors: run.sensors.len(),
+        }
+    }
+
+    /// The step after which nothing recorded is left to compare.
+    fn last_step(&self, run: &RecordedRun) -> u64 {
+        let drives = run.drives.iter().map(|d| d.arrival_step).max().unwrap_or(0);
+        self.last_state_step.max(self.last_status_step).max(drives)
     }
 }
 
@@ -414,38 +478,6 @@ fn max_abs_diff<M: serde::Serialize>(a: &M, b: &M) -> f64 {
     acc
 }
 
-/// For each recorded state, the index of the message of `others` from the same sample: the one
-/// with the same header stamp (the node stamps the three alike), or by order where stamps
-/// repeat.
-fn pair<M>(
-    states: &[m::WingState],
-    others: &[M],
-    header: impl Fn(&M) -> &m::Header,
-) -> Vec<Option<usize>> {
-    let key = |h: &m::Header| (h.stamp.sec, h.stamp.nanosec);
-    let by_stamp: HashMap<(i32, u32), usize> = others
-        .iter()
-        .enumerate()
-        .map(|(i, o)| (key(header(o)), i))
-        .collect();
-    let unique_states = states
-        .iter()
-        .map(|s| key(&s.header))
-        .collect::<std::collections::HashSet<_>>()
-        .len()
-        == states.len();
-    if by_stamp.len() == others.len() && unique_states {
-        states
-            .iter()
-            .map(|s| by_stamp.get(&key(&s.header)).copied())
-            .collect()
-    } else {
-        (0..states.len())
-            .map(|i| (i < others.len()).then_some(i))
-            .collect()
-    }
-}
-
 /// Compares one rerun message with its recorded counterpart (header taken from the recording).
 fn compare<M: serde::Serialize + std::fmt::Debug>(
     c: &mut TopicComparison,
@@ -466,155 +498,6 @@ fn compare<M: serde::Serialize + std::fmt::Debug>(
             "{what}: max |difference| {d:e}\n  recorded {recorded:?}\n  rerun    {rerun:?}"
         ));
     }
-}
-
-/// What the rerun compares as it goes: the recorded samples by step, the wingbeats it makes.
-struct Observer<'a> {
-    run: &'a RecordedRun,
-    frames: Frames,
-    states: TopicComparison,
-    aero: TopicComparison,
-    power: TopicComparison,
-    samples: std::iter::Peekable<std::collections::btree_map::IntoIter<u64, Vec<usize>>>,
-    /// The aero and power message of each state ([`pair`]).
-    aero_of: Vec<Option<usize>>,
-    power_of: Vec<Option<usize>>,
-    /// Rerun wingbeats by (epoch, index).
-    beats: HashMap<(u64, u64), WingbeatSummary>,
-    epoch: u64,
-    last_index: Option<u64>,
-    divergences: usize,
-}
-
-impl<'a> Observer<'a> {
-    fn new(run: &'a RecordedRun) -> Self {
-        let mut by_step: BTreeMap<u64, Vec<usize>> = BTreeMap::new();
-        for (i, s) in run.states.iter().enumerate() {
-            by_step.entry(s.step).or_default().push(i);
-        }
-        Self {
-            run,
-            frames: Frames::new("flapwing"),
-            states: TopicComparison::new("flapwing_msgs/WingState", run.states.len()),
-            aero: TopicComparison::new("flapwing_msgs/WingAero", run.aero.len()),
-            power: TopicComparison::new("flapwing_msgs/WingPower", run.power.len()),
-            samples: by_step.into_iter().peekable(),
-            aero_of: pair(&run.states, &run.aero, |a| &a.header),
-            power_of: pair(&run.states, &run.power, |p| &p.header),
-            beats: HashMap::new(),
-            epoch: 0,
-            last_index: None,
-            divergences: 0,
-        }
-    }
-
-    /// Compares the samples recorded at the engine's step, if any (a sample is taken after a
-    /// step, before the next tick's controls).
-    fn observe(&mut self, engine: &Engine) {
-        let idx = engine.step_index();
-        let Some((step, _)) = self.samples.peek() else {
-            return;
-        };
-        if *step != idx {
-            return;
-        }
-        let (_, list) = self.samples.next().unwrap_or_default();
-        let sample = engine.sample();
-        let (run, f) = (self.run, &self.frames);
-        for i in list {
-            let rec = &run.states[i];
-            let mut new = convert::wing_state(&sample, 0, f);
-            new.header = rec.header.clone();
-            compare(&mut self.states, &format!("state at step {idx}"), rec, &new);
-            if let Some(rec) = self.aero_of[i].and_then(|k| run.aero.get(k)) {
-                let mut new = convert::wing_aero(&sample, 0, f);
-                new.header = rec.header.clone();
-                compare(&mut self.aero, &format!("aero at step {idx}"), rec, &new);
-            }
-            if let Some(rec) = self.power_of[i].and_then(|k| run.power.get(k)) {
-                let mut new = convert::wing_power(&sample, 0, f);
-                new.header = rec.header.clone();
-                compare(&mut self.power, &format!("power at step {idx}"), rec, &new);
-            }
-        }
-    }
-
-    /// The wing went back to rest (a reset or a divergence): a new epoch of wingbeat indices.
-    fn new_epoch(&mut self) {
-        self.epoch += 1;
-        self.last_index = None;
-    }
-
-    fn event(&mut self, e: StepEvent) {
-        match e {
-            StepEvent::Wingbeat(w) => {
-                // A drop in the index is a reset this rerun did not see as one (a board's
-                // restart frame).
-                if self.last_index.is_some_and(|l| w.wingbeat <= l) {
-                    self.epoch += 1;
-                }
-                self.last_index = Some(w.wingbeat);
-                self.beats.insert((self.epoch, w.wingbeat), w);
-            }
-            StepEvent::Diverged { .. } => {
-                self.divergences += 1;
-                self.new_epoch();
-            }
-            StepEvent::Nothing => {}
-        }
-    }
-
-    /// A step's event of an engine that hands out wingbeats unfitted.
-    fn unfitted(&mut self, e: StepEvent<CompletedWingbeat>, engine: &Engine) {
-        self.event(e.map_wingbeat(|c| c.summarize(engine.completed_samples())));
-        self.observe(engine);
-    }
-
-    /// The last recorded wingbeat has its counterpart.
-    fn beats_done(&self) -> bool {
-        match self.run.wingbeats.last() {
-            None => true,
-            Some(w) => self.beats.contains_key(&(self.epoch, w.wingbeat)),
-        }
-    }
-
-    /// The recorded wingbeats against the rerun's, by (epoch, index).
-    fn wingbeats(&self) -> TopicComparison {
-        let run = self.run;
-        let mut beats = TopicComparison::new("flapwing_msgs/WingbeatSummary", run.wingbeats.len());
-        // Recorded wingbeats: a drop in the index means a reset.
-        let mut rec_epoch = 0u64;
-        let mut last_index: Option<u64> = None;
-        for rec in &run.wingbeats {
-            if last_index.is_some_and(|l| rec.wingbeat <= l) {
-                rec_epoch += 1;
-            }
-            last_index = Some(rec.wingbeat);
-            // Resets with no wingbeat in between leave no trace here: try the next epochs too.
-            let found = (rec_epoch..=self.epoch)
-                .find_map(|e| self.beats.get(&(e, rec.wingbeat)).map(|w| (e, w)));
-            if let Some((e, w)) = found {
-                rec_epoch = e;
-                let mut new = convert::wingbeat(w, 0, &self.frames);
-                new.header = rec.header.clone();
-                compare(&mut beats, &format!("wingbeat {}", rec.wingbeat), rec, &new);
-            }
-        }
-        beats
-    }
-}
-
-/// The step after which nothing recorded is left to compare.
-fn last_recorded_step(run: &RecordedRun) -> u64 {
-    let states = run.states.iter().map(|s| s.step).max().unwrap_or(0);
-    let statuses = run
-        .statuses
-        .iter()
-        .map(|s| s.applied_at_step)
-        .max()
-        .unwrap_or(0);
-    let drives = run.drives.iter().map(|d| d.arrival_step).max().unwrap_or(0);
-    states.max(statuses).max(drives)
 }
 
 /// Applies the recorded controls due at the engine's step (one due before it is a problem);
@@ -675,8 +558,17 @@ fn apply_due(
 
 /// Feeds the recorded controls into a fresh engine and compares its messages with the recording.
 pub fn rerun(run: &RecordedRun) -> Result<RerunReport, BagError> {
+    rerun_with(run, &Facts::of(run), &mut outputs::Memory::new(run))
+}
+
+/// [`rerun`] against `outputs`: `run` gives the controls (its lists of outputs are not read).
+fn rerun_with(
+    run: &RecordedRun,
+    facts: &Facts,
+    outputs: &mut dyn Outputs,
+) -> Result<RerunReport, BagError> {
     if let Some(hil) = &run.hil {
-        return rerun_hil(run, hil);
+        return rerun_hil(run, hil, facts, outputs);
     }
     let mut problems = Vec::new();
     let model = WingModel::new(run.params).map_err(BagError::RecordedModel)?;
@@ -684,9 +576,8 @@ pub fn rerun(run: &RecordedRun) -> Result<RerunReport, BagError> {
     let actions = actions(run, &mut problems);
     let controls_applied = actions.len();
     let mut actions = actions.into_iter().peekable();
-    let mut observer = Observer::new(run);
-    let divergences_recorded = recorded_divergences(run);
-    let last_step = last_recorded_step(run);
+    let mut observer = Observer::new(outputs, facts.last_wingbeat);
+    let last_step = facts.last_step(run);
     // At `--rate max` samples are ~1 ms of wall time apart, a few wingbeats.
     let extra_steps = 64 * u64::from(run.engine.steps_per_beat.max(4));
 
@@ -694,6 +585,7 @@ pub fn rerun(run: &RecordedRun) -> Result<RerunReport, BagError> {
         let idx = engine.step_index();
         observer.observe(&engine);
         apply_due(&mut engine, &mut actions, &mut observer, &mut problems);
+        observer.failed()?;
         if idx >= last_step && (observer.beats_done() || idx >= last_step + extra_steps) {
             // The last wingbeats may complete after the last sample: go on (bounded) until the
             // rerun has produced the last recorded one.
@@ -702,42 +594,16 @@ pub fn rerun(run: &RecordedRun) -> Result<RerunReport, BagError> {
         let e = engine.step();
         observer.event(e);
     }
-    let beats = observer.wingbeats();
+    let divergences_rerun = observer.divergences();
+    let (topics, _) = observer.finish()?;
     Ok(RerunReport {
         steps: engine.step_index(),
         controls_applied,
-        divergences_recorded,
-        divergences_rerun: observer.divergences,
-        topics: vec![observer.states, observer.aero, observer.power, beats],
+        divergences_recorded: facts.divergences,
+        divergences_rerun,
+        topics,
         problems,
     })
-}
-
-fn recorded_divergences(run: &RecordedRun) -> usize {
-    run.statuses
-        .iter()
-        .filter(|s| s.source == "divergence")
-        .count()
-}
-
-/// The rerun's sensor frames against the recorded ones, in order, byte for byte (the header
-/// aside: its stamp is the wall clock outside lockstep).
-struct SensorCheck<'a> {
-    recorded: &'a [m::SensorFrame],
-    made: usize,
-    comparison: TopicComparison,
-}
-
-impl SensorCheck<'_> {
-    fn check(&mut self, f: &crate::hil::SensorFrame) {
-        if let Some(rec) = self.recorded.get(self.made) {
-            let mut new = crate::hil::convert::sensor_msg(f, 0, &rec.header.frame_id);
-            new.header = rec.header.clone();
-            let what = format!("sensor frame {} (tick {})", self.made, f.tick);
-            compare(&mut self.comparison, &what, rec, &new);
-        }
-        self.made += 1;
-    }
 }
 
 /// What the rerun of a HIL run feeds the rig at a step, in the order the loop did.
@@ -748,7 +614,12 @@ enum HilInput {
 
 /// A HIL run: the recorded drive frames fed to a fresh rig at their steps (and the wall-clock
 /// watchdog's trips replayed at theirs), its sensor frames compared byte for byte in order.
-fn rerun_hil(run: &RecordedRun, hil: &RecordedHil) -> Result<RerunReport, BagError> {
+fn rerun_hil(
+    run: &RecordedRun,
+    hil: &RecordedHil,
+    facts: &Facts,
+    outputs: &mut dyn Outputs,
+) -> Result<RerunReport, BagError> {
     let mut problems = Vec::new();
     let model = WingModel::new(run.params).map_err(BagError::RecordedModel)?;
     let engine = Engine::with_drive(model, run.engine, hil.drive)
@@ -757,9 +628,8 @@ fn rerun_hil(run: &RecordedRun, hil: &RecordedHil) -> Result<RerunReport, BagErr
     let actions = actions(run, &mut problems);
     let controls_applied = actions.len();
     let mut actions = actions.into_iter().peekable();
-    let mut observer = Observer::new(run);
-    let divergences_recorded = recorded_divergences(run);
-    let last_step = last_recorded_step(run);
+    let mut observer = Observer::new(outputs, facts.last_wingbeat);
+    let last_step = facts.last_step(run);
     let lockstep = hil.config.mode == Mode::Lockstep;
 
     // Frames and trips by (step, then the wall-clock time the loop stamped them with).
@@ -781,17 +651,12 @@ fn rerun_hil(run: &RecordedRun, hil: &RecordedHil) -> Result<RerunReport, BagErr
     inputs.sort_by_key(|(step, ns, _)| (*step, *ns));
     let mut inputs = inputs.into_iter().peekable();
 
-    let mut sensors = SensorCheck {
-        recorded: &run.sensors,
-        made: 0,
-        comparison: TopicComparison::new("flapwing_msgs/SensorFrame", run.sensors.len()),
-    };
-
     loop {
         observer.observe(rig.engine());
         if apply_due(rig.engine_mut(), &mut actions, &mut observer, &mut problems) {
             rig.sync_limits();
         }
+        observer.failed()?;
         let idx = rig.engine().step_index();
         while inputs.peek().is_some_and(|(s, _, _)| *s <= idx) {
             let Some((s, _, input)) = inputs.next() else {
@@ -814,7 +679,7 @@ fn rerun_hil(run: &RecordedRun, hil: &RecordedHil) -> Result<RerunReport, BagErr
                     let h = rig
                         .on_frame_with(&r.frame.encode(), now, |e, engine| obs.unfitted(e, engine));
                     if let Some(reply) = h.reply {
-                        sensors.check(&reply);
+                        observer.sensor(&reply);
                     }
                 }
             }
@@ -823,6 +688,7 @@ fn rerun_hil(run: &RecordedRun, hil: &RecordedHil) -> Result<RerunReport, BagErr
                 break;
             }
         }
+        observer.failed()?;
         if rig.engine().step_index() != idx {
             continue;
         }
@@ -844,7 +710,7 @@ fn rerun_hil(run: &RecordedRun, hil: &RecordedHil) -> Result<RerunReport, BagErr
             break;
         }
         if done
-            && (sensors.made >= run.sensors.len()
+            && (observer.sensors_made() >= facts.sensors
                 || idx >= last_step + 64 * u64::from(rig.engine().steps_per_tick()))
         {
             break;
@@ -852,29 +718,25 @@ fn rerun_hil(run: &RecordedRun, hil: &RecordedHil) -> Result<RerunReport, BagErr
         let (frame, e, _) = rig.advance();
         observer.unfitted(e, rig.engine());
         if let Some(f) = frame {
-            sensors.check(&f);
+            observer.sensor(&f);
         }
     }
-    if sensors.made != run.sensors.len() {
+    if observer.sensors_made() != facts.sensors {
         problems.push(format!(
             "the rerun made {} sensor frames, the recording holds {}",
-            sensors.made,
-            run.sensors.len()
+            observer.sensors_made(),
+            facts.sensors
         ));
     }
-    let beats = observer.wingbeats();
+    let divergences_rerun = observer.divergences();
+    let (mut topics, sensors) = observer.finish()?;
+    topics.push(sensors);
     Ok(RerunReport {
         steps: rig.engine().step_index(),
         controls_applied,
-        divergences_recorded,
-        divergences_rerun: observer.divergences,
-        topics: vec![
-            observer.states,
-            observer.aero,
-            observer.power,
-            beats,
-            sensors.comparison,
-        ],
+        divergences_recorded: facts.divergences,
+        divergences_rerun,
+        topics,
         problems,
     })
 }

@@ -7,7 +7,7 @@ use clap::Args as ClapArgs;
 use flapwing::app::replay::{self, ReplayConfig, ReplaySummary};
 use flapwing::bag::folder::BagSet;
 use flapwing::bag::messages::ReadOptions;
-use flapwing::bag::rerun::{self, RecordedRun, RerunReport};
+use flapwing::bag::rerun::{RerunReport, StreamedRun};
 use flapwing::foxglove::ServerConfig;
 use flapwing::foxglove::replay as fox_replay;
 use flapwing::readable::Readable;
@@ -107,8 +107,8 @@ fn to_node(args: &Args) -> Result<()> {
     }
     let set = BagSet::open(&args.file, args.skip_damaged)?;
     super::damage::warn_set(&set);
-    let run =
-        RecordedRun::from_bag(&set, ReadOptions::skipping(args.skip_damaged)).map_err(|e| {
+    let streamed =
+        StreamedRun::from_bag(&set, ReadOptions::skipping(args.skip_damaged)).map_err(|e| {
             // Damage errors name the file already.
             if e.is_damage() {
                 anyhow::Error::new(e)
@@ -116,12 +116,13 @@ fn to_node(args: &Args) -> Result<()> {
                 anyhow::Error::new(e).context(args.file.display().to_string())
             }
         })?;
+    let run = &streamed.run;
     if let Some(t) = &run.truncated {
         eprintln!(
             "flapwing replay: warning: the recording ends early ({t}); comparing what is readable"
         );
     }
-    let report = rerun::rerun(&run)?;
+    let report = streamed.rerun(&set)?;
     if args.json {
         let skipped = serde_json::json!({
             "skipped_chunks": run.skipped,
