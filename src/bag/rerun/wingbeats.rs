@@ -103,3 +103,139 @@ impl Wingbeats {
         self.comparison
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::outputs::{Counts, Sample};
+    use super::*;
+    use crate::model::{WingModel, WingParameters};
+    use crate::realtime::{Engine, EngineConfig, StepEvent};
+    use proptest::prelude::*;
+    use std::collections::HashMap;
+
+    /// The recorded wingbeats, of which the first `available` have been read.
+    struct Recorded {
+        beats: Vec<m::WingbeatSummary>,
+        taken: usize,
+        available: usize,
+    }
+
+    impl Outputs for Recorded {
+        fn next_step(&mut self) -> Result<Option<u64>, BagError> {
+            Ok(None)
+        }
+        fn take_sample(&mut self) -> Result<Option<Sample>, BagError> {
+            Ok(None)
+        }
+        fn wingbeat(&mut self, wait: bool) -> Result<Option<m::WingbeatSummary>, BagError> {
+            if !wait && self.taken >= self.available {
+                return Ok(None);
+            }
+            let w = self.beats.get(self.taken).cloned();
+            self.taken += w.is_some() as usize;
+            Ok(w)
+        }
+        fn sensor(&mut self) -> Result<Option<m::SensorFrame>, BagError> {
+            Ok(None)
+        }
+        fn counts(&mut self) -> Result<Counts, BagError> {
+            Ok(Counts::default())
+        }
+    }
+
+    fn one_wingbeat() -> WingbeatSummary {
+        let mut engine = Engine::new(
+            WingModel::new(WingParameters::default()).expect("model"),
+            EngineConfig::default(),
+        );
+        loop {
+            if let StepEvent::Wingbeat(w) = engine.step() {
+                return w;
+            }
+        }
+    }
+
+    /// The rule over the whole lists, as the rerun applied it before it read as it goes.
+    fn over_whole_lists(
+        made: &[(u64, WingbeatSummary)],
+        recorded: &[m::WingbeatSummary],
+        frames: &Frames,
+    ) -> TopicComparison {
+        let beats: HashMap<(u64, u64), &WingbeatSummary> =
+            made.iter().map(|(e, w)| ((*e, w.wingbeat), w)).collect();
+        let last_epoch = made.last().map_or(0, |(e, _)| *e);
+        let mut c = TopicComparison::new("flapwing_msgs/WingbeatSummary", recorded.len());
+        let (mut rec_epoch, mut last_index) = (0u64, None::<u64>);
+        for rec in recorded {
+            if last_index.is_some_and(|l| rec.wingbeat <= l) {
+                rec_epoch += 1;
+            }
+            last_index = Some(rec.wingbeat);
+            let found = (rec_epoch..=last_epoch)
+                .find_map(|e| beats.get(&(e, rec.wingbeat)).map(|w| (e, w)));
+            if let Some((e, w)) = found {
+                rec_epoch = e;
+                let mut new = convert::wingbeat(w, 0, frames);
+                new.header = rec.header.clone();
+                compare(&mut c, &format!("wingbeat {}", rec.wingbeat), rec, &new);
+            }
+        }
+        c
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(400))]
+        /// Rerun wingbeats in epochs (a step up of the index, or a reset), recorded ones taken
+        /// from them with some left out, some changed and some made up, read at any pace: the
+        /// same comparison as over the whole lists.
+        #[test]
+        fn matching_as_they_come_is_matching_over_the_whole_lists(
+            ops in proptest::collection::vec((0u8..10, 0u64..4, 0u8..10, 0usize..3), 0..120),
+        ) {
+            let base = one_wingbeat();
+            let frames = Frames::new("flapwing");
+            let mut made = Vec::new();
+            let mut recorded = Vec::new();
+            // When each rerun wingbeat is made, how many recorded ones have been read.
+            let mut read_at = Vec::new();
+            let (mut epoch, mut next) = (0u64, 0u64);
+            for (op, jump, fate, lag) in ops {
+                if op == 0 {
+                    epoch += 1;
+                    next = 0;
+                    continue;
+                }
+                let mut w = base;
+                w.wingbeat = next + if op == 1 { jump } else { 0 };
+                next = w.wingbeat + 1;
+                w.lift_to_weight = (epoch * 1000 + w.wingbeat) as f64;
+                let mut rec = convert::wingbeat(&w, 7, &frames);
+                match fate {
+                    0 => {}
+                    1 => rec.lift_to_weight += 0.5,
+                    2 => rec.wingbeat += jump,
+                    _ => recorded.push(rec.clone()),
+                }
+                if fate != 0 {
+                    recorded.push(rec);
+                }
+                made.push((epoch, w));
+                read_at.push(recorded.len().saturating_sub(lag));
+            }
+            let want = over_whole_lists(&made, &recorded, &frames);
+
+            let mut beats = Wingbeats::new(frames.clone());
+            let mut outputs = Recorded { beats: recorded.clone(), taken: 0, available: 0 };
+            let mut epoch_now = 0;
+            for ((e, w), avail) in made.into_iter().zip(read_at) {
+                outputs.available = outputs.available.max(avail);
+                epoch_now = e;
+                beats.made(e, w);
+                beats.compare(&mut outputs, e, false).expect("compare");
+            }
+            beats.compare(&mut outputs, epoch_now, true).expect("compare");
+            let got = beats.into_comparison(recorded.len());
+            prop_assert_eq!(got, want);
+        }
+    }
+}
