@@ -2,6 +2,8 @@
 //! messages, with everything written kept for comparison.
 #![allow(dead_code)]
 
+pub mod node_like;
+
 use flapwing::bag::qos::OfferedQos;
 use flapwing::bag::writer::{BagOptions, BagWriter, Compression, cdr_bytes};
 use flapwing::msgs as m;
