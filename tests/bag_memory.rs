@@ -3,7 +3,11 @@
 //! and read here) is read by `inspect --verify` and `export --csv` (all topics), each in a child
 //! process whose peak resident set size (`wait4`'s rusage) must stay under half the file's size.
 //! A reader that held the file would need more than the file. No wall-clock bound: the time is
-//! printed only (benches/long_recording.sh measures the 2 GB case).
+//! printed only (benches/long_recording.sh measures the 2 GB case). `replay --to-node` of a
+//! node-shaped recording (a real engine run, tests/bag_common/node_like.rs) eight times longer
+//! than another costs about the same memory, far below the file's size.
+
+mod bag_common;
 
 use flapwing::bag::writer::{BagOptions, BagWriter, Compression, cdr_bytes};
 use flapwing::model::{WingModel, WingParameters};
@@ -74,7 +78,9 @@ fn write_recording(path: &Path) -> u64 {
     sample * 4
 }
 
-/// Runs `flapwing ARGS` to the end; its peak resident set size in bytes.
+/// Runs `flapwing ARGS` to the end; its peak resident set size in bytes. Linux keeps the
+/// high-water mark of the address space an exec replaces, so this includes the test process's
+/// own peak at the spawn: no test here holds much memory.
 fn peak_rss(args: &[&str]) -> u64 {
     let child = Command::new(env!("CARGO_BIN_EXE_flapwing"))
         .args(args)
@@ -126,11 +132,52 @@ fn inspect_verify_and_export_of_a_200_mb_recording_stay_under_half_its_size() {
             "{args:?}: {peak} bytes resident at peak, for a {size}-byte file"
         );
     }
-    let rows = std::fs::read_to_string(csv.join("flapwing_state.csv"))
-        .expect("csv")
-        .lines()
-        .count() as u64
-        - 1;
+    // Counted line by line: a child's peak includes this process's own (see `peak_rss`).
+    let csv_file = std::fs::File::open(csv.join("flapwing_state.csv")).expect("csv");
+    let rows = std::io::BufRead::lines(std::io::BufReader::new(csv_file)).count() as u64 - 1;
     assert_eq!(rows, messages / 4, "every state exported");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn replay_to_node_of_a_recording_eight_times_longer_costs_about_the_same_memory() {
+    use bag_common::node_like::{self, NodeLike};
+    let dir = std::env::temp_dir().join(format!("flapwing-rerun-memory-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("dir");
+    let mut peaks = Vec::new();
+    for (name, steps) in [("short", 1_200_000u64), ("long", 9_600_000)] {
+        let file = dir.join(format!("{name}.mcap"));
+        let o = NodeLike {
+            steps,
+            resets: vec![steps / 3, steps / 3 + 10],
+            chunk_every: 100,
+            compression: Compression::None,
+            ..NodeLike::default()
+        };
+        let w = std::fs::File::create(&file).expect("create");
+        let messages = node_like::write(std::io::BufWriter::with_capacity(1 << 20, w), &o);
+        let size = std::fs::metadata(&file).expect("size").len();
+        let t = std::time::Instant::now();
+        // Exit code 0: every message reproduced.
+        let peak = peak_rss(&["replay", "--to-node", file.to_str().expect("path")]);
+        println!(
+            "replay --to-node, {name}: {:.1} MB peak resident on a {:.1} MB file ({messages} messages), {:.1} s",
+            peak as f64 / MB as f64,
+            size as f64 / MB as f64,
+            t.elapsed().as_secs_f64()
+        );
+        peaks.push((peak, size));
+    }
+    let ((short, _), (long, size)) = (peaks[0], peaks[1]);
+    // Held in memory, the outputs alone take more than a quarter of the (uncompressed) file.
+    assert!(
+        long < size / 4,
+        "{long} bytes resident at peak, for a {size}-byte file"
+    );
+    assert!(
+        long < 2 * short + 32 * MB,
+        "{long} bytes at peak for the long recording, {short} for one eight times shorter"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
