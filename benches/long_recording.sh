@@ -8,12 +8,15 @@
 #
 #   benches/long_recording.sh [SIZE_MB [COMMAND...]]
 #
-# COMMANDs (default all): inspect verify repair export-state export replay.
+# COMMANDs (default all): inspect verify repair export-state export replay rerun. `rerun` needs a
+# recording of the node itself (the written one cannot be rerun: its samples repeat): the node
+# records for RERUN_S seconds (default 180; ~30 MB a minute at the default rates) in the private
+# network namespace, then `replay --to-node` of that recording is measured the same way.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 MB=${1:-2048}
 shift || true
-WANT=" ${*:-inspect verify repair export-state export replay} "
+WANT=" ${*:-inspect verify repair export-state export replay rerun} "
 want() { [[ $WANT == *" $1 "* ]]; }
 DIR=$(mktemp -d "${TMPDIR:-/tmp}/flapwing-long.XXXXXX")
 trap 'rm -rf "$DIR"' EXIT
@@ -46,4 +49,10 @@ if want export; then
   rm -rf "$DIR/csv"
 fi
 want replay && peak scripts/netns-run.sh "$F" replay "$DIR/long.mcap" --rate 1000 --delay 0.2
+if want rerun; then
+  scripts/netns-run.sh "$F" node --rate 1.0 --record "$DIR/node.mcap" --duration "${RERUN_S:-180}" \
+    >"$DIR/node.log" 2>&1
+  printf '(node recording: %s bytes)\n' "$(stat -c %s "$DIR/node.mcap")"
+  peak "$F" replay --to-node "$DIR/node.mcap"
+fi
 true
