@@ -71,6 +71,7 @@ impl Sink for RecorderSink {
             message,
             values: vec![
                 ("written", h.written().to_string()),
+                ("flushed", h.flushed().to_string()),
                 ("backlog", backlog.to_string()),
                 ("lost", h.lost().to_string()),
             ],

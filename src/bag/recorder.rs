@@ -79,6 +79,8 @@ pub fn part_path(folder: &Path, i: usize) -> PathBuf {
 struct Shared {
     queued: AtomicU64,
     written: AtomicU64,
+    /// Messages written as of the last flush: in the file, whatever happens to the process.
+    flushed: AtomicU64,
     lost: AtomicU64,
     flushes: AtomicU64,
     failed: AtomicBool,
@@ -141,6 +143,11 @@ impl RecordHandle {
 
     pub fn written(&self) -> u64 {
         self.shared.written.load(Ordering::Relaxed)
+    }
+
+    /// Messages in the file as of the last flush: a SIGKILL after it leaves them readable.
+    pub fn flushed(&self) -> u64 {
+        self.shared.flushed.load(Ordering::Acquire)
     }
 
     pub fn lost(&self) -> u64 {
@@ -512,6 +519,8 @@ fn run<W: Write + Seek>(
             if ok {
                 match writer.flush() {
                     Ok(()) => {
+                        let written = shared.written.load(Ordering::Relaxed);
+                        shared.flushed.store(written, Ordering::Release);
                         shared.flushes.fetch_add(1, Ordering::Relaxed);
                     }
                     Err(err) => {
