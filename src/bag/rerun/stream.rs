@@ -392,6 +392,15 @@ impl<'p> Demux<'p> {
             });
         }
     }
+
+    /// [`Self::take`], decoded.
+    fn take_decoded<M: DeserializeOwned>(
+        &mut self,
+        k: Kind,
+        wait: bool,
+    ) -> Result<Option<M>, BagError> {
+        self.take(k, wait)?.map(|r| r.decode()).transpose()
+    }
 }
 
 /// The aero or power messages, paired with the states as they come.
@@ -510,21 +519,13 @@ impl Outputs for FileOutputs<'_> {
     }
 
     fn wingbeat(&mut self, wait: bool) -> Result<Option<m::WingbeatSummary>, BagError> {
-        let w = self
-            .demux
-            .take(Kind::Wingbeat, wait)?
-            .map(|r| r.decode())
-            .transpose()?;
+        let w = self.demux.take_decoded(Kind::Wingbeat, wait)?;
         self.counts.wingbeats += w.is_some() as usize;
         Ok(w)
     }
 
     fn sensor(&mut self) -> Result<Option<m::SensorFrame>, BagError> {
-        let s = self
-            .demux
-            .take(Kind::Sensor, true)?
-            .map(|r| r.decode())
-            .transpose()?;
+        let s = self.demux.take_decoded(Kind::Sensor, true)?;
         self.counts.sensors += s.is_some() as usize;
         Ok(s)
     }
