@@ -9,7 +9,13 @@
 #   - subscribers of every topic are made and destroyed in a loop, and every 20 s a fresh
 #     participant reads the state for a few seconds (every other one is SIGKILLed: it leaves
 #     without a goodbye);
-#   - the node's VmRSS (/proc/PID/status) is sampled every SOAK_SAMPLE_S seconds (default 10).
+#   - the node's VmRSS (/proc/PID/status) is sampled every SOAK_SAMPLE_S seconds (default 10),
+#     and with SOAK_SMAPS_S=N its memory by mapping (/proc/PID/smaps) every N seconds into
+#     OUT/smaps/ (which mappings grow: the main heap, glibc's thread arenas, stacks, files).
+# SOAK_BIN picks the binary (default target/release/flapwing; target/profiling/flapwing has line
+# tables for a profiler), SOAK_NODE_WRAP a command the node runs under (split on spaces, e.g.
+# "heaptrack -o OUT/heaptrack.node" or "env MALLOC_ARENA_MAX=2"): the RSS and the stop signal
+# go to the node itself, the wrapper's child if the wrapper does not exec it.
 # Then the recording is checked (`inspect --verify`, whole and finished), rerun
 # (`replay --to-node`: identical bytes), and its commands and answers counted (`export`); the
 # figures go to OUT/summary.json and OUT/summary.md (benches/soak_summary.py), which exits 1
@@ -19,8 +25,8 @@
 #   benches/soak.sh MINUTES [OUT]        # OUT (default a temporary directory) keeps the logs;
 #                                        # the recording itself is deleted unless SOAK_KEEP=1
 #
-# Needs root, the interop venv (scripts/setup-ros-venv.sh) and target/release/flapwing (copied,
-# so that a rebuild during the soak does not swap the binary under it). Warm-up: the first
+# Needs root, the interop venv (scripts/setup-ros-venv.sh) and target/release/flapwing (or
+# SOAK_BIN; copied, so that a rebuild during the soak does not swap the binary under it). Warm-up: the first
 # max(1, MINUTES/6) minutes (SOAK_WARMUP_MIN).
 set -euo pipefail
 cd "${FLAPWING_SOAK_REPO:-$(dirname "${BASH_SOURCE[0]}")/..}"
@@ -60,15 +66,25 @@ cleanup() {
   rm -rf "$STAGE"
 }
 trap cleanup EXIT
-cp target/release/flapwing "$WORK/flapwing"
+cp "${SOAK_BIN:-target/release/flapwing}" "$WORK/flapwing"
 F="$WORK/flapwing"
 log() { printf '[soak %s] %s\n' "$(date -u +%H:%M:%S)" "$*"; }
 
 log "$MIN min, ROS_DOMAIN_ID=$ROS_DOMAIN_ID, warm-up $WARMUP_MIN min, RSS every $SAMPLE_S s, split every $SPLIT_S s, out $OUT"
 # Bounded even if the script is killed: --duration well past the end.
-"$F" node --rate 1.0 --record "$BAG" --record-split-duration "$SPLIT_S" --duration $(( SECS + 600 )) \
-  >"$OUT/node.log" 2>&1 &
-NODE=$!
+# shellcheck disable=SC2086 # SOAK_NODE_WRAP: a command and its arguments, split on spaces
+${SOAK_NODE_WRAP:-} "$F" node --rate 1.0 --record "$BAG" --record-split-duration "$SPLIT_S" \
+  --duration $(( SECS + 600 )) >"$OUT/node.log" 2>&1 &
+WRAP=$!
+PIDS+=("$WRAP")
+NODE=$WRAP
+# Under a wrapper that does not exec the node (heaptrack runs it as its child), find the node.
+for _ in $(seq 100); do
+  [ "$(cat "/proc/$NODE/comm" 2>/dev/null)" = flapwing ] && break
+  NODE=$(pgrep -P "$WRAP" -x flapwing || echo "$WRAP")
+  sleep 0.1
+done
+[ "$(cat "/proc/$NODE/comm" 2>/dev/null)" = flapwing ] || { log "no node process under $WRAP"; exit 1; }
 PIDS+=("$NODE")
 
 # The node's resident memory, until it exits: "seconds_since_start kB load_1min".
@@ -81,6 +97,17 @@ PIDS+=("$NODE")
   done
 } >"$OUT/rss.txt" &
 PIDS+=($!)
+if [ -n "${SOAK_SMAPS_S:-}" ]; then
+  mkdir -p "$OUT/smaps"
+  {
+    t0=$(date +%s)
+    while [ -r "/proc/$NODE/smaps" ]; do
+      cat "/proc/$NODE/smaps" >"$OUT/smaps/$(( $(date +%s) - t0 )).txt" 2>/dev/null || true
+      sleep "$SOAK_SMAPS_S"
+    done
+  } &
+  PIDS+=($!)
+fi
 
 # SOAK_LOADS picks some of them (to tell which one memory grows with); default all.
 LOADS=" ${SOAK_LOADS:-tune inject churn observe} "
@@ -126,7 +153,7 @@ for w in "${WAIT[@]}"; do
   wait "${w#*:}" || { rc=$?; log "${w%%:*} exited with $rc"; }
 done
 kill -INT "$NODE" 2>/dev/null || true
-wait "$NODE" || { rc=$?; log "node exited with $rc"; }
+wait "$WRAP" || { rc=$?; log "node exited with $rc"; }
 log "node stopped; load $(cut -d' ' -f1-3 /proc/loadavg)"
 
 set +e
