@@ -15,6 +15,7 @@
 //! - [`ros`]: the ROS 2 node and `replay` over DDS;
 //! - [`foxglove`]: the Foxglove WebSocket server (no DDS, no files);
 //! - [`ros`]: the ROS 2 node and a raw-CDR node over DDS (DDS only);
+//! - [`heap`]: glibc's heap figures and trim (the node's memory over hours);
 //! - [`hil`]: hardware in the loop: the frame codec, the lockstep and watchdog rules, the links;
 //! - [`app`]: the node with its recording, and `replay`: `ros` and `bag` joined;
 //! - [`plot`]: the figures (SVG/PNG);
@@ -29,6 +30,7 @@ pub mod app;
 pub mod bag;
 pub mod config;
 pub mod foxglove;
+pub mod heap;
 pub mod hil;
 pub mod model;
 pub mod msgs;

@@ -1,7 +1,8 @@
 //! `/diagnostics` at 1 Hz, as a task: the real-time loop (rates, RTF, jitter, overruns, what
 //! was dropped), each sink that reports (the recorder), and the solver (divergences, the
 //! coefficients in force), `~/command`'s refused samples by kind, and what discovery holds of
-//! remote endpoints (so that a leak per endpoint shows as a count, not only as memory).
+//! remote endpoints (so that a leak per endpoint shows as a count, not only as memory), and
+//! the process's memory: resident, and the heap's live and free-held bytes (docs/soak.md).
 
 use super::command_input::Refusals;
 use super::hil::HilDiagnostics;
@@ -252,6 +253,7 @@ impl Diagnostics {
         if let Some(dp) = &self.participant {
             status.push(discovery_status(&self.node_name, dp));
         }
+        status.push(memory_status(&self.node_name));
         let msg = m::DiagnosticArray {
             header: convert::header(self.stamper.now_ns(), ""),
             status,
@@ -364,4 +366,50 @@ fn discovery_status(node_name: &str, dp: &DomainParticipant) -> m::DiagnosticSta
             kv("sedp_samples", sedp_samples),
         ],
     }
+}
+
+/// `<node>: memory`: resident memory, and the heap's bytes in use and freed but held by
+/// glibc's arenas, so that a growth tells live data (in use) from the allocator (free held).
+fn memory_status(node_name: &str) -> m::DiagnosticStatus {
+    let kv = |k: &str, v: u64| m::KeyValue {
+        key: k.into(),
+        value: v.to_string(),
+    };
+    let rss = resident_bytes();
+    let mut values = vec![];
+    if let Some(rss) = rss {
+        values.push(kv("resident_bytes", rss));
+    }
+    let heap = crate::heap::figures();
+    if let Some(h) = heap {
+        values.push(kv("heap_in_use_bytes", h.in_use));
+        values.push(kv("heap_free_held_bytes", h.free_held));
+        values.push(kv("heap_arena_bytes", h.arenas));
+    }
+    let mib = |b: u64| b as f64 / (1024.0 * 1024.0);
+    let message = match (rss, heap) {
+        (Some(r), Some(h)) => format!(
+            "{:.1} MiB resident, heap {:.1} MiB in use, {:.1} MiB free held",
+            mib(r),
+            mib(h.in_use),
+            mib(h.free_held)
+        ),
+        (Some(r), None) => format!("{:.1} MiB resident", mib(r)),
+        _ => "not measured here".to_owned(),
+    };
+    m::DiagnosticStatus {
+        level: m::DiagnosticStatus::OK,
+        name: format!("{node_name}: memory"),
+        message,
+        hardware_id: node_name.to_owned(),
+        values,
+    }
+}
+
+/// VmRSS of this process (/proc/self/status), where there is one.
+fn resident_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmRSS:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
 }
