@@ -50,6 +50,9 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
+/// How often the waiting thread hands the heap's free pages back ([`crate::heap::trim`]).
+const HEAP_TRIM_EVERY: Duration = Duration::from_secs(10);
+
 /// Everything the node is started with.
 #[derive(Debug, Clone)]
 pub struct NodeConfig {
@@ -631,6 +634,7 @@ pub fn run(
     // ---- wait -----------------------------------------------------------------------------
     let started = Instant::now();
     let mut last_sync = started;
+    let mut last_trim = started;
     loop {
         if stop.load(Ordering::SeqCst) {
             break;
@@ -653,6 +657,12 @@ pub fn run(
             in_force_rx.mark_unchanged();
             parameters::sync_store(&node, &controller);
             last_sync = Instant::now();
+        }
+        // glibc keeps what the DDS and recorder threads free resident in their arenas; without
+        // this the node's RSS creeps up while its live heap is flat (docs/soak.md).
+        if last_trim.elapsed() >= HEAP_TRIM_EVERY {
+            crate::heap::trim();
+            last_trim = Instant::now();
         }
         std::thread::sleep(Duration::from_millis(5));
     }
