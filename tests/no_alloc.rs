@@ -143,8 +143,14 @@ fn the_engine_never_allocates_after_construction() {
     assert_eq!(n, 0, "the engine allocated {n} times while stepping");
 }
 
-/// Runs the loop on its own thread for `wall`, feeding controls and draining its rings from
-/// this one; returns the loop thread's allocations and the steps it made.
+/// Steps the loop must have made, seen in its samples, before it is stopped.
+const LOOP_STEPS: u64 = 10_000;
+const HANG_GUARD: Duration = Duration::from_secs(300);
+
+/// Runs the loop on its own thread for at least `wall` and until it has taken every control,
+/// answered them and made [`LOOP_STEPS`] steps (however loaded the machine: the test never
+/// judges time), feeding controls and draining its rings from this one; returns the loop
+/// thread's allocations and the steps it made.
 fn run_loop(rate: Rate, wall: Duration) -> (u64, u64) {
     let engine = Engine::new(model(b3()), EngineConfig::default());
     let telemetry = Arc::new(Telemetry::default());
@@ -182,13 +188,25 @@ fn run_loop(rate: Rate, wall: Duration) -> (u64, u64) {
     .map(|change| Control { ticket: 1, change });
     let start = std::time::Instant::now();
     let mut next = controls.iter();
-    let (mut samples, mut wingbeats, mut statuses) = (0u64, 0u64, 0u64);
-    while start.elapsed() < wall {
+    let (mut samples, mut wingbeats, mut statuses, mut last_step) = (0u64, 0u64, 0u64, 0u64);
+    let mut pushed = 0;
+    loop {
+        let done = pushed == controls.len()
+            && samples > 0
+            && wingbeats > 0
+            && statuses >= 9
+            && last_step > LOOP_STEPS;
+        // The guard only ends a loop that never gets there: the asserts below say what is missing.
+        if start.elapsed() >= wall && (done || start.elapsed() >= HANG_GUARD) {
+            break;
+        }
         if let Some(c) = next.next() {
             ctl.push(*c).expect("control ring");
+            pushed += 1;
         }
-        while out.samples.pop().is_ok() {
+        while let Ok(s) = out.samples.pop() {
             samples += 1;
+            last_step = s.value.step;
         }
         while out.wingbeats.pop().is_some() {
             wingbeats += 1;
@@ -212,7 +230,7 @@ fn run_loop(rate: Rate, wall: Duration) -> (u64, u64) {
 fn the_real_time_loop_never_allocates() {
     for rate in [Rate::Factor(1.0), Rate::Max] {
         let (n, steps) = run_loop(rate, Duration::from_millis(600));
-        assert!(steps > 10_000, "{rate:?}: {steps} steps");
+        assert!(steps > LOOP_STEPS, "{rate:?}: {steps} steps");
         assert_eq!(n, 0, "{rate:?}: the loop thread allocated {n} times");
     }
 }
