@@ -88,6 +88,9 @@ def node_summary(log: str):
     if m:
         n.update(statuses_retried=int(m[1]), statuses_unsent=int(m[2]), dropped_samples=int(m[3]),
                  dropped_wingbeats=int(m[4]), dropped_statuses=int(m[5]), dropped_commands=int(m[6]))
+    m = re.search(r"refused commands (\d+); unread commands (\d+);", log)
+    if m:
+        n.update(refused_commands=int(m[1]), unread_commands=int(m[2]))
     n["panicked"] = "panicked" in log
     n["recording_complete"] = "complete: every message published or received is in the file" in log
     return n
@@ -198,7 +201,9 @@ def main():
     elif c["rejected"] > inject["sent"]:
         fails.append(f"rejected command statuses {c['rejected']} > injected {inject['sent']}")
     if c["received"] != c["sent"]:
-        fails.append(f"commands sent {c['sent']}, received by the node (recorded) {c['received']}")
+        fails.append(f"commands sent {c['sent']}, received by the node (recorded) {c['received']} "
+                     f"({node.get('unread_commands')} sent but never read, by the node's count of "
+                     f"sequence gaps)")
     if c["answered"] != c["received"]:
         fails.append(f"commands received {c['received']}, answered {c['answered']}")
     if not churn or churn["cycles"] == 0 or churn["served"] != churn["cycles"]:
@@ -254,7 +259,9 @@ def markdown(s):
         f"{n.get('dropped_commands')}",
         f"- commands: sent {c['sent']}, received {c['received']}, answered {c['answered']} "
         f"({c['accepted']} accepted from the tuner, {c['rejected']} rejected from the injector at "
-        f"{(s['injector'] or {}).get('rate_hz')} Hz, {c['queue_full']} refused for a full control queue)",
+        f"{(s['injector'] or {}).get('rate_hz')} Hz, {c['queue_full']} refused for a full control queue; "
+        f"the injector skipped {(s['injector'] or {}).get('skipped')} slots it fell behind by over 0.1 s; "
+        f"the node counted {n.get('unread_commands')} sent but never read)",
         f"- tuner: commands answered {t.get('commands_answered')}/{t.get('commands_sent')}, parameters "
         f"{t.get('params_answered')}/{t.get('params_sent')} ({t.get('params_refused')} refused; "
         f"{t.get('in_force_without_status')} changes seen in force but their status missed by this reader), "

@@ -406,7 +406,7 @@ fn print_summary(run: &NodeRun) {
     println!(
         "flapwing node: stopped after {:.2} s: {} steps ({:.3} simulated s, RTF {:.3}), {} wingbeats \
          ({} not published: over {} per second), {} divergences; published {} (errors {}; statuses retried {}, unsent {}); dropped samples {} wingbeats {} statuses {} \
-         commands {}; refused commands {}; {} service calls; loop {} ticks, {} overruns, {} backlog skips, {} backpressure ticks, jitter p50 {:.0} us p99 {:.0} us \
+         commands {}; refused commands {}; unread commands {}; {} service calls; loop {} ticks, {} overruns, {} backlog skips, {} backpressure ticks, jitter p50 {:.0} us p99 {:.0} us \
          max {:.0} us",
         s.wall_seconds,
         s.steps,
@@ -425,6 +425,7 @@ fn print_summary(run: &NodeRun) {
         s.statuses_dropped,
         s.commands_dropped,
         s.commands_refused,
+        s.commands_unread,
         s.service_calls,
         s.ticks,
         s.overruns,

@@ -90,6 +90,7 @@ def test_hostile_commands_are_refused_counted_and_the_node_goes_on(client):  # n
             f"{refused.group(1) if refused else '(no summary)'}\n{c.proc.log_tail()}") from None
     print(f"[hostile] /diagnostics {INPUT_STATUS!r}: level {level_of(after)} {after.message!r} {counters(after)}")
     assert counters(after)["refused"] == sum(EXPECTED.values())
+    assert counters(after)["unread"] == 0, "a refused sample is not one sent but never read"
     warned = [level_of(s) for arr in c["/diagnostics"].msgs(n_diag) for s in arr.status if s.name == INPUT_STATUS]
     assert 1 in warned, f"no WARN while refusals grew: levels {warned}"
     assert c.proc.alive(), f"node exited:\n{c.proc.log_tail()}"

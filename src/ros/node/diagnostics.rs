@@ -3,7 +3,7 @@
 //! coefficients in force), `~/command`'s refused samples by kind, and what discovery holds of
 //! remote endpoints (so that a leak per endpoint shows as a count, not only as memory).
 
-use super::command_input::Refusals;
+use super::command_input::InputCounts;
 use super::hil::HilDiagnostics;
 use super::publishing::send;
 use super::{PublishCounters, Stamper};
@@ -32,6 +32,7 @@ struct DiagWindow {
     sim: f64,
     dropped: u64,
     refused: u64,
+    unread: u64,
 }
 
 /// What the diagnostics task reads and where it publishes.
@@ -43,7 +44,7 @@ pub(super) struct Diagnostics {
     pub counts: Arc<PublishCounters>,
     pub sinks: Arc<Fanout>,
     /// `~/command` samples refused, by kind.
-    pub refusals: Arc<Refusals>,
+    pub refusals: Arc<InputCounts>,
     /// The board's link, with a board in the loop.
     pub hil: Option<HilDiagnostics>,
     /// Publishes at once when notified (the watchdog has tripped, the peer stalled or resumed).
@@ -62,7 +63,7 @@ impl Diagnostics {
         controller: Arc<Controller>,
         counts: Arc<PublishCounters>,
         sinks: Arc<Fanout>,
-        refusals: Arc<Refusals>,
+        refusals: Arc<InputCounts>,
     ) -> Self {
         Self {
             publisher,
@@ -85,6 +86,7 @@ impl Diagnostics {
                 sim: 0.0,
                 dropped: 0,
                 refused: 0,
+                unread: 0,
             },
         }
     }
@@ -241,7 +243,13 @@ impl Diagnostics {
             ],
         };
         let refused = self.refusals.total();
-        let input_line = input_status(&self.node_name, &self.refusals, refused - window.refused);
+        let unread = self.refusals.unread();
+        let input_line = input_status(
+            &self.node_name,
+            &self.refusals,
+            refused - window.refused,
+            unread - window.unread,
+        );
         let mut status = vec![loop_line];
         status.extend(sink_lines);
         status.push(solver_line);
@@ -272,20 +280,37 @@ impl Diagnostics {
             sim,
             dropped,
             refused,
+            unread,
         };
     }
 }
 
-/// `<node>: command input`: the `~/command` samples refused, by kind; WARN while they grow.
-fn input_status(node_name: &str, refusals: &Refusals, new: u64) -> m::DiagnosticStatus {
-    let (level, message) = match new {
-        0 => (m::DiagnosticStatus::OK, "OK".to_string()),
-        n => (
+/// `<node>: command input`: the `~/command` samples refused, by kind, and those sent but never
+/// read; WARN while either grows.
+fn input_status(
+    node_name: &str,
+    refusals: &InputCounts,
+    new_refused: u64,
+    new_unread: u64,
+) -> m::DiagnosticStatus {
+    let mut warnings = Vec::new();
+    if new_refused > 0 {
+        warnings.push(format!(
+            "{new_refused} malformed or foreign ~/command sample(s) refused"
+        ));
+    }
+    if new_unread > 0 {
+        warnings.push(format!(
+            "{new_unread} ~/command sample(s) sent but never read (a history overflowed)"
+        ));
+    }
+    let (level, message) = if warnings.is_empty() {
+        (m::DiagnosticStatus::OK, "OK".to_string())
+    } else {
+        (
             m::DiagnosticStatus::WARN,
-            format!(
-                "WARN: {n} malformed or foreign ~/command sample(s) refused since the last report"
-            ),
-        ),
+            format!("WARN: {} since the last report", warnings.join("; ")),
+        )
     };
     let mut values: Vec<m::KeyValue> = RefusalKind::ALL
         .iter()
@@ -297,6 +322,10 @@ fn input_status(node_name: &str, refusals: &Refusals, new: u64) -> m::Diagnostic
     values.push(m::KeyValue {
         key: "refused".into(),
         value: refusals.total().to_string(),
+    });
+    values.push(m::KeyValue {
+        key: "unread".into(),
+        value: refusals.unread().to_string(),
     });
     m::DiagnosticStatus {
         level,

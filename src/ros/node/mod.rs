@@ -113,6 +113,8 @@ pub struct Summary {
     pub commands_dropped: u64,
     /// `~/command` samples refused before decoding (malformed, oversized, of another type).
     pub commands_refused: u64,
+    /// `~/command` samples sent but never read (gaps in their writers' sequence numbers).
+    pub commands_unread: u64,
     /// Requests to ~/reset, ~/pause, ~/resume answered.
     pub service_calls: u64,
     pub rebases: u64,
@@ -568,7 +570,7 @@ pub fn run(
         .build()
         .map_err(|e| RosError::Thread(format!("flapwing-ros: {e}")))?;
     let commands_dropped = Arc::new(AtomicU64::new(0));
-    let refusals = Arc::new(command_input::Refusals::default());
+    let refusals = Arc::new(command_input::InputCounts::default());
     let writer_types = command_input::WriterTypes::new(
         context.domain_participant(),
         types::type_name::<m::WingCommand>().dds_msg_type(),
@@ -691,6 +693,7 @@ pub fn run(
         statuses_dropped: Telemetry::get(&t.statuses_dropped),
         commands_dropped: commands_dropped.load(Ordering::Relaxed),
         commands_refused: refusals.total(),
+        commands_unread: refusals.unread(),
         service_calls: services.served.load(Ordering::Relaxed),
         rebases: Telemetry::get(&t.rebases),
         backpressure: Telemetry::get(&t.backpressure),

@@ -2,7 +2,7 @@
 //! each a task that hands its change to the [`Controller`] and awaits the loop's answer, so
 //! that no request waits inside another's.
 
-use super::command_input::{self, CommandDecoder, Inbound, Refusals, WriterTypes};
+use super::command_input::{self, CommandDecoder, Inbound, InputCounts, Unread, WriterTypes};
 use super::wall_ns;
 use crate::msgs::sink::Fanout;
 use crate::msgs::streams::Stream;
@@ -104,15 +104,17 @@ pub(super) async fn commands(
     controller: Arc<Controller>,
     sinks: Arc<Fanout>,
     dropped: Arc<AtomicU64>,
-    refusals: Arc<Refusals>,
+    refusals: Arc<InputCounts>,
     mut writers: WriterTypes,
 ) {
     let stream = sub.async_stream_with(CommandDecoder);
     let mut stream = std::pin::pin!(stream);
+    let mut unread = Unread::default();
     while let Some(next) = stream.next().await {
         match next {
             Ok((Inbound(checked), info)) => {
                 let from = GUID::from(info.publisher_gid());
+                Unread::count(&refusals, unread.seen(from, info.sequence_number()));
                 match writers.check(from).and(checked) {
                     Ok(cmd) => {
                         let now = wall_ns();
@@ -129,7 +131,10 @@ pub(super) async fn commands(
                 }
             }
             Err(e) => match command_input::read_error_kind(&e) {
-                Some(kind) => command_input::refuse(&refusals, kind, &e),
+                Some(kind) => {
+                    unread.without_number();
+                    command_input::refuse(&refusals, kind, &e)
+                }
                 None => log::warn!("~/command: {e}"),
             },
         }

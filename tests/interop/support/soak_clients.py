@@ -219,9 +219,16 @@ def tune(secs, hz):
     s.close()
 
 
+# How far the injector may fall behind its deadlines before it gives up the slots it missed: a
+# Python stall would otherwise end in a burst at full speed, past the 1000 samples the node's
+# reader and this writer keep (keep last), which is a test of the burst, not of 1 kHz.
+MAX_LAG_S = 0.1
+
+
 def inject(secs, hz):
-    """Paced by sleeping to absolute deadlines (not busy-waiting: the machine is shared); each
-    rejected command status seen is counted (the tuner's commands are all accepted)."""
+    """Paced by sleeping to absolute deadlines (not busy-waiting: the machine is shared); slots
+    missed by more than MAX_LAG_S are skipped and counted, not sent in a burst. Each rejected
+    command status seen is counted (the tuner's commands are all accepted)."""
     s = Spinner("flapwing_soak_injector")
     seen = dict(rejected=0, queue_full=0, wrong=0)
 
@@ -239,17 +246,23 @@ def inject(secs, hz):
     time.sleep(0.5)
     seen["rejected"] = 0
     msgs = [command_msg(s.node, c) for c in BAD]
-    n = refused = 0
+    n = refused = skipped = 0
+    slot = 0  # deadlines are t0 + slot / hz
     t0 = time.monotonic()
     next_report = t0 + 60.0
     while True:
         now = time.monotonic()
         if now - t0 >= secs:
             break
-        target = t0 + n / hz
+        target = t0 + slot / hz
         if now < target:
             time.sleep(target - now)
             continue
+        if now - target > MAX_LAG_S:
+            behind = int((now - t0) * hz) - slot
+            skipped += behind
+            slot += behind
+        slot += 1
         m = msgs[n % len(msgs)]
         m.header.stamp = s.node.get_clock().now().to_msg()
         try:
@@ -258,11 +271,11 @@ def inject(secs, hz):
             refused += 1
         n += 1
         if now >= next_report:
-            say(f"PROGRESS sent {n - refused} seen rejected {seen['rejected']}")
+            say(f"PROGRESS sent {n - refused} seen rejected {seen['rejected']} skipped {skipped}")
             next_report += 60.0
     dt = time.monotonic() - t0
     wait_for(lambda: seen["rejected"] >= n - refused, 10.0, 0.05)  # the last answers in flight
-    say("RESULT " + json.dumps(dict(sent=n - refused, refused=refused, seconds=round(dt, 3),
+    say("RESULT " + json.dumps(dict(sent=n - refused, refused=refused, skipped=skipped, seconds=round(dt, 3),
                                     rate_hz=round((n - refused) / dt, 1), seen_rejected=seen["rejected"],
                                     seen_queue_full=seen["queue_full"],
                                     seen_without_field_or_reason=seen["wrong"])))
