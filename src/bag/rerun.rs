@@ -22,10 +22,12 @@
 //!   `--rate max` leave gaps, and the index restarts at 0 after each reset;
 //! - header stamps are wall-clock and are taken from the recording; every other byte must match.
 //!
-//! The recorded outputs come to the comparison in the order it meets them ([`outputs`]): from a
+//! The recorded outputs come to the comparison in the order it meets them ([`outputs`]), and a
+//! HIL run's drive frames to the rig in the order it takes them ([`drives`]): from a
 //! [`RecordedRun`]'s lists, or read from the file as the engine goes ([`StreamedRun`], what the
 //! command does: memory bounded by what is in flight, not by the recording's length).
 
+mod drives;
 mod observer;
 mod outputs;
 mod stream;
@@ -40,12 +42,12 @@ use super::reader::Damage;
 use super::writer::{cdr_bytes, from_cdr};
 use super::{BagError, RUN_METADATA};
 use crate::hil::frame::DECODED;
-use crate::hil::runtime::DriveRecord;
 use crate::hil::{HilConfig, Mode, Rig};
 use crate::model::{WingModel, WingParameters};
 use crate::msgs as m;
 use crate::msgs::convert;
 use crate::realtime::{DriveConfig, Engine, EngineConfig};
+use drives::{Drives, HilInput, Inputs};
 use observer::Observer;
 use outputs::Outputs;
 
@@ -198,7 +200,8 @@ impl RecordedRun {
     /// that CRC covers), is an error unless `options` skip damage; a skipped chunk that held
     /// controls ends the comparison at its start. The parts of a bag folder are one run; a
     /// part left out (it would not open) ends the comparison where the parts after it begin.
-    /// Every output is held in memory: [`StreamedRun`] reads them as the rerun goes instead.
+    /// Every output and drive frame is held in memory: [`StreamedRun`] reads them as the rerun
+    /// goes instead.
     pub fn from_bag(recording: &impl Recording, options: ReadOptions) -> Result<Self, BagError> {
         let parts = recording.parts();
         let bag = &parts;
@@ -270,6 +273,8 @@ struct Facts {
     last_wingbeat: Option<u64>,
     /// Recorded sensor frames.
     sensors: usize,
+    /// The largest arrival step of a recorded drive frame (0 if none).
+    last_drive_step: u64,
 }
 
 impl Facts {
@@ -289,13 +294,15 @@ impl Facts {
                 .count(),
             last_wingbeat: run.wingbeats.last().map(|w| w.wingbeat),
             sensors: run.sensors.len(),
+            last_drive_step: run.drives.iter().map(|d| d.arrival_step).max().unwrap_or(0),
         }
     }
 
     /// The step after which nothing recorded is left to compare.
-    fn last_step(&self, run: &RecordedRun) -> u64 {
-        let drives = run.drives.iter().map(|d| d.arrival_step).max().unwrap_or(0);
-        self.last_state_step.max(self.last_status_step).max(drives)
+    fn last_step(&self) -> u64 {
+        self.last_state_step
+            .max(self.last_status_step)
+            .max(self.last_drive_step)
     }
 }
 
@@ -558,17 +565,25 @@ fn apply_due(
 
 /// Feeds the recorded controls into a fresh engine and compares its messages with the recording.
 pub fn rerun(run: &RecordedRun) -> Result<RerunReport, BagError> {
-    rerun_with(run, &Facts::of(run), &mut outputs::Memory::new(run))
+    let mut drives = drives::Held::new(&run.drives);
+    rerun_with(
+        run,
+        &Facts::of(run),
+        &mut outputs::Memory::new(run),
+        &mut drives,
+    )
 }
 
-/// [`rerun`] against `outputs`: `run` gives the controls (its lists of outputs are not read).
+/// [`rerun`] against `outputs` and `drives`: `run` gives the other controls (its lists of
+/// outputs and drive frames are not read).
 fn rerun_with(
     run: &RecordedRun,
     facts: &Facts,
     outputs: &mut dyn Outputs,
+    drives: &mut dyn Drives,
 ) -> Result<RerunReport, BagError> {
     if let Some(hil) = &run.hil {
-        return rerun_hil(run, hil, facts, outputs);
+        return rerun_hil(run, hil, facts, outputs, drives);
     }
     let mut problems = Vec::new();
     let model = WingModel::new(run.params).map_err(BagError::RecordedModel)?;
@@ -577,7 +592,7 @@ fn rerun_with(
     let controls_applied = actions.len();
     let mut actions = actions.into_iter().peekable();
     let mut observer = Observer::new(outputs, facts.last_wingbeat);
-    let last_step = facts.last_step(run);
+    let last_step = facts.last_step();
     // At `--rate max` samples are ~1 ms of wall time apart, a few wingbeats.
     let extra_steps = 64 * u64::from(run.engine.steps_per_beat.max(4));
 
@@ -606,12 +621,6 @@ fn rerun_with(
     })
 }
 
-/// What the rerun of a HIL run feeds the rig at a step, in the order the loop did.
-enum HilInput {
-    Frame(DriveRecord),
-    Trip,
-}
-
 /// A HIL run: the recorded drive frames fed to a fresh rig at their steps (and the wall-clock
 /// watchdog's trips replayed at theirs), its sensor frames compared byte for byte in order.
 fn rerun_hil(
@@ -619,6 +628,7 @@ fn rerun_hil(
     hil: &RecordedHil,
     facts: &Facts,
     outputs: &mut dyn Outputs,
+    drives: &mut dyn Drives,
 ) -> Result<RerunReport, BagError> {
     let mut problems = Vec::new();
     let model = WingModel::new(run.params).map_err(BagError::RecordedModel)?;
@@ -629,27 +639,11 @@ fn rerun_hil(
     let controls_applied = actions.len();
     let mut actions = actions.into_iter().peekable();
     let mut observer = Observer::new(outputs, facts.last_wingbeat);
-    let last_step = facts.last_step(run);
+    let last_step = facts.last_step();
     let lockstep = hil.config.mode == Mode::Lockstep;
 
     // Frames and trips by (step, then the wall-clock time the loop stamped them with).
-    let mut inputs: Vec<(u64, i64, HilInput)> = run
-        .drives
-        .iter()
-        .map(|d| {
-            let r = crate::hil::convert::drive_record(d);
-            (r.step, r.arrival_ns, HilInput::Frame(r))
-        })
-        .collect();
-    for st in &run.statuses {
-        if st.source == "hil" && st.field == "watchdog" && !st.accepted {
-            let t = &st.header.stamp;
-            let ns = i64::from(t.sec) * 1_000_000_000 + i64::from(t.nanosec);
-            inputs.push((st.applied_at_step, ns, HilInput::Trip));
-        }
-    }
-    inputs.sort_by_key(|(step, ns, _)| (*step, *ns));
-    let mut inputs = inputs.into_iter().peekable();
+    let mut inputs = Inputs::new(drives, &run.statuses);
 
     loop {
         observer.observe(rig.engine());
@@ -658,8 +652,8 @@ fn rerun_hil(
         }
         observer.failed()?;
         let idx = rig.engine().step_index();
-        while inputs.peek().is_some_and(|(s, _, _)| *s <= idx) {
-            let Some((s, _, input)) = inputs.next() else {
+        while inputs.peek_step()?.is_some_and(|s| s <= idx) {
+            let Some((s, input)) = inputs.take()? else {
                 break;
             };
             if s < idx {
@@ -692,18 +686,18 @@ fn rerun_hil(
         if rig.engine().step_index() != idx {
             continue;
         }
-        let done = inputs.peek().is_none() && idx >= last_step;
+        let next = inputs.peek_step()?;
+        let done = next.is_none() && idx >= last_step;
         if lockstep {
             if done {
                 break;
             }
-            if inputs.peek().is_none() {
+            let Some(next) = next else {
                 problems.push(format!(
                     "lockstep: controls recorded after step {idx} but no frame to get there"
                 ));
                 break;
-            }
-            let next = inputs.peek().map(|(s, _, _)| *s).unwrap_or(idx);
+            };
             problems.push(format!(
                 "lockstep: the wing waits at step {idx} but the next recorded frame is at step {next}"
             ));

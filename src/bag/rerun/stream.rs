@@ -1,23 +1,27 @@
 //! `replay --to-node` without holding the recording: a first read takes the controls (the
-//! statuses the rerun acts on, the parameter events, the drive frames), the metadata, what is
-//! damaged, and what the rerun must know of the outputs before it starts (where they end, and
-//! whether they are in the order a node records them); a second read hands the outputs to the
-//! comparison as the engine reaches them. In flight are only the messages read past on the way
-//! to the next one wanted (a sample's three come together; a wingbeat summary with the sample
-//! after it), so memory does not grow with the recording's length.
+//! statuses the rerun acts on, the parameter events), the metadata, what is damaged, and what
+//! the rerun must know of the outputs and the drive frames before it starts (where they end,
+//! and whether they are in the order a node records them); a second read hands the outputs to
+//! the comparison as the engine reaches them, and a third, alongside it, a HIL run's drive
+//! frames to the rig as it reaches their steps. In flight are only the messages read past on
+//! the way to the next one wanted (a sample's three come together; a wingbeat summary with the
+//! sample after it; the next drive frame), so memory does not grow with the recording's length.
 //!
 //! The matching rules are those of [`RecordedRun`] exactly (the report is the same): states in
 //! step order, aero and power paired with them by stamp (merged, both in stamp order) or by
-//! order. A recording whose states are out of step order, or whose stamps are out of order so
-//! that the pairing cannot be told without them all, is read into memory as before (with a
+//! order; drive frames in (arrival step, arrival time) order. A recording whose states are out
+//! of step order, whose stamps are out of order so that the pairing cannot be told without them
+//! all, or whose drive frames are out of that order, is read into memory as before (with a
 //! warning); a node never records one.
 
+use super::drives::{self, Drives};
 use super::outputs::{Counts, Outputs, Sample};
 use super::{Facts, RecordedRun, RerunReport, Timed, before, decode, end_of_comparison};
 use super::{read_metadata, rerun, rerun_with};
 use crate::bag::BagError;
 use crate::bag::messages::ReadOptions;
 use crate::bag::parts::{Parts, PartsMessages, Recording};
+use crate::hil::runtime::DriveRecord;
 use crate::msgs as m;
 use serde::de::DeserializeOwned;
 use std::cmp::Ordering;
@@ -26,7 +30,7 @@ use std::collections::VecDeque;
 /// A node recording read for a rerun: its controls, with its outputs left in the file.
 pub struct StreamedRun {
     /// The controls (only the statuses the rerun acts on), the metadata and what the read found
-    /// damaged; the lists of outputs are empty.
+    /// damaged; the lists of outputs and of drive frames are empty.
     pub run: RecordedRun,
     facts: Facts,
     options: ReadOptions,
@@ -50,6 +54,8 @@ enum Plan {
         retain: bool,
         /// Messages of each [`Kind`] logged before the cutoff.
         totals: [usize; KINDS],
+        /// Drive frames logged before the cutoff.
+        drives: usize,
     },
     /// Why the outputs are read into memory.
     Memory(String),
@@ -126,6 +132,12 @@ struct Stats {
     last_wingbeat: Option<u64>,
     last_status_step: u64,
     divergences: usize,
+    drives: usize,
+    /// The feeding order's key of the last drive frame, and whether one came before a frame
+    /// it must follow.
+    last_drive: Option<(u64, i64)>,
+    drives_unsorted: bool,
+    last_drive_step: u64,
 }
 
 impl Stats {
@@ -142,6 +154,14 @@ impl Stats {
         self.divergences += (st.source == "divergence") as usize;
     }
 
+    fn drive(&mut self, d: &m::DriveSample) {
+        let key = drives::key(&crate::hil::convert::drive_record(d));
+        self.drives_unsorted |= self.last_drive.is_some_and(|l| key < l);
+        self.last_drive = Some(key);
+        self.last_drive_step = self.last_drive_step.max(d.arrival_step);
+        self.drives += 1;
+    }
+
     fn facts(&self) -> Facts {
         Facts {
             last_state_step: self.last_state_step.unwrap_or(0),
@@ -149,6 +169,7 @@ impl Stats {
             divergences: self.divergences,
             last_wingbeat: self.last_wingbeat,
             sensors: self.totals[Kind::Sensor as usize],
+            last_drive_step: self.last_drive_step,
         }
     }
 
@@ -156,6 +177,11 @@ impl Stats {
     fn plan(&self, retain: bool) -> Plan {
         if self.steps_unsorted {
             return Plan::Memory("its states are not in step order".into());
+        }
+        if self.drives_unsorted {
+            return Plan::Memory(
+                "its drive frames are not in order of their arrival step and time".into(),
+            );
         }
         let states = self.state_stamps.unique();
         let pairing = |others: &Stamps| match (states, others.unique()) {
@@ -171,6 +197,7 @@ impl Stats {
                 power,
                 retain,
                 totals: self.totals,
+                drives: self.drives,
             },
             _ => Plan::Memory(
                 "the header stamps of its states, aero or power messages are out of order".into(),
@@ -194,7 +221,6 @@ struct Scan {
     stats: Stats,
     statuses: Timed<m::CommandStatus>,
     events: Timed<m::ParameterEvent>,
-    drives: Timed<m::DriveSample>,
 }
 
 /// Reads the recording through: the stats of what is logged before `cutoff`, and (`keep`) the
@@ -234,8 +260,8 @@ fn scan(
             }
             "flapwing_msgs/msg/DriveSample" => {
                 let d: m::DriveSample = decode(topic, seq, data)?;
-                if keep {
-                    s.drives.push((t, d));
+                if counted {
+                    s.stats.drive(&d);
                 }
             }
             "flapwing_msgs/msg/WingState" => {
@@ -291,7 +317,6 @@ impl StreamedRun {
         };
         run.statuses = before(first.statuses, cutoff);
         run.parameter_events = before(first.events, cutoff);
-        run.drives = before(first.drives, cutoff);
         read_metadata(bag, &mut run)?;
         let plan = stats.plan(!run.skipped.is_empty());
         if let Plan::Memory(why) = &plan {
@@ -309,6 +334,15 @@ impl StreamedRun {
         })
     }
 
+    /// Why the rerun reads the outputs into memory (a recording out of the node's order), if
+    /// it does.
+    pub fn in_memory(&self) -> Option<&str> {
+        match &self.plan {
+            Plan::Memory(why) => Some(why),
+            Plan::Stream { .. } => None,
+        }
+    }
+
     /// The rerun (`recording` is the one this was read from), its outputs read a second time as
     /// the engine reaches them.
     pub fn rerun(&self, recording: &impl Recording) -> Result<RerunReport, BagError> {
@@ -317,6 +351,7 @@ impl StreamedRun {
             power,
             retain,
             totals,
+            drives,
         } = self.plan
         else {
             return rerun(&RecordedRun::from_bag(recording, self.options)?);
@@ -334,7 +369,13 @@ impl StreamedRun {
             next: None,
             counts: Counts::default(),
         };
-        rerun_with(&self.run, &self.facts, &mut outputs)
+        let mut drives = FileDrives {
+            read: parts.read(self.options),
+            cutoff: self.cutoff,
+            next: None,
+            left: drives,
+        };
+        rerun_with(&self.run, &self.facts, &mut outputs, &mut drives)
     }
 }
 
@@ -541,5 +582,48 @@ impl Outputs for FileOutputs<'_> {
             power: self.power.count,
             ..self.counts
         })
+    }
+}
+
+/// A HIL run's drive frames before the cutoff, read from the file as the rig takes them (in
+/// recorded order, which [`Stats`] found to be the feeding order).
+struct FileDrives<'p> {
+    read: PartsMessages<'p>,
+    cutoff: Option<u64>,
+    /// The next frame, read ahead of its step.
+    next: Option<DriveRecord>,
+    /// Frames not read yet.
+    left: usize,
+}
+
+impl FileDrives<'_> {
+    fn fill(&mut self) -> Result<(), BagError> {
+        while self.next.is_none() && self.left > 0 {
+            let Some(msg) = self.read.next() else {
+                return Ok(());
+            };
+            let msg = msg?;
+            if self.cutoff.is_some_and(|c| msg.log_time >= c)
+                || msg.channel.schema_name() != "flapwing_msgs/msg/DriveSample"
+            {
+                continue;
+            }
+            let d: m::DriveSample = decode(msg.topic(), msg.sequence, &msg.data)?;
+            self.left -= 1;
+            self.next = Some(crate::hil::convert::drive_record(&d));
+        }
+        Ok(())
+    }
+}
+
+impl Drives for FileDrives<'_> {
+    fn peek(&mut self) -> Result<Option<(u64, i64)>, BagError> {
+        self.fill()?;
+        Ok(self.next.as_ref().map(drives::key))
+    }
+
+    fn take(&mut self) -> Result<Option<DriveRecord>, BagError> {
+        self.fill()?;
+        Ok(self.next.take())
     }
 }
