@@ -5,7 +5,9 @@
 //! A reader that held the file would need more than the file. No wall-clock bound: the time is
 //! printed only (benches/long_recording.sh measures the 2 GB case). `replay --to-node` of a
 //! node-shaped recording (a real engine run, tests/bag_common/node_like.rs) eight times longer
-//! than another costs about the same memory, far below the file's size.
+//! than another costs about the same memory, far below the file's size; so does the rerun of a
+//! HIL run (tests/bag_common/hil_like.rs: a drive frame and a sensor frame every 1 ms tick) eight
+//! times longer than another, far below what holding its drive frames would take.
 
 mod bag_common;
 
@@ -178,6 +180,50 @@ fn replay_to_node_of_a_recording_eight_times_longer_costs_about_the_same_memory(
     assert!(
         long < 2 * short + 32 * MB,
         "{long} bytes at peak for the long recording, {short} for one eight times shorter"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn replay_to_node_of_a_hil_run_eight_times_longer_costs_about_the_same_memory() {
+    use bag_common::hil_like::{self, HilLike};
+    let dir = std::env::temp_dir().join(format!("flapwing-hil-memory-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("dir");
+    let mut peaks = Vec::new();
+    for (name, ticks) in [("short", 100_000u64), ("long", 800_000)] {
+        let file = dir.join(format!("{name}.mcap"));
+        let o = HilLike {
+            ticks,
+            every: 40,
+            chunk_every: 100,
+            ..HilLike::default()
+        };
+        let w = std::fs::File::create(&file).expect("create");
+        let messages = hil_like::write(std::io::BufWriter::with_capacity(1 << 20, w), &o);
+        let size = std::fs::metadata(&file).expect("size").len();
+        let t = std::time::Instant::now();
+        // Exit code 0: every message reproduced.
+        let peak = peak_rss(&["replay", "--to-node", file.to_str().expect("path")]);
+        println!(
+            "replay --to-node, HIL {name}: {:.1} MB peak resident on a {:.1} MB file ({messages} messages, {ticks} drive frames), {:.1} s",
+            peak as f64 / MB as f64,
+            size as f64 / MB as f64,
+            t.elapsed().as_secs_f64()
+        );
+        peaks.push((peak, ticks));
+    }
+    let ((short, short_ticks), (long, long_ticks)) = (peaks[0], peaks[1]);
+    // Held, the long run's drive frames alone would take this much more than the short's.
+    let held = (long_ticks - short_ticks) * size_of::<flapwing::msgs::DriveSample>() as u64;
+    assert!(
+        long < short + held / 2,
+        "{long} bytes at peak for the long HIL run, {short} for one eight times shorter: \
+         its {long_ticks} drive frames are held ({held} bytes more held)"
+    );
+    assert!(
+        long < 2 * short + 32 * MB,
+        "{long} bytes at peak for the long HIL run, {short} for one eight times shorter"
     );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -2,16 +2,19 @@
 //! (`rerun::StreamedRun`); it must report exactly what the rerun of the recording held in memory
 //! (`RecordedRun`) reports: on the sample recordings, on damaged copies of one (chunks skipped,
 //! the file cut as by a crash), and on recordings of the node's shape spoiled in each way the
-//! matching rules deal with (docs/model.md §16).
+//! matching rules deal with (docs/model.md §16); with a board in the loop too (the drive frames
+//! read as the rig reaches their steps, or held when they are out of that order).
 
 mod bag_common;
 
+use bag_common::hil_like::{self, HilLike};
 use bag_common::node_like::{self, NodeLike};
 use flapwing::bag::messages::ReadOptions;
 use flapwing::bag::parts::Recording;
 use flapwing::bag::reader::Bag;
 use flapwing::bag::rerun::{self, RecordedRun, StreamedRun};
 use flapwing::bag::writer::Compression;
+use flapwing::hil::Mode;
 use rand::{Rng, SeedableRng};
 use std::error::Error;
 use std::path::Path;
@@ -87,12 +90,10 @@ fn the_sample_recordings_report_alike() {
     }
 }
 
-#[test]
-fn damaged_and_cut_copies_report_alike() {
-    let golden = sample("hover-b3.mcap");
-    let summary = mcap::Summary::read(&golden)
-        .expect("read")
-        .expect("summary");
+/// Copies of `golden` with one or two chunks damaged, and cut as by a crash, each read with
+/// and without skipping damage: held and streamed alike. How many copies skipped a chunk.
+fn damaged_and_cut_report_alike(golden: &[u8], seed: u64, copies: usize) -> usize {
+    let summary = mcap::Summary::read(golden).expect("read").expect("summary");
     let bodies: Vec<(usize, usize)> = summary
         .chunk_indexes
         .iter()
@@ -101,17 +102,17 @@ fn damaged_and_cut_copies_report_alike() {
             (at, at + c.compressed_size as usize)
         })
         .collect();
-    let mut rng = rand::rngs::StdRng::seed_from_u64(15);
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
     let mut skipped_some = 0;
-    for seed in 0..24 {
+    for copy in 0..copies {
         // One or two chunks damaged.
-        let mut b = golden.clone();
-        for _ in 0..1 + seed % 2 {
+        let mut b = golden.to_vec();
+        for _ in 0..1 + copy % 2 {
             let (s, e) = bodies[rng.random_range(0..bodies.len())];
             let at = rng.random_range(s..e);
             b[at] ^= 1 << rng.random_range(0..8);
         }
-        let what = format!("damage {seed}");
+        let what = format!("damage {copy}");
         let bag = Bag::from_bytes(Path::new("damaged.mcap"), b).expect("opens");
         same(&what, &bag, ReadOptions::default());
         let r = same(&what, &bag, ReadOptions::skipping(true));
@@ -122,6 +123,12 @@ fn damaged_and_cut_copies_report_alike() {
         same(&format!("cut at {cut}"), &bag, ReadOptions::default());
         same(&format!("cut at {cut}"), &bag, ReadOptions::skipping(true));
     }
+    skipped_some
+}
+
+#[test]
+fn damaged_and_cut_copies_report_alike() {
+    let skipped_some = damaged_and_cut_report_alike(&sample("hover-b3.mcap"), 15, 24);
     assert!(
         skipped_some >= 12,
         "{skipped_some} damaged copies skipped a chunk"
@@ -199,5 +206,86 @@ fn spoiled_node_recordings_report_alike() {
             "{what}: a difference found where there is one, and only there\n{r}"
         );
         assert!(!r.contains("error"), "{what}: {r}");
+    }
+}
+
+/// Both HIL modes, each with frames that did not decode and a reset; wall clock also with a
+/// quiet spell, a watchdog trip in it and frames arriving within their ticks.
+fn hil_recordings() -> Vec<(&'static str, HilLike)> {
+    vec![
+        (
+            "lockstep",
+            HilLike {
+                malformed: vec![3, 400, 401],
+                resets: vec![700],
+                ..HilLike::default()
+            },
+        ),
+        (
+            "wall clock",
+            HilLike {
+                mode: Mode::WallClock,
+                malformed: vec![5, 200],
+                silent: (300..330).collect(),
+                trips: vec![325],
+                resets: vec![900],
+                ..HilLike::default()
+            },
+        ),
+    ]
+}
+
+#[test]
+fn hil_recordings_report_alike() {
+    let mut cases = Vec::new();
+    for (mode, o) in hil_recordings() {
+        cases.push((format!("{mode}, as recorded"), o.clone()));
+        // Held in memory: the rerun sorts them back into step order.
+        for swap in [0, 42, 401, 1200] {
+            cases.push((
+                format!("{mode}, drive frames {swap} and {} swapped", swap + 1),
+                HilLike {
+                    swap: Some(swap),
+                    ..o.clone()
+                },
+            ));
+        }
+        cases.push((
+            format!("{mode}, uncompressed, a chunk per tick"),
+            HilLike {
+                chunk_every: 1,
+                compression: Compression::None,
+                ..o.clone()
+            },
+        ));
+    }
+    for (what, o) in &cases {
+        let bag = Bag::from_bytes(Path::new("hil.mcap"), hil_like::bytes(o)).expect("opens");
+        let r = same(what, &bag, ReadOptions::default());
+        let streamed = StreamedRun::from_bag(&bag, ReadOptions::default()).expect("reads");
+        assert_eq!(
+            streamed.in_memory().is_some(),
+            o.swap.is_some(),
+            "{what}: drive frames read as the rig goes unless out of order"
+        );
+        assert!(
+            r.contains("problems: []") && !r.contains("first_mismatch: Some"),
+            "{what}: reproduced\n{r}"
+        );
+        assert!(
+            r.contains("SensorFrame") && r.contains("Valid"),
+            "{what}: {r}"
+        );
+    }
+}
+
+#[test]
+fn damaged_and_cut_hil_recordings_report_alike() {
+    for (seed, (mode, o)) in hil_recordings().into_iter().enumerate() {
+        let skipped = damaged_and_cut_report_alike(&hil_like::bytes(&o), 16 + seed as u64, 12);
+        assert!(
+            skipped >= 6,
+            "{mode}: {skipped} damaged copies skipped a chunk"
+        );
     }
 }

@@ -2,6 +2,7 @@
 //! messages, with everything written kept for comparison.
 #![allow(dead_code)]
 
+pub mod hil_like;
 pub mod node_like;
 
 use flapwing::bag::qos::OfferedQos;
