@@ -39,7 +39,8 @@ pub struct HilLike {
     pub trips: Vec<u64>,
     /// Ticks at whose start the wing is reset (a `reset` status recorded).
     pub resets: Vec<u64>,
-    /// Drive frames written one after the other swapped (out of step order), by frame number.
+    /// Drive frames recorded one after the other swapped (out of step order: each logged at the
+    /// other's time), by frame number.
     pub swap: Option<usize>,
     /// Chunks closed every this many ticks.
     pub chunk_every: u64,
@@ -139,9 +140,13 @@ impl<W: Write + Seek> Writer<W> {
             self.held = Some((r.arrival_ns, data));
             return;
         }
-        self.write(DRIVE, r.arrival_ns, &data);
-        if let Some((t, d)) = self.held.take() {
-            self.write(DRIVE, t, &d);
+        // The reader gives log-time order: the two swap their log times too.
+        match self.held.take() {
+            Some((t, d)) => {
+                self.write(DRIVE, t, &data);
+                self.write(DRIVE, r.arrival_ns, &d);
+            }
+            None => self.write(DRIVE, r.arrival_ns, &data),
         }
     }
 
