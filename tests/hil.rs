@@ -1,7 +1,6 @@
 //! Hardware in the loop (issue 12 §2-3): every rule of the session, the rig's determinism, the
 //! UDP link on 127.0.0.1 and the serial link through a pseudo-terminal pair.
 
-use flapwing::config::ParamsFile;
 use flapwing::hil::frame::{
     FLAG_ENABLE, FLAG_RESTART, STATUS_DIVERGED, STATUS_LIMIT, STATUS_MALFORMED, STATUS_WATCHDOG,
     STATUS_WRONG_TICK,
@@ -11,8 +10,8 @@ use flapwing::hil::{
     DriveFrame, EncoderConfig, HilConfig, Incoming, Link, Mode, Rig, SensorFrame, SerialLink,
     Session, SessionConfig, UdpLink, cobs, serve_lockstep,
 };
-use flapwing::model::{DriveValue, WingModel, WingParameters};
-use flapwing::realtime::{DriveConfig, Engine, EngineConfig};
+use flapwing::model::{DriveValue, WingModel};
+use flapwing::realtime::{Engine, EngineConfig};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
@@ -346,15 +345,7 @@ fn restart_divergence_and_the_current_limit() {
 
 /// The hummingbird's engine at 1 kHz ticks.
 fn hummingbird(mode: Mode, encoder: EncoderConfig) -> Rig {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("params/hummingbird-dc.yaml");
-    let file = ParamsFile::load(&path).unwrap();
-    let mut p = WingParameters::default();
-    let mut run = Default::default();
-    file.apply(&mut p, &mut run, "hummingbird").unwrap();
-    let drive = DriveConfig {
-        actuator: file.actuator("hummingbird").unwrap(),
-        control_rate: Some(1000.0),
-    };
+    let (p, drive) = common::hummingbird::hummingbird_dc(1000.0);
     let engine =
         Engine::with_drive(WingModel::new(p).unwrap(), EngineConfig::default(), drive).unwrap();
     Rig::new(

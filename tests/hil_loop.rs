@@ -4,7 +4,6 @@
 //! bounded by what arrives, never by the wall clock's speed.
 
 use flapwing::bag::rerun::{self, RecordedHil, RecordedRun};
-use flapwing::config::ParamsFile;
 use flapwing::config::parameters::{self, Value};
 use flapwing::hil::convert;
 use flapwing::hil::frame::{
@@ -18,7 +17,7 @@ use flapwing::msgs::convert as mconv;
 use flapwing::realtime::control::{Change, Control};
 use flapwing::realtime::pacing::Rate;
 use flapwing::realtime::runtime::{LoopOutputs, Ports, Telemetry};
-use flapwing::realtime::{DriveConfig, Engine, EngineConfig};
+use flapwing::realtime::{Engine, EngineConfig};
 use std::net::{SocketAddr, UdpSocket};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -43,15 +42,7 @@ struct Running {
 }
 
 fn start(mode: Mode) -> Running {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("params/hummingbird-dc.yaml");
-    let file = ParamsFile::load(&path).expect("params");
-    let mut params = WingParameters::default();
-    file.apply(&mut params, &mut Default::default(), "hummingbird")
-        .expect("apply");
-    let drive = DriveConfig {
-        actuator: file.actuator("hummingbird").expect("actuator"),
-        control_rate: Some(1000.0),
-    };
+    let (params, drive) = common::hummingbird::hummingbird_dc(1000.0);
     let config = HilConfig {
         mode,
         watchdog: 0.020,

@@ -6,9 +6,13 @@
 //! trips, and the `flapwing` metadata record with its `hil` key, so that `replay --to-node`
 //! reproduces it exactly; and ways to spoil it.
 
+// Also loaded by tests that include tests/common (and by examples/hil_recording.rs, which has none).
+#[allow(clippy::duplicate_mod)]
+#[path = "../common/hummingbird.rs"]
+mod hummingbird;
+
 use flapwing::bag::RUN_METADATA;
 use flapwing::bag::writer::{BagOptions, BagWriter, Compression, cdr_bytes};
-use flapwing::config::ParamsFile;
 use flapwing::hil::frame::{DECODED, DriveFrame, FLAG_ENABLE, FLAG_RESTART, MALFORMED_SHORT};
 use flapwing::hil::runtime::DriveRecord;
 use flapwing::hil::{HilConfig, Mode, Rig, convert as hconv};
@@ -17,7 +21,7 @@ use flapwing::msgs as m;
 use flapwing::msgs::convert::{self, Frames};
 use flapwing::msgs::run_info::{RunInfo, run_metadata};
 use flapwing::msgs::streams::Stream;
-use flapwing::realtime::{DriveConfig, Engine, EngineConfig, StepEvent};
+use flapwing::realtime::{Engine, EngineConfig, StepEvent};
 use std::io::{Seek, Write};
 
 /// 2027-01-01T00:00:00Z.
@@ -70,15 +74,7 @@ fn sine(k: u64) -> f64 {
 
 /// The rig the recording is made with, and its configuration as the metadata gives it.
 fn rig(mode: Mode) -> (Rig, WingParameters, EngineConfig, String) {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("params/hummingbird-dc.yaml");
-    let file = ParamsFile::load(&path).expect("params");
-    let mut params = WingParameters::default();
-    file.apply(&mut params, &mut Default::default(), "hummingbird")
-        .expect("apply");
-    let drive = DriveConfig {
-        actuator: file.actuator("hummingbird").expect("actuator"),
-        control_rate: Some(1000.0),
-    };
+    let (params, drive) = hummingbird::hummingbird_dc(1000.0);
     let config = HilConfig {
         mode,
         ..Default::default()

@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 pub mod definitions;
+pub mod hummingbird;
 pub mod scratch;
 
 use std::process::{Command, Output};
