@@ -19,7 +19,7 @@ use flapwing::realtime::DriveConfig;
 use flapwing::realtime::EngineConfig;
 use flapwing::realtime::ceiling::WINGBEATS_PER_SECOND;
 use flapwing::realtime::pacing::Rate;
-use flapwing::ros::node::{Endpoints, HilSetup, HilSummary, NodeConfig};
+use flapwing::ros::node::{CommandPathSpan, Endpoints, HilSetup, HilSummary, NodeConfig};
 use flapwing::ros::shutdown;
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -434,6 +434,15 @@ fn print_summary(run: &NodeRun) {
         s.jitter_p50_us,
         s.jitter_p99_us,
         s.jitter_max_us
+    );
+    let path: Vec<String> = CommandPathSpan::ALL
+        .iter()
+        .zip(s.command_path_max_ms)
+        .map(|(span, ms)| format!("{} {ms:.3}", span.key()))
+        .collect();
+    println!(
+        "flapwing node: command path (since start): {}",
+        path.join(" ")
     );
     if let Some(h) = &s.hil {
         print_hil(h);

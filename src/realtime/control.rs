@@ -215,8 +215,15 @@ impl Controller {
     /// Sends `change` to the loop. A change that cannot be sent (the ring full) is answered
     /// at once with a rejection, which is also published like any status.
     pub fn submit(&self, change: Change) -> Submitted {
+        self.submit_noting(change, |_| {})
+    }
+
+    /// [`Self::submit`], with `note` called with the change's ticket before the change can
+    /// reach the loop (so that what is noted is there before its status can be).
+    pub fn submit_noting(&self, change: Change, note: impl FnOnce(u64)) -> Submitted {
         let (tx, rx) = oneshot::channel();
         let ticket = self.next_ticket.fetch_add(1, Ordering::Relaxed);
+        note(ticket);
         lock(&self.waiters).insert(ticket, tx);
         let sent = {
             let mut ring = lock(&self.ring);

@@ -53,7 +53,12 @@ def level_of(s) -> int:
 
 
 def counters(s) -> dict:
-    return {kv.key: int(kv.value) for kv in s.values}
+    """The line's counts (its timings, in ms, apart: `timings`)."""
+    return {kv.key: int(kv.value) for kv in s.values if "_ms" not in kv.key}
+
+
+def timings(s) -> dict:
+    return {kv.key: float(kv.value) for kv in s.values if "_ms" in kv.key}
 
 
 def test_hostile_commands_are_refused_counted_and_the_node_goes_on(client):  # noqa: F811
@@ -120,3 +125,14 @@ def test_hostile_commands_are_refused_counted_and_the_node_goes_on(client):  # n
 
     s = wait_until(calm, 10.0, what="the `command input` status back to OK")
     assert {k: counters(s)[k] for k in EXPECTED} == EXPECTED, counters(s)
+
+    # The command path's timings (src/ros/node/command_timing.rs): each span's maximum in the
+    # last window and since start. The one command applied was answered inside this client's
+    # round trip; a sample is taken no earlier than RustDDS received it.
+    t = timings(s)
+    print(f"[hostile] command path timings after the barrage: {t}")
+    spans = ("receive_lag_max_ms", "take_lag_max_ms", "take_stall_max_ms", "answer_max_ms", "runtime_late_max_ms")
+    assert set(t) == {k for sp in spans for k in (sp, sp + "_since_start")}, t
+    assert all(v >= 0 and v <= t[k + "_since_start"] for k, v in t.items() if k in spans), t
+    assert t["take_lag_max_ms_since_start"] >= t["receive_lag_max_ms_since_start"] > 0, t
+    assert 0 < t["answer_max_ms_since_start"] <= dt * 1e3, (t, dt)

@@ -1,10 +1,12 @@
 //! `/diagnostics` at 1 Hz, as a task: the real-time loop (rates, RTF, jitter, overruns, what
 //! was dropped), each sink that reports (the recorder), and the solver (divergences, the
-//! coefficients in force), `~/command`'s refused samples by kind, and what discovery holds of
+//! coefficients in force), `~/command`'s refused samples by kind and how long its samples took
+//! to be taken and answered (`command_timing.rs`), and what discovery holds of
 //! remote endpoints (so that a leak per endpoint shows as a count, not only as memory), and
 //! the process's memory: resident, and the heap's live and free-held bytes (docs/soak.md).
 
 use super::command_input::InputCounts;
+use super::command_timing::{CommandTiming, Span};
 use super::hil::HilDiagnostics;
 use super::publishing::send;
 use super::{PublishCounters, Stamper};
@@ -53,6 +55,8 @@ pub(super) struct Diagnostics {
     pub stamper: Stamper,
     /// The node's participant, whose discovery database is counted.
     pub participant: Option<DomainParticipant>,
+    /// The `~/command` path's spans, on the `command input` line.
+    pub timing: Option<Arc<CommandTiming>>,
     window: DiagWindow,
 }
 
@@ -78,6 +82,7 @@ impl Diagnostics {
             wake: Arc::new(tokio::sync::Notify::new()),
             stamper: Stamper::Wall,
             participant: None,
+            timing: None,
             window: DiagWindow {
                 at: Instant::now(),
                 ticks: 0,
@@ -108,6 +113,12 @@ impl Diagnostics {
     /// Counts the remote endpoints `participant` has discovered, on its own line.
     pub fn with_discovery(mut self, participant: DomainParticipant) -> Self {
         self.participant = Some(participant);
+        self
+    }
+
+    /// Puts the `~/command` path's largest spans on the `command input` line.
+    pub fn with_command_timing(mut self, timing: Arc<CommandTiming>) -> Self {
+        self.timing = Some(timing);
         self
     }
 
@@ -245,12 +256,15 @@ impl Diagnostics {
         };
         let refused = self.refusals.total();
         let unread = self.refusals.unread();
-        let input_line = input_status(
+        let mut input_line = input_status(
             &self.node_name,
             &self.refusals,
             refused - window.refused,
             unread - window.unread,
         );
+        if let Some(timing) = &self.timing {
+            input_line.values.extend(timing_values(timing));
+        }
         let mut status = vec![loop_line];
         status.extend(sink_lines);
         status.push(solver_line);
@@ -336,6 +350,26 @@ fn input_status(
         hardware_id: node_name.to_owned(),
         values,
     }
+}
+
+/// Each span's largest since the last report and since start, in ms (the window's reset).
+fn timing_values(timing: &CommandTiming) -> Vec<m::KeyValue> {
+    let ms = |ns: u64| format!("{:.3}", ns as f64 * 1e-6);
+    Span::ALL
+        .iter()
+        .flat_map(|s| {
+            [
+                m::KeyValue {
+                    key: s.key().into(),
+                    value: ms(timing.maxima.end_window(*s)),
+                },
+                m::KeyValue {
+                    key: format!("{}_since_start", s.key()),
+                    value: ms(timing.maxima.since_start(*s)),
+                },
+            ]
+        })
+        .collect()
 }
 
 /// A sink's line on /diagnostics (`<node>: <sink>`, e.g. `flapwing: recorder`).

@@ -17,6 +17,7 @@
 //! subscribes them); the wing's scene goes to them only, while one wants it.
 
 mod command_input;
+mod command_timing;
 mod diagnostics;
 mod hil;
 mod parameters;
@@ -39,6 +40,7 @@ use crate::realtime::pacing::{LoopStats, Rate};
 use crate::realtime::runtime::{Loop, LoopConfig, Ports, Telemetry};
 use crate::realtime::{Engine, EngineConfig};
 use crate::scene::tap::SceneTap;
+pub use command_timing::Span as CommandPathSpan;
 use diagnostics::Diagnostics;
 pub use hil::HilSetup;
 use parameters::ParamCallbacks;
@@ -118,6 +120,9 @@ pub struct Summary {
     pub commands_refused: u64,
     /// `~/command` samples sent but never read (gaps in their writers' sequence numbers).
     pub commands_unread: u64,
+    /// The `~/command` path's largest spans over the run, in ms, in [`CommandPathSpan::ALL`]
+    /// order (names: [`CommandPathSpan::key`]).
+    pub command_path_max_ms: [f64; CommandPathSpan::ALL.len()],
     /// Requests to ~/reset, ~/pause, ~/resume answered.
     pub service_calls: u64,
     pub rebases: u64,
@@ -542,6 +547,7 @@ pub fn run(
         .map_err(|e| RosError::Thread(format!("flapwing-rt: {e}")))?;
 
     let counts = Arc::new(PublishCounters::default());
+    let timing = Arc::new(command_timing::CommandTiming::default());
     let diag_wake = Arc::new(tokio::sync::Notify::new());
     let (in_force_tx, mut in_force_rx) = tokio::sync::watch::channel(config.params);
     let pub_done = Arc::new(AtomicBool::new(false));
@@ -559,6 +565,7 @@ pub fn run(
         hil: hil_side,
         diag_wake: diag_wake.clone(),
         stamper: stamper.clone(),
+        timing: timing.clone(),
     };
     let (done2, initial) = (pub_done.clone(), config.params);
     let pub_thread = std::thread::Builder::new()
@@ -597,7 +604,9 @@ pub fn run(
             commands_dropped.clone(),
             refusals.clone(),
             writer_types,
+            timing.clone(),
         )),
+        runtime.spawn(command_timing::probe_runtime(timing.clone())),
         runtime.spawn(
             Diagnostics::new(
                 diagnostics_pub,
@@ -619,6 +628,7 @@ pub fn run(
                 stamper.clone(),
             )
             .with_discovery(context.domain_participant())
+            .with_command_timing(timing.clone())
             .run(),
         ),
     ];
@@ -704,6 +714,7 @@ pub fn run(
         commands_dropped: commands_dropped.load(Ordering::Relaxed),
         commands_refused: refusals.total(),
         commands_unread: refusals.unread(),
+        command_path_max_ms: timing.since_start_ms(),
         service_calls: services.served.load(Ordering::Relaxed),
         rebases: Telemetry::get(&t.rebases),
         backpressure: Telemetry::get(&t.backpressure),

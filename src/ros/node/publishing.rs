@@ -5,6 +5,7 @@
 //! the wing's scene ([`SceneTap`]) to the sinks only (a Foxglove type, not over DDS), and only
 //! while one wants it.
 
+use super::command_timing::CommandTiming;
 use super::hil::HilSide;
 use super::{PublishCounters, Stamper, wall_ns};
 use crate::model::WingParameters;
@@ -113,6 +114,8 @@ pub(super) struct PublisherSide {
     /// Wakes the diagnostics task (a HIL watchdog event goes out at once).
     pub diag_wake: Arc<tokio::sync::Notify>,
     pub stamper: Stamper,
+    /// Where a command's answer is timed, from its take to its status's publish.
+    pub timing: Arc<CommandTiming>,
 }
 
 /// True if the planform marker of `b` differs from `a`'s.
@@ -195,6 +198,14 @@ impl PublisherSide {
             self.diag_wake.notify_one();
         }
         self.send_status(convert::command_status(&st));
+        self.answered(&st);
+    }
+
+    /// A command's status has been published (or queued for a retry): its answer timed.
+    fn answered(&self, st: &StatusEvent) {
+        if st.source == Source::Command {
+            self.timing.answered(st.ticket, wall_ns());
+        }
     }
 
     fn drain(&mut self) -> bool {
@@ -209,6 +220,7 @@ impl PublisherSide {
             any = true;
             self.controller.settle_rejection(&st);
             self.send_status(convert::command_status(&st));
+            self.answered(&st);
         }
         let (sinks, c) = (&*self.sinks, &*self.counts);
         let scene_wanted = sinks.wants(Stream::Scene);

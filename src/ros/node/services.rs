@@ -3,6 +3,7 @@
 //! that no request waits inside another's.
 
 use super::command_input::{self, CommandDecoder, Inbound, InputCounts, Unread, WriterTypes};
+use super::command_timing::{CommandTiming, Maxima, Span, TakeStalls, lag_ns};
 use super::wall_ns;
 use crate::msgs::sink::Fanout;
 use crate::msgs::streams::Stream;
@@ -106,24 +107,27 @@ pub(super) async fn commands(
     dropped: Arc<AtomicU64>,
     refusals: Arc<InputCounts>,
     mut writers: WriterTypes,
+    timing: Arc<CommandTiming>,
 ) {
     let stream = sub.async_stream_with(CommandDecoder);
     let mut stream = std::pin::pin!(stream);
     let mut unread = Unread::default();
+    let mut stalls = TakeStalls::default();
     while let Some(next) = stream.next().await {
         match next {
             Ok((Inbound(checked), info)) => {
+                let now = wall_ns();
+                let sent = info.source_timestamp().map(|t| t.to_nanos());
+                let received = info.received_timestamp().map(|t| t.to_nanos());
+                time_take(&timing.maxima, &mut stalls, sent, received, now);
                 let from = GUID::from(info.publisher_gid());
                 Unread::count(&refusals, unread.seen(from, info.sequence_number()));
                 match writers.check(from).and(checked) {
                     Ok(cmd) => {
-                        let now = wall_ns();
-                        let sent = info.source_timestamp().map(|t| t.to_nanos()).unwrap_or(now);
-                        sinks.record(Stream::Command, &cmd, sent, now);
-                        if !controller
-                            .submit(Change::Command(cmd.coefficients()))
-                            .queued
-                        {
+                        sinks.record(Stream::Command, &cmd, sent.unwrap_or(now), now);
+                        let change = Change::Command(cmd.coefficients());
+                        let noted = controller.submit_noting(change, |t| timing.takes.put(t, now));
+                        if !noted.queued {
                             dropped.fetch_add(1, Ordering::Relaxed);
                         }
                     }
@@ -140,4 +144,24 @@ pub(super) async fn commands(
         }
     }
     log::error!("~/command: the subscription's stream ended");
+}
+
+/// The spans of one take at `now` of a sample sent at `sent` and received by the reader at
+/// `received` (either unknown: those spans not measured).
+fn time_take(
+    maxima: &Maxima,
+    stalls: &mut TakeStalls,
+    sent: Option<i64>,
+    received: Option<i64>,
+    now: i64,
+) {
+    if let Some(sent) = sent {
+        maxima.record(Span::Take, lag_ns(sent, now));
+        if let Some(received) = received {
+            maxima.record(Span::Receive, lag_ns(sent, received));
+        }
+    }
+    if let Some(received) = received {
+        maxima.record(Span::TakeStall, stalls.taken(received, now));
+    }
 }
