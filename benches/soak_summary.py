@@ -91,6 +91,10 @@ def node_summary(log: str):
     m = re.search(r"refused commands (\d+); unread commands (\d+);", log)
     if m:
         n.update(refused_commands=int(m[1]), unread_commands=int(m[2]))
+    m = re.search(r"command path \(since start\): (.*)", log)
+    if m:
+        pairs = m[1].split()
+        n["command_path_max_ms"] = {k: float(v) for k, v in zip(pairs[::2], pairs[1::2])}
     n["panicked"] = "panicked" in log
     n["recording_complete"] = "complete: every message published or received is in the file" in log
     return n
@@ -267,6 +271,9 @@ def markdown(s):
         f"{t.get('in_force_without_status')} changes seen in force but their status missed by this reader), "
         f"answer median {fmt(t.get('answer_ms_median'))} ms, "
         f"max {fmt(t.get('answer_ms_max'))} ms",
+        f"- slow answers (over 1 s, `SLOW` lines of tune.log): {t.get('slow_answers')}; the node's "
+        f"command path, max since start (ms): "
+        f"{', '.join(f'{k} {v}' for k, v in (n.get('command_path_max_ms') or {}).items()) or '?'}",
         f"- clients: {(s['churn'] or {}).get('cycles')} subscriber cycles ({(s['churn'] or {}).get('served')} served), "
         f"{s['observers']['started']} participants came and went ({s['observers']['finished']} read to the end)",
         f"- recording: {r['bytes'] / 1e6:.1f} MB in {len(r['files'])} files, {r['messages']} messages, finished "

@@ -96,6 +96,22 @@ def command_msg(node, c):
     return m
 
 
+def udp_errors():
+    """The UDP receive and send buffer errors so far in this network namespace (the soak's own),
+    from /proc/net/snmp: a datagram dropped on loopback shows here."""
+    try:
+        rows = [l.split() for l in open("/proc/net/snmp") if l.startswith("Udp:")]
+        got = dict(zip(rows[0][1:], map(int, rows[1][1:])))
+    except (OSError, IndexError, ValueError):
+        return None
+    return {k: got.get(k) for k in ("RcvbufErrors", "SndbufErrors", "InErrors")}
+
+
+def utc(t):
+    """Wall time `t` (s) as UTC, to the millisecond."""
+    return time.strftime("%Y-%m-%dT%H:%M:%S", time.gmtime(t)) + f".{int(t % 1 * 1000):03d}Z"
+
+
 def same(a, b):
     return all(math.isclose(a[k], b[k], rel_tol=1e-12, abs_tol=1e-12) for k in a)
 
@@ -117,11 +133,15 @@ def tune(secs, hz):
     s = Spinner("flapwing_soak_tuner")
     lock = threading.Lock()
     statuses = []  # accepted command/parameter statuses (the injector's are all rejections)
+    # When each of `statuses` reached this reader's DDS (rmw's reception stamp, ns) and on_status
+    # (wall s): a delay between them is this process's executor, before them DDS's delivery.
+    arrived = []
 
-    def on_status(st):
+    def on_status(st, info):
         if st.accepted and st.source in ("command", "parameter"):
             with lock:
                 statuses.append(st)
+                arrived.append((info.get("received_timestamp"), time.time()))
 
     s.node.create_subscription(CommandStatus, "/flapwing/command_status", on_status, REL_TL)
     pub = s.node.create_publisher(WingCommand, "/flapwing/command", REL)
@@ -133,6 +153,23 @@ def tune(secs, hz):
     time.sleep(0.5)  # transient-local history first
     with lock:
         statuses.clear()
+        arrived.clear()
+
+    def found(ours, n0):
+        """The index of the first status from `n0` that is `ours`, or None."""
+        with lock:
+            return next((i for i in range(n0, len(statuses)) if ours(statuses[i])), None)
+
+    def note_status(slow, i, wall0):
+        """Into `slow`: when the node stamped status `i` (applied), when this reader's DDS
+        received it and when on_status ran, in ms after the action began (None: no status seen,
+        the answer from in force)."""
+        with lock:
+            st, (rx, at) = (statuses[i], arrived[i]) if i is not None else (None, (None, None))
+        slow["status_stamp_ms"] = None if st is None else \
+            round((st.header.stamp.sec + st.header.stamp.nanosec * 1e-9 - wall0) * 1e3, 1)
+        slow["status_received_ms"] = round((rx * 1e-9 - wall0) * 1e3, 1) if rx else None
+        slow["status_arrived_ms"] = None if at is None else round((at - wall0) * 1e3, 1)
 
     def in_force(want, timeout=10.0):
         names = list(want)
@@ -143,7 +180,7 @@ def tune(secs, hz):
         return all(isinstance(g, float) and math.isclose(g, want[n]) for n, g in zip(names, got))
 
     r = dict(commands_sent=0, commands_answered=0, params_sent=0, params_answered=0, params_refused=0,
-             in_force_without_status=0, unanswered=[], last_answered_s=None)
+             in_force_without_status=0, unanswered=[], last_answered_s=None, slow_answers=0)
     ms = []
     state = dict(R3)
     cycle = itertools.count()
@@ -157,6 +194,8 @@ def tune(secs, hz):
         i = next(cycle)
         kind = ("command", "k_psi", "command", "k_phi", "command", "m_max")[i % 6]
         t0 = time.monotonic()
+        wall0 = time.time()
+        slow = dict(at_utc=utc(wall0), kind=kind)
         why = None
         with lock:
             n0 = len(statuses)
@@ -166,11 +205,11 @@ def tune(secs, hz):
             pub.publish(command_msg(s.node, want))
             r["commands_sent"] += 1
 
-            def answered():
-                with lock:
-                    return any(st.source == "command" and same(coeffs(st), want) for st in statuses[n0:])
+            def ours(st):
+                return st.source == "command" and same(coeffs(st), want)
 
-            ok = wait_for(answered, 3.0)
+            ok = wait_for(lambda: found(ours, n0) is not None, 3.0)
+            note_status(slow, found(ours, n0), wall0)
             if not ok and in_force(want):
                 r["in_force_without_status"] += 1
                 ok = True
@@ -180,6 +219,7 @@ def tune(secs, hz):
             fut = params.set_parameters([Parameter(kind, value=float(value))])
             r["params_sent"] += 1
             done = wait_for(fut.done, 10.0)
+            slow["set_response_ms"] = round((time.time() - wall0) * 1e3, 1)
             res = fut.result().results[0] if done and fut.exception() is None else None
             if res is None:
                 why = "no SetParameters response in 10 s"
@@ -189,23 +229,29 @@ def tune(secs, hz):
             else:
                 state = dict(state, **{kind: value})
 
-            def answered():
-                with lock:
-                    return any(st.source == "parameter" and st.field == kind and
-                               math.isclose(getattr(st.coefficients, kind), value) for st in statuses[n0:])
+            def ours(st):
+                return st.source == "parameter" and st.field == kind and \
+                    math.isclose(getattr(st.coefficients, kind), value)
 
-            ok = res is not None and res.successful and wait_for(answered, 3.0)
+            ok = res is not None and res.successful and wait_for(lambda: found(ours, n0) is not None, 3.0)
+            note_status(slow, found(ours, n0), wall0)
             if res is not None and res.successful and not ok and in_force({kind: value}):
                 r["in_force_without_status"] += 1
                 ok = True
             r["params_answered"] += ok
+        took = (time.monotonic() - t0) * 1e3
+        if took > 1000.0:
+            # With its UTC time, to match against the node's log (file splits) and the churn.
+            r["slow_answers"] += 1
+            say("SLOW " + json.dumps(dict(slow, ms=round(took, 1), answered=bool(ok), udp_errors=udp_errors())))
         if ok:
-            ms.append((time.monotonic() - t0) * 1e3)
+            ms.append(took)
             r["last_answered_s"] = round(t0 - t_start, 1)
         elif len(r["unanswered"]) < 20:
             r["unanswered"].append(dict(kind=kind, at_s=round(t0 - t_start, 1), why=why, state=state))
         with lock:
             del statuses[:max(0, len(statuses) - 100)]
+            del arrived[:max(0, len(arrived) - 100)]
         if time.monotonic() >= next_report:
             say(f"PROGRESS commands {r['commands_answered']}/{r['commands_sent']} "
                 f"parameters {r['params_answered']}/{r['params_sent']}")
