@@ -137,11 +137,27 @@ def tune(secs, hz):
     # (wall s): a delay between them is this process's executor, before them DDS's delivery.
     arrived = []
 
+    # Over every status (the injector's too), in callback (sequence) order: how far the callback
+    # ran behind DDS's reception; samples received earlier than the one before them (that one
+    # came late, a repair, while they waited behind it); sequence numbers never delivered.
+    dds = dict(callback_lag_max_ms=0.0, behind_a_repair=0, seq_gaps=0, seq_skipped=0, last_rx=None, last_seq=None)
+
     def on_status(st, info):
-        if st.accepted and st.source in ("command", "parameter"):
-            with lock:
+        now = time.time()
+        rx, seq = info.get("received_timestamp"), info.get("publication_sequence_number")
+        with lock:
+            if rx:
+                dds["callback_lag_max_ms"] = max(dds["callback_lag_max_ms"], round((now - rx * 1e-9) * 1e3, 1))
+                if dds["last_rx"] is not None and dds["last_rx"] - rx > 50_000_000:
+                    dds["behind_a_repair"] += 1
+                dds["last_rx"] = rx
+            if seq is not None and dds["last_seq"] is not None and seq > dds["last_seq"] + 1:
+                dds["seq_gaps"] += 1
+                dds["seq_skipped"] += seq - dds["last_seq"] - 1
+            dds["last_seq"] = seq
+            if st.accepted and st.source in ("command", "parameter"):
                 statuses.append(st)
-                arrived.append((info.get("received_timestamp"), time.time()))
+                arrived.append((rx, now))
 
     s.node.create_subscription(CommandStatus, "/flapwing/command_status", on_status, REL_TL)
     pub = s.node.create_publisher(WingCommand, "/flapwing/command", REL)
@@ -243,7 +259,10 @@ def tune(secs, hz):
         if took > 1000.0:
             # With its UTC time, to match against the node's log (file splits) and the churn.
             r["slow_answers"] += 1
-            say("SLOW " + json.dumps(dict(slow, ms=round(took, 1), answered=bool(ok), udp_errors=udp_errors())))
+            with lock:
+                seen = {k: v for k, v in dds.items() if not k.startswith("last_")}
+            say("SLOW " + json.dumps(dict(slow, ms=round(took, 1), answered=bool(ok), udp_errors=udp_errors(),
+                                          statuses_so_far=seen)))
         if ok:
             ms.append(took)
             r["last_answered_s"] = round(t0 - t_start, 1)
@@ -261,6 +280,8 @@ def tune(secs, hz):
     ms.sort()
     r["answer_ms_median"] = ms[len(ms) // 2] if ms else None
     r["answer_ms_max"] = ms[-1] if ms else None
+    r["statuses"] = {k: v for k, v in dds.items() if not k.startswith("last_")}
+    r["udp_errors"] = udp_errors()
     say("RESULT " + json.dumps(r))
     s.close()
 
