@@ -5,7 +5,9 @@
 #   - a tuning client alternates WingCommands and SetParameters at SOAK_TUNE_HZ (default 4),
 #     each waiting for its answer on ~/command_status;
 #   - an injector publishes well-formed commands with bad values (NaN, inf, negative stiffness,
-#     out of range) at SOAK_INJECT_HZ (default 1000);
+#     out of range) at SOAK_INJECT_HZ (default 1000): examples/soak_injector.rs (built by
+#     `cargo build --release --example soak_injector`; SOAK_INJECTOR picks another binary, or
+#     SOAK_INJECTOR=python the rclpy one of soak_clients.py, which cannot hold 1 kHz at load);
 #   - subscribers of every topic are made and destroyed in a loop, and every 20 s a fresh
 #     participant reads the state for a few seconds (every other one is SIGKILLed: it leaves
 #     without a goodbye);
@@ -68,6 +70,12 @@ cleanup() {
 trap cleanup EXIT
 cp "${SOAK_BIN:-target/release/flapwing}" "$WORK/flapwing"
 F="$WORK/flapwing"
+INJECTOR=${SOAK_INJECTOR:-target/release/examples/soak_injector}
+if [ "$INJECTOR" != python ]; then
+  [ -x "$INJECTOR" ] || { echo "soak: no injector $INJECTOR: cargo build --release --example soak_injector (or SOAK_INJECTOR=python)" >&2; exit 1; }
+  cp "$INJECTOR" "$WORK/soak_injector"
+  INJECTOR="$WORK/soak_injector"
+fi
 log() { printf '[soak %s] %s\n' "$(date -u +%H:%M:%S)" "$*"; }
 
 log "$MIN min, ROS_DOMAIN_ID=$ROS_DOMAIN_ID, warm-up $WARMUP_MIN min, RSS every $SAMPLE_S s, split every $SPLIT_S s, out $OUT"
@@ -121,7 +129,11 @@ if on tune; then
   WAIT+=("tuner:$!")
 fi
 if on inject; then
-  "$PY" "$CLIENTS" inject "$SECS" "${SOAK_INJECT_HZ:-1000}" >"$OUT/inject.log" 2>&1 &
+  if [ "$INJECTOR" = python ]; then
+    "$PY" "$CLIENTS" inject "$SECS" "${SOAK_INJECT_HZ:-1000}" >"$OUT/inject.log" 2>&1 &
+  else
+    "$INJECTOR" "$SECS" "${SOAK_INJECT_HZ:-1000}" >"$OUT/inject.log" 2>&1 &
+  fi
   WAIT+=("injector:$!")
 fi
 if on churn; then

@@ -26,6 +26,7 @@ scripts/test-vendor.sh
 
 echo "== rclpy interop (flapwing_msgs + tf2_msgs built into .venv; node over DDS in a netns)"
 cargo build --release --example hostile_commands  # a raw RustDDS writer test_hostile.py runs
+cargo build --release --example soak_injector  # the bad-command injector of test_soak.py's soak
 scripts/setup-ros-venv.sh
 tests/foxglove/run.sh --install-only  # node + Foxglove's npm decoders, before the offline netns
 scripts/test-interop.sh
