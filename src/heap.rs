@@ -26,9 +26,25 @@ pub fn trim() -> bool {
     imp::trim()
 }
 
+/// Caps glibc's arenas at `n` (`mallopt(M_ARENA_MAX)`), unless the user chose a cap with
+/// `MALLOC_ARENA_MAX`. Call it before threads start: a thread keeps the arena it was given.
+/// Fewer arenas hold fewer partly used pages (docs/soak.md); the real-time loop does not
+/// allocate, so it never waits on an arena's lock. True if the cap was set here.
+pub fn limit_arenas(n: u16) -> bool {
+    if std::env::var_os("MALLOC_ARENA_MAX").is_some() {
+        return false;
+    }
+    imp::limit_arenas(n)
+}
+
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
 mod imp {
     use super::HeapFigures;
+
+    pub fn limit_arenas(n: u16) -> bool {
+        // SAFETY: mallopt only sets a malloc parameter; M_ARENA_MAX takes any positive count.
+        unsafe { libc::mallopt(libc::M_ARENA_MAX, i32::from(n.max(1))) == 1 }
+    }
 
     pub fn figures() -> Option<HeapFigures> {
         // SAFETY: mallinfo2 takes no arguments and returns a plain struct (glibc >= 2.33).
@@ -49,6 +65,10 @@ mod imp {
 #[cfg(not(all(target_os = "linux", target_env = "gnu")))]
 mod imp {
     use super::HeapFigures;
+
+    pub fn limit_arenas(_n: u16) -> bool {
+        false
+    }
 
     pub fn figures() -> Option<HeapFigures> {
         None

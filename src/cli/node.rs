@@ -520,7 +520,12 @@ fn print_recording(r: &Recording) {
     );
 }
 
+/// glibc's arenas for the node's threads: the default (eight per core) let a day's run hold
+/// megabytes of partly used pages (docs/soak.md); two keep DDS's threads apart from the rest.
+const NODE_ARENAS: u16 = 2;
+
 pub fn run(args: Args) -> Result<()> {
+    flapwing::heap::limit_arenas(NODE_ARENAS); // before any thread starts
     let mut params = WingParameters::default();
     let mut actuator = ActuatorParams::default();
     if let Some(path) = &args.params {
