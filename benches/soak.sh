@@ -176,7 +176,7 @@ log "verified (exit $(cat "$OUT/verify.rc"))"
 /usr/bin/time -f "%M %e" -o "$OUT/rerun.time" "$F" replay --to-node --json "$BAG" >"$OUT/rerun.json" 2>"$OUT/rerun.err"
 echo $? >"$OUT/rerun.rc"
 log "rerun (exit $(cat "$OUT/rerun.rc"))"
-"$F" export "$BAG" --csv "$WORK/csv" --topics /flapwing/command,/flapwing/command_status >"$OUT/export.log" 2>&1
+"$F" export "$BAG" --csv "$WORK/csv" --topics /flapwing/command,/flapwing/command_status,/diagnostics >"$OUT/export.log" 2>&1
 echo $? >"$OUT/export.rc"
 set -e
 du -sb "$BAG" | cut -f1 >"$OUT/bag_bytes"

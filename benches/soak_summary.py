@@ -10,7 +10,9 @@ any check failed:
     reruns to identical bytes (`replay --to-node`);
   - with --max-growth-mb: the node's peak RSS after warm-up minus its RSS at warm-up stays below it.
 
-Memory slope: least squares over the samples after warm-up, kB per minute.
+Memory slope: least squares over the samples after warm-up, kB per minute. The node's own
+`<node>: memory` line on /diagnostics (recorded, exported) gives the same for the heap's bytes in
+use (live data) and glibc's arenas, so a growth of the RSS can be told apart: live or allocator.
 
     python benches/soak_summary.py OUT --csv CSV_DIR --minutes M --warmup-min W [--max-growth-mb N]
 """
@@ -75,6 +77,43 @@ def memory(rss_file: Path, warmup_min: float):
     return m
 
 
+HEAP_KEYS = ("resident_bytes", "heap_in_use_bytes", "heap_free_held_bytes", "heap_arena_bytes")
+
+
+def heap_memory(csv_dir: Path, warmup_min: float):
+    """The node's `<node>: memory` diagnostics over the run: for each key, its value at the
+    first message after warm-up, at the end, and the least-squares slope after warm-up (kB/min),
+    the time counted from the first /diagnostics message."""
+    p = csv_dir / "diagnostics.csv"
+    if not p.exists():
+        return None
+    series = {k: [] for k in HEAP_KEYS}
+    t0 = None
+    with p.open(newline="") as f:
+        for row in csv.DictReader(f):
+            t = int(row["log_time_ns"]) / 1e9
+            t0 = t if t0 is None else t0
+            i = 0
+            while f"status.{i}.name" in row and row[f"status.{i}.name"]:
+                if row[f"status.{i}.name"].endswith(": memory"):
+                    j = 0
+                    while row.get(f"status.{i}.values.{j}.key"):
+                        k = row[f"status.{i}.values.{j}.key"]
+                        if k in series:
+                            series[k].append(((t - t0) / 60.0, int(row[f"status.{i}.values.{j}.value"]) / 1024))
+                        j += 1
+                    break
+                i += 1
+    out = {}
+    for k, pts in series.items():
+        after = [(t, kb) for t, kb in pts if t >= warmup_min]
+        if after:
+            sl = slope(after)
+            out[k] = dict(warmup_kb=round(after[0][1]), end_kb=round(after[-1][1]),
+                          slope_kb_per_min=round(sl, 2) if sl is not None else None, samples=len(pts))
+    return out or None
+
+
 def node_summary(log: str):
     n = {}
     m = re.search(r"stopped after ([0-9.]+) s: (\d+) steps .*?RTF ([0-9.]+)\), (\d+) wingbeats", log)
@@ -137,6 +176,7 @@ def main():
     node = node_summary(read(out / "node.log"))
     rec = recorded_answers(a.csv)
     mem = memory(out / "rss.txt", a.warmup_min)
+    mem["heap"] = heap_memory(a.csv, a.warmup_min)
     try:
         insp = json.loads(read(out / "inspect.json", "{}") or "{}")
     except json.JSONDecodeError:
@@ -254,6 +294,7 @@ def markdown(s):
         f"({s['warmup_min']:g} min), {mb(m.get('end_kb'))} at the end, peak {mb(m.get('peak_kb'))}; "
         f"after warm-up: slope {m.get('slope_kb_per_min')} kB/min, peak minus warm-up "
         f"{mb(m.get('growth_after_warmup_kb'))} ({m.get('samples_after_warmup')} of {m['samples']} samples)",
+        heap_line(m.get("heap")),
         f"- node: RTF {n.get('rtf')}, {n.get('wingbeats')} wingbeats, statuses published "
         f"{n.get('published_statuses')}, dropped statuses {n.get('dropped_statuses')} commands "
         f"{n.get('dropped_commands')}",
@@ -276,6 +317,16 @@ def markdown(s):
         "",
     ]
     return "\n".join(lines)
+
+
+def heap_line(h):
+    if not h:
+        return "- node heap (its /diagnostics memory line): not recorded"
+    names = dict(resident_bytes="resident", heap_in_use_bytes="heap in use", heap_free_held_bytes="free held",
+                 heap_arena_bytes="arenas")
+    parts = [f"{names[k]} {mb(v['warmup_kb'])} -> {mb(v['end_kb'])} ({v['slope_kb_per_min']} kB/min)"
+             for k, v in h.items()]
+    return "- node heap after warm-up (its /diagnostics memory line, every second): " + ", ".join(parts)
 
 
 def fmt(x):
