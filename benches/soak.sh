@@ -53,6 +53,8 @@ if [ -z "${FLAPWING_SOAK_STAGE:-}" ]; then
   exec scripts/netns-run.sh bash "$FLAPWING_SOAK_STAGE/soak.sh" "$MIN" "$OUT"
 fi
 STAGE=$FLAPWING_SOAK_STAGE
+# The checkout's commit when the binaries are copied (a commit made during the soak is not it).
+COMMIT=$(git describe --always --dirty 2>/dev/null || echo unknown)
 
 SECS=$(awk -v m="$MIN" 'BEGIN { printf "%d", m * 60 }')
 WARMUP_MIN=${SOAK_WARMUP_MIN:-$(awk -v m="$MIN" 'BEGIN { w = m / 6; if (w < 1) w = 1; print w }')}
@@ -182,6 +184,6 @@ set -e
 du -sb "$BAG" | cut -f1 >"$OUT/bag_bytes"
 ls "$BAG" >"$OUT/bag_files"
 "$PY" "$STAGE/soak_summary.py" "$OUT" --csv "$WORK/csv" --minutes "$MIN" --warmup-min "$WARMUP_MIN" \
-  --commit "$(git describe --always --dirty 2>/dev/null || echo unknown)" \
+  --commit "$COMMIT" \
   ${SOAK_MAX_GROWTH_MB:+--max-growth-mb "$SOAK_MAX_GROWTH_MB"} || rc=1
 exit "$rc"
