@@ -9,15 +9,18 @@
 //! one line `sent <kind> <n>` per kind, the kind being the node's /diagnostics key that must
 //! count it. Starts DDS: run it inside scripts/netns-run.sh.
 
+#[path = "support/matched.rs"]
+mod support;
+
 use flapwing::msgs::{self as m, cdr};
 use ros2_client::dds::rustdds::{
-    self, DataWriterStatus, DomainParticipant, QosPolicies, QosPolicyBuilder,
-    RepresentationIdentifier, StatusEvented, TopicKind,
+    self, DomainParticipant, QosPolicies, QosPolicyBuilder, RepresentationIdentifier, TopicKind,
     no_key::{DataWriter, SerializerAdapter},
     policy::{Durability, History, Reliability},
 };
 use std::marker::PhantomData;
-use std::time::{Duration, Instant};
+use std::time::Duration;
+use support::matched;
 
 /// A serializer adapter that sends the bytes as they are, under representation `R`.
 struct Raw<R>(PhantomData<R>);
@@ -85,6 +88,9 @@ fn not_utf8() -> Vec<u8> {
     b
 }
 
+/// How long a writer may take to match the node's reader.
+const PATIENCE: Duration = Duration::from_secs(30);
+
 struct Args {
     domain: u16,
     count: usize,
@@ -111,27 +117,6 @@ fn args() -> Result<Args, String> {
         }
     }
     Ok(a)
-}
-
-/// Waits (bounded) until `w` has matched a reader. A volatile writer never sends what it wrote
-/// before a reader matched (it sends that reader a GAP), so writing before the match would
-/// lose samples that are acknowledged all the same: the test would count nothing. A fixed
-/// sleep after discovery was not enough on a loaded machine.
-fn matched<D, SA: SerializerAdapter<D>>(w: &DataWriter<D, SA>, what: &str) -> Result<(), String> {
-    let t0 = Instant::now();
-    loop {
-        while let Some(status) = w.try_recv_status() {
-            if let DataWriterStatus::PublicationMatched { current, .. } = status
-                && current.count() > 0
-            {
-                return Ok(());
-            }
-        }
-        if t0.elapsed() > Duration::from_secs(30) {
-            return Err(format!("{what}: no reader matched in 30 s"));
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
 }
 
 fn run() -> Result<(), String> {
@@ -171,10 +156,10 @@ fn run() -> Result<(), String> {
         .map_err(err("publisher"))?
         .create_datawriter_no_key::<Vec<u8>, Raw<CdrLe>>(&string_topic, None)
         .map_err(err("writer"))?;
-    matched(&le, "WingCommand writer")?;
-    matched(&pl, "WingCommand writer (PL_CDR)")?;
-    matched(&bogus, "WingCommand writer (bogus encapsulation)")?;
-    matched(&string_writer, "std_msgs/String writer")?;
+    matched(&le, "WingCommand writer", PATIENCE)?;
+    matched(&pl, "WingCommand writer (PL_CDR)", PATIENCE)?;
+    matched(&bogus, "WingCommand writer (bogus encapsulation)", PATIENCE)?;
+    matched(&string_writer, "std_msgs/String writer", PATIENCE)?;
 
     let good = b3_body();
     let mut huge = good.clone();

@@ -11,14 +11,17 @@
 //! `RESULT {json}` with the keys of the Python injector. Starts DDS: run it inside
 //! scripts/netns-run.sh (soak.sh does).
 
+#[path = "support/matched.rs"]
+mod support;
+
 use flapwing::msgs::streams::Stream;
 use flapwing::msgs::{CommandStatus, Header, RosMessage, Time, WingCommand};
 use ros2_client::dds::rustdds::{
-    self, CDRDeserializerAdapter, CDRSerializerAdapter, DataWriterStatus, DomainParticipant,
-    QosPolicies, StatusEvented, TopicKind,
+    self, CDRDeserializerAdapter, CDRSerializerAdapter, DomainParticipant, QosPolicies, TopicKind,
 };
 use serde::{Serialize, de::DeserializeOwned};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+use support::matched;
 
 /// Slots later than this are skipped, as the Python injector does.
 const MAX_LAG: Duration = Duration::from_millis(100);
@@ -128,25 +131,6 @@ fn writer<M: RosMessage + Serialize>(
         .map_err(|e| format!("writer: {e}"))
 }
 
-/// Waits (bounded) until `w` has matched the node's reader: a volatile writer sends nothing it
-/// wrote before the match.
-fn matched<M: Serialize>(w: &Writer<M>) -> Result<(), String> {
-    let t0 = Instant::now();
-    loop {
-        while let Some(status) = w.try_recv_status() {
-            if let DataWriterStatus::PublicationMatched { current, .. } = status
-                && current.count() > 0
-            {
-                return Ok(());
-            }
-        }
-        if t0.elapsed() > Duration::from_secs(60) {
-            return Err("no reader of the command topic matched in 60 s".into());
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
-
 #[derive(Default)]
 struct Seen {
     rejected: u64,
@@ -182,11 +166,10 @@ fn run() -> Result<(), String> {
     let dp = DomainParticipant::new(a.domain).map_err(|e| format!("participant: {e}"))?;
     let mut status = reader::<CommandStatus>(&dp, Stream::CommandStatus)?;
     let cmd = writer::<WingCommand>(&dp, Stream::Command)?;
-    matched(&cmd)?;
+    matched(&cmd, "the command writer", Duration::from_secs(60))?;
     std::thread::sleep(Duration::from_millis(500));
+    Seen::default().take(&mut status); // statuses from before its first command are not its
     let mut seen = Seen::default();
-    seen.take(&mut status);
-    seen = Seen::default(); // statuses from before this injector's first command are not its
     let mut msgs = bad_commands();
     let (mut n, mut refused, mut skipped, mut slot) = (0u64, 0u64, 0u64, 0u64);
     let period = 1.0 / a.hz;
