@@ -3,8 +3,9 @@
 //! evenly the workers finish, and the periodic cases' L and PL against the converged answers of
 //! tests/data/sweep-reference.csv (as `tests/sweep_reference.rs` asks).
 //! `cargo run --release --example sweep_check -- [RTOL] [--locate-switch] [--transient RTOL]
-//! [--settle BEATS] [--dump FILE.csv]` (`--transient 1e-6`: one tolerance throughout, as before
-//! the tolerance schedule)
+//! [--settle BEATS] [--all-beats] [--dump FILE.csv]` (`--transient 1e-6`: one tolerance
+//! throughout, as before the tolerance schedule; `--all-beats`: every wingbeat integrated, as
+//! before settled motions' repeats were skipped)
 
 use anyhow::{Context, Result, bail};
 use flapwing::analysis::{Pattern, RunOptions};
@@ -46,6 +47,7 @@ fn main() -> Result<()> {
     while let Some(a) = it.next() {
         match a.as_str() {
             "--locate-switch" => opts.locate_switch = true,
+            "--all-beats" => opts.all_beats = true,
             "--transient" => {
                 opts.transient_rtol = Some(
                     it.next()
@@ -82,7 +84,7 @@ fn main() -> Result<()> {
     );
     let wall = t0.elapsed().as_secs_f64();
 
-    let (mut evals, mut steps, mut rejected) = (0u64, 0u64, 0u64);
+    let (mut evals, mut steps, mut rejected, mut repeated) = (0u64, 0u64, 0u64, 0u64);
     let (mut erratic_evals, mut erratic) = (0u64, 0);
     let mut by_k_psi: BTreeMap<i64, u64> = BTreeMap::new();
     let mut cost = Vec::new();
@@ -98,6 +100,7 @@ fn main() -> Result<()> {
         evals += w.evaluations;
         steps += w.steps;
         rejected += w.rejected;
+        repeated += u64::from(w.repeated_beats);
         *by_k_psi
             .entry(row.coefficients.k_psi.round() as i64)
             .or_default() += w.evaluations;
@@ -151,8 +154,10 @@ fn main() -> Result<()> {
         rows.len()
     );
     println!(
-        "work: {evals} evaluations, {steps} steps, {rejected} rejected ({:.1} %)",
-        100.0 * rejected as f64 / steps.max(1) as f64
+        "work: {evals} evaluations, {steps} steps, {rejected} rejected ({:.1} %), {repeated} \
+         wingbeats repeated, not integrated ({:.1} %)",
+        100.0 * rejected as f64 / steps.max(1) as f64,
+        100.0 * repeated as f64 / (rows.len() as f64 * f64::from(opts.beats)).max(1.0)
     );
     println!(
         "where: the 100 dearest cases {:.1} % (dearest {} evaluations, case {}), median case {}, \

@@ -101,13 +101,18 @@ fn results_stop_changing_when_rtol_goes_from_1e6_to_1e9() {
 /// the window, so its answers are those of one tolerance throughout, for less work.
 #[test]
 fn a_looser_transient_is_forgotten_before_the_window() {
+    // Every wingbeat integrated: the schedule's own saving, without the settled repeats'.
+    let every = RunOptions {
+        all_beats: true,
+        ..Default::default()
+    };
     for p in [r3(), b3()] {
-        let scheduled = run(p, RunOptions::default());
+        let scheduled = run(p, every);
         let uniform = run(
             p,
             RunOptions {
                 transient_factor: 1.0,
-                ..Default::default()
+                ..every
             },
         );
         let rel = |a: f64, b: f64| ((a - b) / b).abs();
@@ -127,6 +132,82 @@ fn a_looser_transient_is_forgotten_before_the_window() {
             uniform.solver.evaluations
         );
     }
+}
+
+/// The drive has period 1 in t̂, so once the state at a period boundary of the window repeats
+/// the one before, the wingbeats after it repeat too: taken as copies (the default) they give
+/// the answers and the window's samples of integrating them all, for less work. A motion that
+/// never settles (R1, erratic) is integrated throughout, to the same bits.
+#[test]
+fn wingbeats_that_only_repeat_are_the_full_runs() {
+    let all = RunOptions {
+        all_beats: true,
+        ..Default::default()
+    };
+    for p in [r3(), b3()] {
+        let model = WingModel::new(p).unwrap();
+        let (short, short_traj) = analysis::simulate(&model, &RunOptions::default());
+        let (full, full_traj) = analysis::simulate(&model, &all);
+        let rel = |a: f64, b: f64| ((a - b) / b).abs();
+        let (l, pl) = (
+            rel(short.lift_to_weight, full.lift_to_weight),
+            rel(short.power_loading_s_per_m, full.power_loading_s_per_m),
+        );
+        assert!(l < 1e-10 && pl < 1e-10, "L {l:e}, PL {pl:e}");
+        assert!((short.stroke_amplitude_deg - full.stroke_amplitude_deg).abs() < 1e-8);
+        assert!((short.beta_psi_deg - full.beta_psi_deg).abs() < 1e-8);
+        assert_eq!(
+            (short.pattern, short.period_beats),
+            (full.pattern, full.period_beats)
+        );
+        // The window's samples, sample by sample, and the stroke minima. The full run's last
+        // sample ends a step shortened to meet t̂ = 40, off the steps' periodic pattern: its
+        // error is the tolerance's, not the beat-to-beat noise's.
+        assert_eq!(short_traj.samples.len(), full_traj.samples.len());
+        for ((ts, ys), (tf, yf)) in short_traj.samples.iter().zip(&full_traj.samples) {
+            assert_eq!(ts, tf);
+            let bound = if *ts < 40.0 { 1e-8 } else { 1e-5 };
+            for (a, b) in ys.iter().zip(yf) {
+                assert!(
+                    (a - b).abs() < bound * (1.0 + b.abs()),
+                    "t̂ {ts}: {a} vs {b}"
+                );
+            }
+        }
+        assert_eq!(
+            short_traj.stroke_minima.len(),
+            full_traj.stroke_minima.len()
+        );
+        for (a, b) in short_traj
+            .stroke_minima
+            .iter()
+            .zip(&full_traj.stroke_minima)
+        {
+            assert!((a - b).abs() < 1e-7, "minimum at {a} vs {b}");
+        }
+        assert_eq!(
+            short_traj.period_states.len(),
+            full_traj.period_states.len()
+        );
+        assert!(short.solver.repeated_beats >= 5, "{:?}", short.solver);
+        assert_eq!(full.solver.repeated_beats, 0);
+        assert!(
+            (short.solver.evaluations as f64) < 0.85 * full.solver.evaluations as f64,
+            "{} evaluations against {}",
+            short.solver.evaluations,
+            full.solver.evaluations
+        );
+    }
+    let r1 = case(33.92, 70.0, 2.0, 21.0);
+    let short = run(r1, RunOptions::default());
+    let full = run(r1, all);
+    assert_eq!(short.pattern, Pattern::Erratic);
+    assert_eq!(short.solver.repeated_beats, 0);
+    assert_eq!(short.solver, full.solver);
+    assert_eq!(
+        short.lift_to_weight.to_bits(),
+        full.lift_to_weight.to_bits()
+    );
 }
 
 /// No air, no gravity, I_yz = 0: the deviation and rotation stay at rest and the stroke obeys
@@ -245,7 +326,14 @@ fn strokes_are_symmetric() {
 
 #[test]
 fn averaging_option_changes_only_the_means() {
-    let t = run(r3(), RunOptions::default());
+    // Means over the solver's points integrate every wingbeat (they depend on the steps).
+    let t = run(
+        r3(),
+        RunOptions {
+            all_beats: true,
+            ..Default::default()
+        },
+    );
     let m = run(
         r3(),
         RunOptions {

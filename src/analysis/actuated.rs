@@ -48,7 +48,9 @@ pub struct ActuatorSummary {
 pub fn run(wing: &ActuatedWing, opts: &RunOptions) -> ActuatedTrajectory {
     let y0 = crate::model::Actuation::rest_state(wing.model);
     let mut states = Vec::new();
-    let traj = protocol::integrate(wing, wing.model, y0, opts, |y| states.push(y[STATE_LEN]));
+    let traj = protocol::integrate(wing, wing.model, y0, opts, false, |y| {
+        states.push(y[STATE_LEN])
+    });
     ActuatedTrajectory {
         wing: traj,
         actuator_states: states,

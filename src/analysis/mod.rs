@@ -1,11 +1,12 @@
-//! From a model to the figures of a run: the protocol of thesis §3.1 ([`protocol`]), the stroke
-//! cycle ([`wingbeat`]), the Fourier fit ([`fourier`]), the pattern ([`pattern`]) and the summary
-//! ([`summary`]). Pure, like the model.
+//! From a model to the figures of a run: the protocol of thesis §3.1 ([`protocol`]), when its
+//! motion repeats ([`steady`]), the stroke cycle ([`wingbeat`]), the Fourier fit ([`fourier`]),
+//! the pattern ([`pattern`]) and the summary ([`summary`]). Pure, like the model.
 
 pub mod actuated;
 pub mod fourier;
 pub mod pattern;
 pub mod protocol;
+pub mod steady;
 pub mod summary;
 pub mod wingbeat;
 

@@ -2,6 +2,7 @@
 //! the adaptive solver, keep what the analysis needs. Pure: a model and options in, a
 //! [`Trajectory`] out.
 
+use super::steady::Settling;
 use crate::model::lift_switch::Regularised;
 use crate::model::{STATE_LEN, State, WingModel};
 use crate::solver::{Dopri5, Dopri5Options, SolverError, SolverStats, SwitchedSystem};
@@ -70,6 +71,11 @@ pub struct RunOptions {
     /// out only when on, so the options' JSON (in recordings) is what it was.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub locate_switch: bool,
+    /// Integrate every wingbeat even where the motion has settled onto a periodic orbit
+    /// ([`super::steady`]): by default the wingbeats that would only repeat the one before are
+    /// taken as its copies (docs/model.md §19). Written out only when on.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub all_beats: bool,
 }
 
 impl Default for RunOptions {
@@ -89,6 +95,7 @@ impl Default for RunOptions {
             divergence_limit: f64::INFINITY,
             keep_transient: false,
             locate_switch: false,
+            all_beats: false,
         }
     }
 }
@@ -156,6 +163,9 @@ pub struct Trajectory {
     pub window: (f64, f64),
     pub outcome: Outcome,
     pub stats: SolverStats,
+    /// Wingbeats not integrated but taken as repeats of a settled periodic motion
+    /// ([`super::steady`]): its samples, minima and period states are those of the beat before.
+    pub repeated_beats: u32,
 }
 
 const REFINE: usize = 4;
@@ -163,22 +173,27 @@ const REFINE: usize = 4;
 /// Runs the protocol.
 pub fn run(model: &WingModel, opts: &RunOptions) -> Trajectory {
     let y0 = model.rest_state();
+    // The internal drive, cos 2πt̂, has period 1 in t̂: a settled motion's wingbeats repeat.
     if opts.locate_switch {
-        integrate(model, model, y0, opts, |_| {})
+        integrate(model, model, y0, opts, true, |_| {})
     } else {
-        integrate(&Regularised(model), model, y0, opts, |_| {})
+        integrate(&Regularised(model), model, y0, opts, true, |_| {})
     }
 }
 
 /// The protocol's stepping loop on a switched form of the wing whose first six states are the
 /// wing's (eq. 3.2; any further ones, as an actuator's, follow): the same steps, tolerance
 /// schedule, samples and minima whatever drives it. `keep` sees the full state of each uniform
-/// sample, after the wing's six are kept in the trajectory.
+/// sample, after the wing's six are kept in the trajectory. `periodic`: the system is periodic
+/// in t̂ with period 1, so that wingbeats which only repeat a settled motion may be skipped
+/// (with only the wing's states, whose copies the trajectory holds; not with a transient kept
+/// or means over the solver's points, which depend on the steps).
 pub(crate) fn integrate<const N: usize, S: SwitchedSystem<N>>(
     sys: &S,
     model: &WingModel,
     y0: [f64; N],
     opts: &RunOptions,
+    periodic: bool,
     mut keep: impl FnMut(&[f64; N]),
 ) -> Trajectory {
     const { assert!(N >= STATE_LEN) };
@@ -217,6 +232,7 @@ pub(crate) fn integrate<const N: usize, S: SwitchedSystem<N>>(
         window: (t_eval, t_end),
         outcome: Outcome::Completed,
         stats: SolverStats::default(),
+        repeated_beats: 0,
     };
     let mut k_next = (sample_start / dt).round() as u64;
     if sample_start == 0.0 {
@@ -228,6 +244,14 @@ pub(crate) fn integrate<const N: usize, S: SwitchedSystem<N>>(
     if solver_points && t_eval <= 0.0 {
         traj.solver_points.push((0.0, wing_part(&y0)));
     }
+    let skip_repeats = periodic
+        && N == STATE_LEN
+        && !opts.all_beats
+        && !opts.keep_transient
+        && opts.averaging == Averaging::Time;
+    let mut settling = Settling::<N>::default();
+    let eval_beat = t_eval as u32;
+    let per_beat = opts.samples_per_beat.max(1) as usize;
     let mut next_period = 1u32;
     let mut rate_prev = WingModel::stroke_rate(&wing_part(&y0));
     let mut buf = [0.0; N];
@@ -267,21 +291,40 @@ pub(crate) fn integrate<const N: usize, S: SwitchedSystem<N>>(
         }
         rate_prev = rate1;
         // Uniform samples.
-        loop {
-            let tk = k_next as f64 * dt;
-            if tk > t1 + 1e-12 * t1.max(1.0) {
-                break;
-            }
-            solver.interpolate(tk.min(t1), &mut buf);
-            traj.samples.push((tk, wing_part(&buf)));
-            keep(&buf);
-            k_next += 1;
-        }
+        take_samples(&solver, &mut k_next, dt, t1, &mut traj, &mut keep);
         // Period boundaries.
         while f64::from(next_period) <= t1 + 1e-12 {
-            solver.interpolate(f64::from(next_period).min(t1), &mut buf);
+            let beat = next_period;
+            solver.interpolate(f64::from(beat).min(t1), &mut buf);
             traj.period_states.push(wing_part(&buf));
             next_period += 1;
+            let (rtol, atol) = if switched {
+                (opts.rtol, opts.atol)
+            } else {
+                (rtol0, atol0)
+            };
+            if !(skip_repeats && settling.settled(&buf, rtol, atol)) {
+                continue;
+            }
+            // The motion repeats from `beat`: in the window, its last beat stands for the rest.
+            // (Moving on from a settled transient to the window too was measured and not kept:
+            // it moves the steps' grid, docs/model.md §19.)
+            if switched && beat > eval_beat && beat < opts.beats {
+                let m = opts.beats - beat;
+                traj.stroke_minima.retain(|&t| t < f64::from(beat));
+                repeat_minima(&mut traj.stroke_minima, beat, m);
+                let y = wing_part(&buf);
+                traj.period_states.extend((0..m).map(|_| y));
+                let last = u64::from(opts.beats) * per_beat as u64;
+                while k_next <= last {
+                    let (_, y) = traj.samples[traj.samples.len() - per_beat];
+                    traj.samples.push((k_next as f64 * dt, y));
+                    k_next += 1;
+                }
+                traj.repeated_beats = m;
+                traj.stats = solver.stats();
+                return traj;
+            }
         }
         // Solver output points (Refine = 4) inside the window, for the means that take them.
         if solver_points && t1 >= t_eval {
@@ -296,6 +339,39 @@ pub(crate) fn integrate<const N: usize, S: SwitchedSystem<N>>(
     }
     traj.stats = solver.stats();
     traj
+}
+
+/// The uniform samples in the last step, up to its end `t1`.
+fn take_samples<const N: usize>(
+    solver: &Dopri5<N>,
+    k_next: &mut u64,
+    dt: f64,
+    t1: f64,
+    traj: &mut Trajectory,
+    keep: &mut impl FnMut(&[f64; N]),
+) {
+    let mut buf = [0.0; N];
+    loop {
+        let tk = *k_next as f64 * dt;
+        if tk > t1 + 1e-12 * t1.max(1.0) {
+            break;
+        }
+        solver.interpolate(tk.min(t1), &mut buf);
+        traj.samples.push((tk, wing_part(&buf)));
+        keep(&buf);
+        *k_next += 1;
+    }
+}
+
+/// The stroke minima of beat `beat − 1` (t̂ in [beat − 1, beat)) repeated over the `m` beats
+/// after it.
+fn repeat_minima(minima: &mut Vec<f64>, beat: u32, m: u32) {
+    let start = f64::from(beat) - 1.0;
+    let first = minima.partition_point(|&t| t < start);
+    let template: Vec<f64> = minima[first..].to_vec();
+    for k in 1..=m {
+        minima.extend(template.iter().map(|t| t + f64::from(k)));
+    }
 }
 
 /// The wing's six states of a longer state.

@@ -58,6 +58,14 @@ pub struct SolverWork {
     pub steps: u64,
     pub rejected: u64,
     pub evaluations: u64,
+    /// Wingbeats taken as repeats of a settled periodic motion, not integrated. Written out
+    /// only when some were, so a run that integrates them all reports as it did.
+    #[serde(skip_serializing_if = "none_repeated")]
+    pub repeated_beats: u32,
+}
+
+fn none_repeated(n: &u32) -> bool {
+    *n == 0
 }
 
 /// Everything `flapwing simulate --json` reports.
@@ -304,6 +312,7 @@ pub fn analyse(model: &WingModel, traj: &Trajectory, opts: &RunOptions) -> RunSu
             steps: traj.stats.accepted,
             rejected: traj.stats.rejected,
             evaluations: traj.stats.evaluations,
+            repeated_beats: traj.repeated_beats,
         },
     }
 }
@@ -364,6 +373,7 @@ pub fn empty_summary() -> RunSummary {
             steps: 0,
             rejected: 0,
             evaluations: 0,
+            repeated_beats: 0,
         },
     }
 }

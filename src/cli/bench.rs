@@ -98,6 +98,7 @@ pub fn run(args: Args) -> Result<()> {
             "steps": st.accepted,
             "rejected": st.rejected,
             "evaluations": st.evaluations,
+            "repeated_beats": traj.repeated_beats,
             "switches": st.switches,
             "slides": st.slides,
             "rhs_eval_s": per_eval.0,
@@ -134,6 +135,10 @@ pub fn run(args: Args) -> Result<()> {
         println!(
             "  solver work                        {} steps, {} rejected, {} evaluations",
             st.accepted, st.rejected, st.evaluations
+        );
+        println!(
+            "  wingbeats repeated                 {} of {} (settled motion, not integrated)",
+            traj.repeated_beats, opts.beats
         );
         println!(
             "  lift switches located              {} ({} sliding)",

@@ -146,8 +146,8 @@ pub fn summary_table(model: &WingModel, s: &RunSummary) -> String {
     line(
         "solver",
         format!(
-            "{} steps, {} rejected, {} evaluations",
-            s.solver.steps, s.solver.rejected, s.solver.evaluations
+            "{} steps, {} rejected, {} evaluations, {} wingbeats repeated",
+            s.solver.steps, s.solver.rejected, s.solver.evaluations, s.solver.repeated_beats
         ),
     );
     out

@@ -37,6 +37,10 @@ pub struct ProtocolArgs {
     /// the regularised switch (docs/model.md §7; moves the violent cases' answers).
     #[arg(long)]
     pub locate_switch: bool,
+    /// Integrate every wingbeat, also those that only repeat a motion settled onto a periodic
+    /// orbit (by default taken as copies of the wingbeat before; docs/model.md §19).
+    #[arg(long)]
+    pub all_beats: bool,
 }
 
 pub fn parse_chord(s: &str) -> Result<ChordReading, String> {
@@ -90,6 +94,9 @@ impl ProtocolArgs {
         }
         if self.locate_switch {
             run.locate_switch = true;
+        }
+        if self.all_beats {
+            run.all_beats = true;
         }
         adjust(&mut params);
         params.validate().context("invalid parameters")?;
