@@ -144,10 +144,26 @@ fn wingbeats_that_only_repeat_are_the_full_runs() {
         all_beats: true,
         ..Default::default()
     };
-    for p in [r3(), b3()] {
+    // Settled before the window (the default schedule), and inside it (the tight tolerance
+    // only from the window on).
+    let inside = RunOptions {
+        settle_beats: 0,
+        ..Default::default()
+    };
+    for (p, opts) in [
+        (r3(), RunOptions::default()),
+        (b3(), RunOptions::default()),
+        (r3(), inside),
+    ] {
         let model = WingModel::new(p).unwrap();
-        let (short, short_traj) = analysis::simulate(&model, &RunOptions::default());
-        let (full, full_traj) = analysis::simulate(&model, &all);
+        let (short, short_traj) = analysis::simulate(&model, &opts);
+        let (full, full_traj) = analysis::simulate(
+            &model,
+            &RunOptions {
+                all_beats: true,
+                ..opts
+            },
+        );
         let rel = |a: f64, b: f64| ((a - b) / b).abs();
         let (l, pl) = (
             rel(short.lift_to_weight, full.lift_to_weight),
@@ -189,10 +205,16 @@ fn wingbeats_that_only_repeat_are_the_full_runs() {
             short_traj.period_states.len(),
             full_traj.period_states.len()
         );
-        assert!(short.solver.repeated_beats >= 5, "{:?}", short.solver);
+        // Before the window more than its ten wingbeats repeat; inside it, fewer.
+        let repeated = short.solver.repeated_beats;
+        if opts.settle_beats == 0 {
+            assert!((3..10).contains(&repeated), "{:?}", short.solver);
+        } else {
+            assert!(repeated > 10, "{:?}", short.solver);
+        }
         assert_eq!(full.solver.repeated_beats, 0);
         assert!(
-            (short.solver.evaluations as f64) < 0.85 * full.solver.evaluations as f64,
+            (short.solver.evaluations as f64) < 0.9 * full.solver.evaluations as f64,
             "{} evaluations against {}",
             short.solver.evaluations,
             full.solver.evaluations

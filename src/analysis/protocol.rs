@@ -250,8 +250,18 @@ pub(crate) fn integrate<const N: usize, S: SwitchedSystem<N>>(
         && !opts.keep_transient
         && opts.averaging == Averaging::Time;
     let mut settling = Settling::<N>::default();
-    let eval_beat = t_eval as u32;
-    let per_beat = opts.samples_per_beat.max(1) as usize;
+    let tight_beat = t_tight as u32;
+    // The last wingbeat's samples before the window (from the tight tolerance on), by phase:
+    // a motion that settles there gives the window as their copies.
+    let mut phases = Phases::new(
+        if skip_repeats {
+            opts.samples_per_beat
+        } else {
+            0
+        },
+        u64::from(tight_beat),
+        k_next,
+    );
     let mut next_period = 1u32;
     let mut rate_prev = WingModel::stroke_rate(&wing_part(&y0));
     let mut buf = [0.0; N];
@@ -290,8 +300,18 @@ pub(crate) fn integrate<const N: usize, S: SwitchedSystem<N>>(
                 .push(stroke_minimum(&solver, (t0, rate_prev), (t1, rate1)));
         }
         rate_prev = rate1;
-        // Uniform samples.
-        take_samples(&solver, &mut k_next, dt, t1, &mut traj, &mut keep);
+        // Uniform samples (and before the window, the last wingbeat's by phase).
+        phases.take(&solver, t1, dt, &mut buf);
+        loop {
+            let tk = k_next as f64 * dt;
+            if tk > t1 + 1e-12 * t1.max(1.0) {
+                break;
+            }
+            solver.interpolate(tk.min(t1), &mut buf);
+            traj.samples.push((tk, wing_part(&buf)));
+            keep(&buf);
+            k_next += 1;
+        }
         // Period boundaries.
         while f64::from(next_period) <= t1 + 1e-12 {
             let beat = next_period;
@@ -306,18 +326,26 @@ pub(crate) fn integrate<const N: usize, S: SwitchedSystem<N>>(
             if !(skip_repeats && settling.settled(&buf, rtol, atol)) {
                 continue;
             }
-            // The motion repeats from `beat`: in the window, its last beat stands for the rest.
-            // (Moving on from a settled transient to the window too was measured and not kept:
-            // it moves the steps' grid, docs/model.md §19.)
-            if switched && beat > eval_beat && beat < opts.beats {
+            // The motion repeats from `beat` on: the wingbeats after it, to the end, are copies
+            // of the last one (at the tight tolerance, the steps as a full run takes them).
+            // Moving on from a settled loose transient was measured and not kept: it moves the
+            // steps' grid against the period, and with it some answers (docs/model.md §19).
+            if switched && beat > tight_beat && beat < opts.beats && phases.full(beat) {
                 let m = opts.beats - beat;
                 traj.stroke_minima.retain(|&t| t < f64::from(beat));
                 repeat_minima(&mut traj.stroke_minima, beat, m);
                 let y = wing_part(&buf);
                 traj.period_states.extend((0..m).map(|_| y));
-                let last = u64::from(opts.beats) * per_beat as u64;
+                let last = u64::from(opts.beats) * u64::from(phases.per_beat);
+                let first = (t_eval / dt).round() as u64;
                 while k_next <= last {
-                    let (_, y) = traj.samples[traj.samples.len() - per_beat];
+                    // The sample one period earlier: in the window, or before it by phase.
+                    let earlier = k_next - u64::from(phases.per_beat);
+                    let y = if earlier >= first {
+                        traj.samples[(earlier - first) as usize].1
+                    } else {
+                        phases.at(k_next)
+                    };
                     traj.samples.push((k_next as f64 * dt, y));
                     k_next += 1;
                 }
@@ -341,25 +369,55 @@ pub(crate) fn integrate<const N: usize, S: SwitchedSystem<N>>(
     traj
 }
 
-/// The uniform samples in the last step, up to its end `t1`.
-fn take_samples<const N: usize>(
-    solver: &Dopri5<N>,
-    k_next: &mut u64,
-    dt: f64,
-    t1: f64,
-    traj: &mut Trajectory,
-    keep: &mut impl FnMut(&[f64; N]),
-) {
-    let mut buf = [0.0; N];
-    loop {
-        let tk = *k_next as f64 * dt;
-        if tk > t1 + 1e-12 * t1.max(1.0) {
-            break;
+/// The uniform samples of the last wingbeat before the window, from the tight tolerance's start,
+/// each in the slot of its phase (k mod samples per beat): the latest sample at every phase.
+struct Phases {
+    per_beat: u32,
+    /// The next sample to take, and the first of the window (not taken here).
+    k_next: u64,
+    k_window: u64,
+    /// How many have been taken.
+    taken: u64,
+    slots: Vec<State>,
+}
+
+impl Phases {
+    /// For `per_beat` samples a wingbeat (0: none kept), from wingbeat `from` to the window's
+    /// first sample `k_window`.
+    fn new(per_beat: u32, from: u64, k_window: u64) -> Self {
+        Self {
+            per_beat,
+            k_next: from * u64::from(per_beat),
+            k_window,
+            taken: 0,
+            slots: vec![[0.0; STATE_LEN]; per_beat as usize],
         }
-        solver.interpolate(tk.min(t1), &mut buf);
-        traj.samples.push((tk, wing_part(&buf)));
-        keep(&buf);
-        *k_next += 1;
+    }
+
+    /// Takes the samples up to the last step's end `t1`.
+    fn take<const N: usize>(&mut self, solver: &Dopri5<N>, t1: f64, dt: f64, buf: &mut [f64; N]) {
+        while self.per_beat > 0 && self.k_next < self.k_window {
+            let tk = self.k_next as f64 * dt;
+            if tk > t1 + 1e-12 * t1.max(1.0) {
+                break;
+            }
+            solver.interpolate(tk.min(t1), buf);
+            self.slots[(self.k_next % u64::from(self.per_beat)) as usize] = wing_part(buf);
+            self.k_next += 1;
+            self.taken += 1;
+        }
+    }
+
+    /// Whether the wingbeat ending at `beat` is all here (or past the window's start, where the
+    /// window's own samples hold it).
+    fn full(&self, beat: u32) -> bool {
+        let p = u64::from(self.per_beat);
+        p > 0 && (self.taken >= p || u64::from(beat) * p > self.k_window)
+    }
+
+    /// The latest sample at the phase of sample `k`.
+    fn at(&self, k: u64) -> State {
+        self.slots[(k % u64::from(self.per_beat)) as usize]
     }
 }
 
