@@ -12,7 +12,13 @@ w_hat = w / f (wing-frame angular velocity), torques divided by I_xx f^2.
 Usage:
     python benches/scipy_baseline.py [--case r3|r1|r2|r4|a3|b3] [--k-phi K] [--k-theta K]
         [--k-psi K] [--m-max M] [--chord inertia-implied|printed-r1] [--json] [--compare-rust]
-        [--rust-runs N] [--random N [--seed S]]
+        [--rust-runs N] [--scipy-runs N] [--exe PATH] [--vs-exe PATH] [--random N [--seed S]]
+
+Times: SciPy's run (model set-up, integration, sampling) inside this interpreter, wall and CPU
+(`time.process_time`); flapwing as a whole `simulate --json` process, wall and CPU (the child's
+own user + system time, `os.wait4`). The CPU ratio is the one to quote on a loaded machine.
+`--vs-exe` times a second flapwing binary (e.g. the release before) in turn with the first, in
+the same run, so that both ratios share SciPy's figure and the machine's state.
 """
 
 import argparse
@@ -224,6 +230,7 @@ def make_model(k_phi, k_theta, k_psi, m_max, chord="inertia-implied"):
 
 def simulate(coeffs, chord):
     t_start = time.perf_counter()
+    c_start = time.process_time()
     rhs, outputs, info = make_model(*coeffs, chord=chord)
     y0 = np.zeros(6)
     t0 = time.perf_counter()
@@ -243,6 +250,7 @@ def simulate(coeffs, chord):
     mean_lift, mean_power = lift_sum / n, power_sum / n
     phi = ys[0]
     t_total = time.perf_counter() - t_start
+    c_total = time.process_time() - c_start
     result = {
         "case": None,
         "coefficients": dict(zip(("k_phi", "k_theta", "k_psi", "m_max"), coeffs)),
@@ -252,7 +260,7 @@ def simulate(coeffs, chord):
         "stroke_amplitude_deg": math.degrees(0.5 * (phi.max() - phi.min())),
         "mean_lift_n": mean_lift, "mean_input_power_w": mean_power,
         "nfev": int(sol.nfev), "njev": int(sol.njev), "steps": len(sol.t) - 1,
-        "wall_integrate_s": t_integrate, "wall_total_s": t_total,
+        "wall_integrate_s": t_integrate, "wall_total_s": t_total, "cpu_total_s": c_total,
         "us_per_rhs_in_solver": 1e6 * t_integrate / sol.nfev,
         "model": info,
     }
@@ -271,29 +279,77 @@ def time_rhs(rhs, y, t=35.3, calls=20000):
     return 1e6 * best / calls
 
 
-def rust_command(coeffs, chord):
+def default_exe():
     repo = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    exe = os.path.join(repo, "target", "release", "flapwing")
+    return os.path.join(repo, "target", "release", "flapwing")
+
+
+def simulate_timed(coeffs, chord, runs):
+    """SciPy's run `runs` times: the last result, with the median wall and CPU seconds."""
+    walls, cpus = [], []
+    for _ in range(max(runs, 1)):
+        res, rhs, sol = simulate(coeffs, chord)
+        walls.append(res["wall_total_s"])
+        cpus.append(res["cpu_total_s"])
+    res["wall_total_s"], res["cpu_total_s"] = median(walls), median(cpus)
+    res["scipy_runs"] = len(walls)
+    return res, rhs, sol
+
+
+def median(v):
+    v = sorted(v)
+    return v[len(v) // 2]
+
+
+def rust_command(coeffs, chord, exe=None):
+    exe = exe or default_exe()
     return [exe, "simulate", "--json", "--k-phi", repr(coeffs[0]), "--k-theta", repr(coeffs[1]),
             "--k-psi", repr(coeffs[2]), "--m-max", repr(coeffs[3]), "--chord-model", chord]
 
 
-def rust_summary(coeffs, chord):
-    out = subprocess.run(rust_command(coeffs, chord), check=True, capture_output=True,
+def rust_summary(coeffs, chord, exe=None):
+    out = subprocess.run(rust_command(coeffs, chord, exe), check=True, capture_output=True,
                          text=True).stdout
     return json.loads(out)
 
 
-def time_rust(coeffs, chord, runs):
-    """Median wall seconds of the whole `flapwing simulate --json` process over `runs` runs."""
-    cmd = rust_command(coeffs, chord)
-    walls = []
+def run_once(cmd):
+    """(wall, CPU) seconds of one whole process: CPU by the child's own accounting."""
+    t0 = time.perf_counter()
+    child = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    _, status, usage = os.wait4(child.pid, 0)
+    wall = time.perf_counter() - t0
+    child.returncode = os.waitstatus_to_exitcode(status)
+    if child.returncode != 0:
+        raise subprocess.CalledProcessError(child.returncode, cmd)
+    return wall, usage.ru_utime + usage.ru_stime
+
+
+def time_rust(coeffs, chord, runs, exes):
+    """Median (wall, CPU) seconds of the whole `flapwing simulate --json` process over `runs`
+    runs of each of `exes`, run in turn."""
+    cmds = [rust_command(coeffs, chord, exe) for exe in exes]
+    times = [([], []) for _ in cmds]
     for _ in range(runs):
-        t0 = time.perf_counter()
-        subprocess.run(cmd, check=True, capture_output=True)
-        walls.append(time.perf_counter() - t0)
-    walls.sort()
-    return walls[len(walls) // 2]
+        for cmd, (walls, cpus) in zip(cmds, times):
+            wall, cpu = run_once(cmd)
+            walls.append(wall)
+            cpus.append(cpu)
+    return [(median(w), median(c)) for w, c in times]
+
+
+def exes_of(args):
+    return [args.exe or default_exe()] + ([args.vs_exe] if args.vs_exe else [])
+
+
+def ratio_line(res, timed, exes):
+    """SciPy's run over each binary's whole process, wall and CPU."""
+    parts = []
+    for exe, (wall, cpu) in zip(exes, timed):
+        parts.append(f"{os.path.basename(os.path.dirname(exe)) or '.'}/{os.path.basename(exe)} "
+                     f"{1e3 * wall:.1f} ms wall, {1e3 * cpu:.1f} ms CPU: ratio "
+                     f"{res['wall_total_s'] / wall:.0f} wall, {res['cpu_total_s'] / cpu:.0f} CPU")
+    return "; ".join(parts)
 
 
 def random_cases(n, seed):
@@ -303,22 +359,27 @@ def random_cases(n, seed):
              float(rng.uniform(2, 50)), 21.0) for _ in range(n)]
 
 
-def compare_random(n, seed, chord, runs):
+def compare_random(n, seed, chord, runs, scipy_runs, exes):
     """SciPy against the whole Rust process, case by case, on a random sample of the box."""
-    ratios = []
+    ratios = [([], []) for _ in exes]
     for i, coeffs in enumerate(random_cases(n, seed)):
-        res, _, _ = simulate(coeffs, chord)
-        rs = rust_summary(coeffs, chord)
-        wall = time_rust(coeffs, chord, runs)
-        ratio = res["wall_total_s"] / wall
-        ratios.append(ratio)
+        res, _, _ = simulate_timed(coeffs, chord, scipy_runs)
+        rs = rust_summary(coeffs, chord, exes[0])
+        timed = time_rust(coeffs, chord, runs, exes)
+        for (walls, cpus), (wall, cpu) in zip(ratios, timed):
+            walls.append(res["wall_total_s"] / wall)
+            cpus.append(res["cpu_total_s"] / cpu)
         d = abs(rs["lift_to_weight"] / res["lift_to_weight"] - 1.0)
         print(f"random {i:2d} k = {coeffs[0]:6.2f} {coeffs[1]:7.1f} {coeffs[2]:5.2f}: "
-              f"SciPy {res['wall_total_s']:.3f} s, flapwing {1e3 * wall:.1f} ms (whole process), "
-              f"ratio {ratio:.0f}; L rel. diff {d:.1e} ({rs['pattern']})", flush=True)
-    ratios.sort()
-    print(f"median ratio over {n} random cases: {ratios[len(ratios) // 2]:.0f} "
-          f"(min {ratios[0]:.0f}, max {ratios[-1]:.0f})")
+              f"SciPy {res['wall_total_s']:.3f} s wall, {res['cpu_total_s']:.3f} s CPU; "
+              f"{ratio_line(res, timed, exes)}; L rel. diff {d:.1e} ({rs['pattern']})",
+              flush=True)
+    for exe, (walls, cpus) in zip(exes, ratios):
+        walls.sort()
+        cpus.sort()
+        print(f"{exe}: median ratio over {n} random cases {median(walls):.0f} wall "
+              f"(min {walls[0]:.0f}, max {walls[-1]:.0f}), {median(cpus):.0f} CPU "
+              f"(min {cpus[0]:.0f}, max {cpus[-1]:.0f})")
 
 
 def main(argv=None):
@@ -339,9 +400,14 @@ def main(argv=None):
                     help="instead of one case: N cases drawn from Table 4.1's category-B box "
                          "(M_max 21), each against the Rust process")
     ap.add_argument("--seed", type=int, default=1, help="seed of --random (default 1)")
+    ap.add_argument("--scipy-runs", type=int, default=1,
+                    help="runs of SciPy per case (the median is used; default 1)")
+    ap.add_argument("--exe", help="the flapwing binary (default target/release/flapwing)")
+    ap.add_argument("--vs-exe", help="a second flapwing binary timed in turn with the first")
     args = ap.parse_args(argv)
     if args.random:
-        compare_random(args.random, args.seed, args.chord, args.rust_runs)
+        compare_random(args.random, args.seed, args.chord, args.rust_runs, args.scipy_runs,
+                       exes_of(args))
         return 0
 
     coeffs = list(CASES[args.case])
@@ -351,21 +417,27 @@ def main(argv=None):
             coeffs[i] = v
     coeffs = tuple(coeffs)
 
-    result, rhs, sol = simulate(coeffs, args.chord)
+    result, rhs, sol = simulate_timed(coeffs, args.chord, args.scipy_runs)
     result["case"] = args.case
     result["us_per_rhs_microbench"] = time_rhs(rhs, sol.sol(35.3))
     result["versions"] = {"python": sys.version.split()[0], "numpy": np.__version__,
                           "scipy": __import__("scipy").__version__}
     if args.compare_rust:
-        rs = rust_summary(coeffs, args.chord)
+        exes = exes_of(args)
+        rs = rust_summary(coeffs, args.chord, exes[0])
         result["rust"] = {k: rs[k] for k in
                           ("lift_to_weight", "power_loading_s_per_m", "stroke_amplitude_deg")}
         result["rust"]["chord_beta_p"] = rs["model"]["chord_beta_p"]
         result["rust"]["chord_beta_q"] = rs["model"]["chord_beta_q"]
         result["rel_diff"] = {k: result[k] / rs[k] - 1.0 for k in
                               ("lift_to_weight", "power_loading_s_per_m", "stroke_amplitude_deg")}
-        result["rust"]["wall_process_s"] = time_rust(coeffs, args.chord, args.rust_runs)
+        timed = time_rust(coeffs, args.chord, args.rust_runs, exes)
+        result["rust"]["wall_process_s"], result["rust"]["cpu_process_s"] = timed[0]
         result["speed_ratio"] = result["wall_total_s"] / result["rust"]["wall_process_s"]
+        result["speed_ratio_cpu"] = result["cpu_total_s"] / result["rust"]["cpu_process_s"]
+        result["processes"] = [{"exe": e, "wall_s": w, "cpu_s": c} for e, (w, c) in
+                               zip(exes, timed)]
+        result["ratio_line"] = ratio_line(result, timed, exes)
 
     if args.json:
         print(json.dumps(result, indent=2, sort_keys=True))
@@ -377,7 +449,8 @@ def main(argv=None):
           f"(r1_hat = {m['chord_r1_hat']:.6f})")
     print(f"solve_ivp RK45: status {result['status']} ({result['message']})")
     print(f"wall time: integration {result['wall_integrate_s']:.3f} s, "
-          f"total {result['wall_total_s']:.3f} s")
+          f"total {result['wall_total_s']:.3f} s (CPU {result['cpu_total_s']:.3f} s; "
+          f"median of {result['scipy_runs']})")
     print(f"nfev {result['nfev']}, njev {result['njev']} (explicit method), "
           f"steps {result['steps']}")
     print(f"time per rhs evaluation: {result['us_per_rhs_in_solver']:.2f} us in the solver "
@@ -396,6 +469,8 @@ def main(argv=None):
               f"amplitude {rd['stroke_amplitude_deg']:+.2e}")
         print(f"flapwing simulate --json, whole process: {1e3 * rs['wall_process_s']:.1f} ms "
               f"(median of {args.rust_runs}); SciPy's run / that = {result['speed_ratio']:.0f}")
+        print(f"whole processes (median of {args.rust_runs} each, in turn): "
+              f"{result['ratio_line']}")
     return 0
 
 
