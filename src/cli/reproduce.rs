@@ -32,8 +32,8 @@ pub struct Args {
     /// M̂max values of chapter 4.
     #[arg(long, default_value = "17:27:2")]
     m_max: String,
-    /// Looser tolerance (1e-4) before each run's evaluation window: about 1.5x faster, regular
-    /// cases' L within 2e-4 (docs/model.md §13).
+    /// Looser tolerance (1e-4) before each run's evaluation window, regular cases' L within 2e-4
+    /// (docs/model.md §13); since settled wingbeats are copied (§19) it saves little time.
     #[arg(long)]
     fast: bool,
     /// Skip chapter 4 (the optimisations take most of the time).
