@@ -28,11 +28,15 @@ import os
 import subprocess
 import sys
 import time
+from statistics import median
 
 import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import least_squares
 from scipy.special import betaln
+
+# One whole process's CPU (the child's own accounting, wait4), wall time and faults.
+from process_cost import run_once
 
 TAU = 2.0 * math.pi
 
@@ -296,11 +300,6 @@ def simulate_timed(coeffs, chord, runs):
     return res, rhs, sol
 
 
-def median(v):
-    v = sorted(v)
-    return v[len(v) // 2]
-
-
 def rust_command(coeffs, chord, exe=None):
     exe = exe or default_exe()
     return [exe, "simulate", "--json", "--k-phi", repr(coeffs[0]), "--k-theta", repr(coeffs[1]),
@@ -313,18 +312,6 @@ def rust_summary(coeffs, chord, exe=None):
     return json.loads(out)
 
 
-def run_once(cmd):
-    """(wall, CPU) seconds of one whole process: CPU by the child's own accounting."""
-    t0 = time.perf_counter()
-    child = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    _, status, usage = os.wait4(child.pid, 0)
-    wall = time.perf_counter() - t0
-    child.returncode = os.waitstatus_to_exitcode(status)
-    if child.returncode != 0:
-        raise subprocess.CalledProcessError(child.returncode, cmd)
-    return wall, usage.ru_utime + usage.ru_stime
-
-
 def time_rust(coeffs, chord, runs, exes):
     """Median (wall, CPU) seconds of the whole `flapwing simulate --json` process over `runs`
     runs of each of `exes`, run in turn."""
@@ -332,7 +319,7 @@ def time_rust(coeffs, chord, runs, exes):
     times = [([], []) for _ in cmds]
     for _ in range(runs):
         for cmd, (walls, cpus) in zip(cmds, times):
-            wall, cpu = run_once(cmd)
+            cpu, wall, _ = run_once(cmd)
             walls.append(wall)
             cpus.append(cpu)
     return [(median(w), median(c)) for w, c in times]

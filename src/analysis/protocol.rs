@@ -250,7 +250,6 @@ pub(crate) fn integrate<const N: usize, S: SwitchedSystem<N>>(
         && !opts.keep_transient
         && opts.averaging == Averaging::Time;
     let mut settling = Settling::<N>::default();
-    let tight_beat = t_tight as u32;
     // The last wingbeat's samples before the window (from the tight tolerance on), by phase:
     // a motion that settles there gives the window as their copies.
     let mut phases = Phases::new(
@@ -259,7 +258,7 @@ pub(crate) fn integrate<const N: usize, S: SwitchedSystem<N>>(
         } else {
             0
         },
-        u64::from(tight_beat),
+        t_tight as u64,
         k_next,
     );
     let mut next_period = 1u32;
@@ -318,38 +317,25 @@ pub(crate) fn integrate<const N: usize, S: SwitchedSystem<N>>(
             solver.interpolate(f64::from(beat).min(t1), &mut buf);
             traj.period_states.push(wing_part(&buf));
             next_period += 1;
-            let (rtol, atol) = if switched {
-                (opts.rtol, opts.atol)
-            } else {
-                (rtol0, atol0)
-            };
-            if !(skip_repeats && settling.settled(&buf, rtol, atol)) {
-                continue;
-            }
-            // The motion repeats from `beat` on: the wingbeats after it, to the end, are copies
-            // of the last one (at the tight tolerance, the steps as a full run takes them).
+            // From the tight tolerance on, a motion that repeats from `beat` on has its
+            // wingbeats to the end copied from the last one (whose steps are the full run's).
             // Moving on from a settled loose transient was measured and not kept: it moves the
             // steps' grid against the period, and with it some answers (docs/model.md §19).
-            if switched && beat > tight_beat && beat < opts.beats && phases.full(beat) {
-                let m = opts.beats - beat;
-                traj.stroke_minima.retain(|&t| t < f64::from(beat));
-                repeat_minima(&mut traj.stroke_minima, beat, m);
-                let y = wing_part(&buf);
-                traj.period_states.extend((0..m).map(|_| y));
-                let last = u64::from(opts.beats) * u64::from(phases.per_beat);
-                let first = (t_eval / dt).round() as u64;
-                while k_next <= last {
-                    // The sample one period earlier: in the window, or before it by phase.
-                    let earlier = k_next - u64::from(phases.per_beat);
-                    let y = if earlier >= first {
-                        traj.samples[(earlier - first) as usize].1
-                    } else {
-                        phases.at(k_next)
-                    };
-                    traj.samples.push((k_next as f64 * dt, y));
-                    k_next += 1;
-                }
-                traj.repeated_beats = m;
+            if skip_repeats
+                && switched
+                && settling.settled(&buf, opts.rtol, opts.atol)
+                && beat < opts.beats
+                && phases.full(beat)
+            {
+                repeat_to_end(
+                    &mut traj,
+                    &phases,
+                    wing_part(&buf),
+                    beat,
+                    opts.beats,
+                    k_next,
+                    dt,
+                );
                 traj.stats = solver.stats();
                 return traj;
             }
@@ -421,15 +407,40 @@ impl Phases {
     }
 }
 
-/// The stroke minima of beat `beat − 1` (t̂ in [beat − 1, beat)) repeated over the `m` beats
-/// after it.
-fn repeat_minima(minima: &mut Vec<f64>, beat: u32, m: u32) {
-    let start = f64::from(beat) - 1.0;
-    let first = minima.partition_point(|&t| t < start);
-    let template: Vec<f64> = minima[first..].to_vec();
+/// The wingbeats after `beat` up to `beats` as copies of the one before it, the motion having
+/// settled at `beat` (in state `y`): its samples from `k_next` on (each the sample a period
+/// earlier: in the window, or before it by phase), its stroke minima and its period state.
+fn repeat_to_end(
+    traj: &mut Trajectory,
+    phases: &Phases,
+    y: State,
+    beat: u32,
+    beats: u32,
+    mut k_next: u64,
+    dt: f64,
+) {
+    let m = beats - beat;
+    let (start, end) = (f64::from(beat) - 1.0, f64::from(beat));
+    traj.stroke_minima.retain(|&t| t < end);
+    let first = traj.stroke_minima.partition_point(|&t| t < start);
+    let template = traj.stroke_minima[first..].to_vec();
     for k in 1..=m {
-        minima.extend(template.iter().map(|t| t + f64::from(k)));
+        traj.stroke_minima
+            .extend(template.iter().map(|t| t + f64::from(k)));
     }
+    traj.period_states.extend((0..m).map(|_| y));
+    let per_beat = u64::from(phases.per_beat);
+    while k_next <= u64::from(beats) * per_beat {
+        let earlier = k_next - per_beat;
+        let y = if earlier >= phases.k_window {
+            traj.samples[(earlier - phases.k_window) as usize].1
+        } else {
+            phases.at(k_next)
+        };
+        traj.samples.push((k_next as f64 * dt, y));
+        k_next += 1;
+    }
+    traj.repeated_beats = m;
 }
 
 /// The wing's six states of a longer state.
